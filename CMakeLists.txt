@@ -65,6 +65,7 @@ add_library(heft
   src/pipeline/synchronizer.cpp
   src/io/state_archive.cpp
   src/pipeline/estimation_session.cpp
+  src/estimation/identifiability.cpp
 )
 add_library(heft::heft ALIAS heft)
 target_include_directories(heft PUBLIC

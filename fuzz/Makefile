@@ -22,7 +22,7 @@ LIB_SRCS := io/csv_log.cpp io/netft.cpp io/state_archive.cpp io/export.cpp io/re
   pipeline/joint_conditioner.cpp pipeline/synchronizer.cpp pipeline/compensation.cpp \
   estimation/batch_least_squares.cpp estimation/recursive_least_squares.cpp \
   estimation/recursive_total_least_squares.cpp estimation/parameter_kalman_filter.cpp \
-  estimation/parameter_uncertainty.cpp estimation/excitation.cpp estimation/consistent_estimation.cpp estimation/change_detection.cpp \
+  estimation/parameter_uncertainty.cpp estimation/excitation.cpp estimation/consistent_estimation.cpp estimation/change_detection.cpp estimation/identifiability.cpp \
   inertia/inertial_parameters.cpp inertia/converters.cpp model/regressor.cpp model/rigid_payload.cpp \
   signal/zero_phase_filter.cpp sim/payload_source.cpp sim/workshop_tools_data.cpp
 

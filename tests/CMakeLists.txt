@@ -42,6 +42,8 @@ add_executable(heft_unit_tests
   io/state_archive_test.cpp
   pipeline/estimation_session_test.cpp
   faults/library_faults_test.cpp
+  estimation/identifiability_test.cpp
+  compliant/spring_a19_test.cpp
   support/joint_log.cpp
   support/test_robots.cpp
 )
@@ -117,10 +119,11 @@ if(HEFT_BUILD_CLI)
   add_test(NAME heft_soak_short
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh --minutes 1.5 --heft $<TARGET_FILE:heft_cli>
             --out ${CMAKE_CURRENT_BINARY_DIR}/soak)
-  set_tests_properties(heft_soak_short PROPERTIES TIMEOUT 300 LABELS soak)
+  # COST: CTest starts the costliest tests first under -j, so the long ones overlap the short ones.
+  set_tests_properties(heft_soak_short PROPERTIES TIMEOUT 300 LABELS soak COST 100)
 endif()
 # Issue 9: the libFuzzer targets (fuzz/, scripts/fuzz.sh; docs/hardening.md): every regression input
 # replayed, then ~10 s of fuzzing per target from its corpus. Built with clang++-14 into build-fuzz/
 # beside the sources; skipped (exit 77) where clang-14 or libclang-rt-14-dev is missing.
 add_test(NAME heft_fuzz_smoke COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --smoke)
-set_tests_properties(heft_fuzz_smoke PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 LABELS fuzz)
+set_tests_properties(heft_fuzz_smoke PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 LABELS fuzz COST 400)
