@@ -21,7 +21,7 @@
 #include <thread>
 #include <vector>
 
-#include "cli_support.hpp"
+#include "live_support.hpp"
 #include "heft/model/rigid_payload.hpp"
 #include "heft/model/synthetic_log.hpp"
 #include "heft/robot/robot.hpp"
@@ -40,83 +40,9 @@ std::string Path(const std::string& name) {
 
 heft::RigidPayload Hammer() { return heft::MountedPayload(heft::FindWorkshopTool("hammer")); }
 
-/// heft live as a child process with a pipe on its standard input; stdout and stderr to files.
-class LiveProcess {
- public:
-  LiveProcess(const std::vector<std::string>& args, const std::string& out_path, const std::string& err_path) {
-    int fds[2];
-    EXPECT_EQ(::pipe(fds), 0);
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::dup2(fds[0], STDIN_FILENO);
-      ::close(fds[0]);
-      ::close(fds[1]);
-      const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      ::dup2(out, STDOUT_FILENO);
-      ::dup2(err, STDERR_FILENO);
-      std::vector<std::string> all = {HEFT_CLI_PATH, "live"};
-      all.insert(all.end(), args.begin(), args.end());
-      std::vector<char*> argv;
-      for (std::string& a : all) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ::execv(HEFT_CLI_PATH, argv.data());
-      ::_exit(127);
-    }
-    ::close(fds[0]);
-    stdin_ = fds[1];
-  }
-  ~LiveProcess() {
-    CloseInput();
-    if (pid_ > 0 && !waited_) {
-      ::kill(pid_, SIGKILL);
-      (void)Wait();
-    }
-  }
-  bool Write(const std::string& s) {
-    const char* data = s.data();
-    std::size_t n = s.size();
-    while (n > 0) {
-      const ssize_t w = ::write(stdin_, data, n);
-      if (w < 0) return false;
-      data += w;
-      n -= static_cast<std::size_t>(w);
-    }
-    return true;
-  }
-  void CloseInput() {
-    if (stdin_ >= 0) ::close(stdin_);
-    stdin_ = -1;
-  }
-  int Wait() {
-    int status = 0;
-    ::waitpid(pid_, &status, 0);
-    waited_ = true;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-  }
-
- private:
-  pid_t pid_ = -1;
-  int stdin_ = -1;
-  bool waited_ = false;
-};
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::vector<Json> ReadLines(const std::string& path) {
-  std::vector<Json> lines;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (!line.empty()) lines.push_back(Json::parse(line));
-  }
-  return lines;
-}
+using heft_cli_test::LiveProcess;
+using heft_cli_test::ReadFile;
+using heft_cli_test::ReadLines;
 
 /// A log as text lines (header first) and as numbers, for injecting faults.
 struct Log {

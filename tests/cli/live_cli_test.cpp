@@ -22,7 +22,7 @@
 #include <thread>
 #include <vector>
 
-#include "cli_support.hpp"
+#include "live_support.hpp"
 #include "heft/model/rigid_payload.hpp"
 #include "heft/model/synthetic_log.hpp"
 #include "heft/robot/robot.hpp"
@@ -34,114 +34,14 @@ namespace {
 
 using Json = nlohmann::json;
 
-/// heft live as a child process with a pipe on its standard input.
-class LiveProcess {
- public:
-  /// `args` are heft's arguments after "live"; stdout and stderr go to files.
-  LiveProcess(const std::vector<std::string>& args, const std::string& out_path, const std::string& err_path) {
-    int fds[2];
-    EXPECT_EQ(::pipe(fds), 0);
-    pid_ = ::fork();
-    if (pid_ == 0) {
-      ::dup2(fds[0], STDIN_FILENO);
-      ::close(fds[0]);
-      ::close(fds[1]);
-      const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      ::dup2(out, STDOUT_FILENO);
-      ::dup2(err, STDERR_FILENO);
-      std::vector<std::string> all = {HEFT_CLI_PATH, "live"};
-      all.insert(all.end(), args.begin(), args.end());
-      std::vector<char*> argv;
-      for (std::string& a : all) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      ::execv(HEFT_CLI_PATH, argv.data());
-      ::_exit(127);
-    }
-    ::close(fds[0]);
-    stdin_ = fds[1];
-  }
-  ~LiveProcess() {
-    CloseInput();
-    if (pid_ > 0 && !waited_) {
-      ::kill(pid_, SIGKILL);
-      (void)Wait();
-    }
-  }
-  /// Writes everything (blocking while the pipe is full); false once the reader has gone.
-  bool Write(const char* data, std::size_t n) {
-    while (n > 0) {
-      const ssize_t w = ::write(stdin_, data, n);
-      if (w < 0) return false;
-      data += w;
-      n -= static_cast<std::size_t>(w);
-    }
-    return true;
-  }
-  bool Write(const std::string& s) { return Write(s.data(), s.size()); }
-  void CloseInput() {
-    if (stdin_ >= 0) ::close(stdin_);
-    stdin_ = -1;
-  }
-  void Signal(int sig) { ::kill(pid_, sig); }
-  /// Exit code, or −signal.
-  int Wait() {
-    int status = 0;
-    ::waitpid(pid_, &status, 0);
-    waited_ = true;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
-  }
-
- private:
-  pid_t pid_ = -1;
-  int stdin_ = -1;
-  bool waited_ = false;
-};
-
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
-std::vector<Json> ReadLines(const std::string& path) {
-  std::vector<Json> lines;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) {
-    if (!line.empty()) lines.push_back(Json::parse(line));
-  }
-  return lines;
-}
-
-/// The lines of a log file: header first.
-std::vector<std::string> LogLines(const std::string& path) {
-  std::vector<std::string> lines;
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line)) lines.push_back(line + "\n");
-  return lines;
-}
+using heft_cli_test::ExpectSameEstimate;
+using heft_cli_test::LiveProcess;
+using heft_cli_test::LogLines;
+using heft_cli_test::ReadFile;
+using heft_cli_test::ReadLines;
 
 std::string WriteLog(const std::string& name, double duration_s, double rate_hz, std::uint64_t seed = 7) {
-  const heft::RigidPayload payload = heft::MountedPayload(heft::FindWorkshopTool("hammer"));
-  heft::SyntheticLogOptions o;
-  o.duration_s = duration_s;
-  o.rate_hz = rate_hz;
-  o.noise_seed = seed;
-  o.bias << 0.4, -0.3, 0.2, 0.01, -0.02, 0.015;
-  const std::string path = Tmp(name);
-  heft::WriteSyntheticLog(path, payload, o);
-  return path;
-}
-
-/// Every key of heft estimate's result JSON must come out the same from heft live's final line.
-void ExpectSameEstimate(const Json& estimate, const Json& live) {
-  for (auto it = estimate.begin(); it != estimate.end(); ++it) {
-    ASSERT_TRUE(live.contains(it.key())) << it.key();
-    EXPECT_EQ(it.value(), live[it.key()]) << "key " << it.key();
-  }
+  return heft_cli_test::WriteHammerLog(name, duration_s, rate_hz, seed);
 }
 
 TEST(LiveCli, FinalEstimateEqualsHeftEstimateForEveryMethod) {
