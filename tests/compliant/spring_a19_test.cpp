@@ -26,9 +26,10 @@
 //   A.19 is the WHOLE 2ω content (and the whole non-constant content) of f_z to second order; the
 //   relative error of its amplitude is O(θm²) — from −c·cos θ's θ⁴/24 term alone the line is
 //   m₂·c·θm²·ω²·(1 − θm²/12), plus the 3ω part of θ beating with the fundamental.
-//   NOT the whole 2ω content when the sensor also tilts (rotation β about x): f_z in S then carries
-//   −(m₁+m₂)·g·(1 − cos β) ≈ (m₁+m₂)·g·β²/2 and the centripetal −(m₁·q + m₂·(p_z − c))·β̇²-type terms,
-//   both second order with 2ω lines, which A.19 does not contain.
+//   NOT the whole 2ω content when the sensor also tilts (rotation β = βm·sin ωt about x, not the
+//   seed's set-up, derived here and not simulated): f_z in S then carries gravity's projection
+//   −(m₁+m₂)·g·(1 − cos β) ≈ −(m₁+m₂)·g·β²/2 and centripetal terms −(m₁·z₁ + m₂·z₂)·β̇² (z₁, z₂ the
+//   COM heights in S), both second order with 2ω lines, which A.19 does not contain.
 // - Exactly (every order), f_z − (m₁+m₂)·g = m₂·d²z_G/dt² with z_G = −c·cos θ periodic in the
 //   steady state, so its mean over whole periods is ZERO: the seed's constant m₂·c·θm²·ω² is not
 //   there at any order.
