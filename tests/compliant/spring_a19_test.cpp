@@ -312,7 +312,7 @@ struct A20Result {
   double phase_error = 0;       ///< corrected A.20's φ from f_y's ω line (m₁ + m₂), rad
   double rel_k = 0, rel_lambda = 0;  ///< k, λ from θm, φ through A.17/A.18, relative errors
   double seed_theta_m = 0;      ///< the seed's A.20 as printed: √(f_x + (m₁+m₂)g)/(ω√(m₂c)), f_x = 0
-  double seed_mean_theta_m = 0; ///< the seed's A.20 read with f_z's mean for f_x + (m₁+m₂)g ... (A.19's constant)
+  double seed_mean_theta_m = 0; ///< the seed's A.20 read with f_z's mean beyond (m₁+m₂)g (its A.19 constant)
   double seed_phase_error = 0;  ///< φ with the seed's (m₁ − m₂), rad
 };
 
