@@ -4,11 +4,13 @@
 // used for every tool) and along cobot stop-and-go motion (random waypoints, one set per tool),
 // logged in the sensor frame (motion with the presets' accelerometer and angular-acceleration
 // noise, as Nadeau et al.) and in joint space (exact q, dq, ddq; wrench noise only). Every
-// estimation method of `heft estimate` on every log. Prints markdown tables (docs/accuracy.md
-// explains every column) and writes one CSV row per run.
+// estimation method of `heft estimate` on every log, and on sensor-frame logs the same methods
+// behind the zero-phase low-pass (`--cutoff`, named e.g. batch+lp5). Prints markdown tables
+// (docs/accuracy.md explains every column) and writes one CSV row per run.
 //
 //   heft_accuracy [--quick] [--out tables.md] [--csv runs.csv] [--work DIR] [--duration S]
-//                 [--frames sensor,joint]
+//                 [--frames sensor,joint] [--methods batch,rtls+lp5,…] [--motions fourier,…]
+//                 [--noises low,moderate,high]
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -33,6 +35,7 @@
 #include "heft/sim/payload_source.hpp"
 #include "heft/sim/simulation.hpp"
 #include "heft/sim/trajectory.hpp"
+#include "heft/signal/zero_phase_filter.hpp"
 #include "../cli/progress.hpp"
 
 namespace {
@@ -48,6 +51,62 @@ constexpr double kGraspZ = 0.15;              // grasp frame 15 cm along the sen
 // KF random walk (per √s): a payload allowed to drift slowly. With zero process noise the KF is RLS.
 constexpr double kKfMass = 1e-5, kKfMoment = 1e-6, kKfInertia = 1e-7;
 
+/// One estimation configuration of the benchmark: a method of `heft estimate`, optionally behind the
+/// zero-phase low-pass at `cutoff_hz` (`--cutoff`; on wrench and regressor alike), and for RTLS the
+/// noise model it is given.
+struct Config {
+  std::string name;
+  EstimationMethod method = EstimationMethod::kBatch;
+  double cutoff_hz = 0.0;     // 0: no filter (the log carries dw*)
+  bool sensor_only = false;   // run on sensor-frame logs only
+  // RTLS: the wrench's noise model (channel_sigma) from the preset instead of the default weights.
+  // Always so for the filtered RTLS configurations: TLS needs the true ratio of regressor to wrench
+  // noise, and the filter scales both.
+  bool preset_wrench_sigma = false;
+};
+
+/// The cutoffs measured (Hz) and the one the stated rule picks (docs/accuracy.md, "Filtered
+/// configurations"): the motions' angular accelerations lie below 2/T_min ≈ 4 Hz for the shortest
+/// move T_min = 0.5 s that StopAndGoOptions allows, the Fourier excitation's highest harmonic is
+/// 0.5 Hz; 5 Hz is the first measured cutoff above both.
+constexpr double kCutoffs[] = {2.0, 5.0, 10.0};
+constexpr double kRuleCutoff = 5.0;
+
+std::vector<Config> AllConfigs() {
+  std::vector<Config> c{{"batch", EstimationMethod::kBatch},
+                        {"rls", EstimationMethod::kRls},
+                        {"rtls", EstimationMethod::kRtls},
+                        {"kf", EstimationMethod::kKf},
+                        {"rtls+psig", EstimationMethod::kRtls, 0.0, true, true}};
+  for (const double f : kCutoffs) {
+    const std::string lp = "+lp" + std::to_string(static_cast<int>(f));
+    for (const EstimationMethod m : {EstimationMethod::kBatch, EstimationMethod::kRls, EstimationMethod::kRtls,
+                                     EstimationMethod::kKf}) {
+      c.push_back({ToString(m) + lp, m, f, true, m == EstimationMethod::kRtls});
+    }
+  }
+  return c;
+}
+
+/// σ_filtered / σ_white for white noise through the filter heft applies at `cutoff_hz`
+/// (MovingAverageCascade of the length MovingAverageLengthForCutoff picks): √(Σ h[n]²), h the
+/// impulse response (three boxes of length L convolved, each 1/L). Equals √(ENBW / (rate/2)) with
+/// ENBW the one-sided equivalent noise bandwidth.
+double FilteredNoiseFactor(double cutoff_hz, double rate_hz) {
+  const int L = MovingAverageLengthForCutoff(cutoff_hz, rate_hz);
+  std::vector<double> h{1.0};
+  for (int stage = 0; stage < 3; ++stage) {
+    std::vector<double> next(h.size() + static_cast<std::size_t>(L) - 1, 0.0);
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      for (int k = 0; k < L; ++k) next[i + static_cast<std::size_t>(k)] += h[i] / L;
+    }
+    h = std::move(next);
+  }
+  double sum = 0.0;
+  for (const double x : h) sum += x * x;
+  return std::sqrt(sum);
+}
+
 struct Args {
   bool quick = false;
   std::string out;
@@ -55,7 +114,19 @@ struct Args {
   std::string work = "/tmp/heft_accuracy";
   double duration = 20.0;
   std::vector<LogFrame> frames{LogFrame::kSensor, LogFrame::kJoint};
+  std::vector<std::string> methods;  // config names; empty: all
+  std::vector<std::string> motions{"fourier", "stop-and-go", "stop-and-go-short"};
+  std::vector<std::string> noises;   // empty: all three (quick: low)
 };
+
+std::vector<std::string> SplitList(const std::string& option, const std::string& value) {
+  std::vector<std::string> v;
+  std::stringstream list(value);
+  std::string f;
+  while (std::getline(list, f, ',')) v.push_back(f);
+  if (v.empty()) throw std::invalid_argument(option + ": empty list");
+  return v;
+}
 
 Args ParseArgs(int argc, char** argv) {
   Args a;
@@ -90,9 +161,32 @@ Args ParseArgs(int argc, char** argv) {
         }
       }
       if (a.frames.empty()) throw std::invalid_argument("--frames: empty list");
+    } else if (s == "--methods") {
+      a.methods = SplitList(s, value());
+      for (const std::string& m : a.methods) {
+        const auto all = AllConfigs();
+        if (std::none_of(all.begin(), all.end(), [&](const Config& c) { return c.name == m; })) {
+          throw std::invalid_argument("--methods: unknown configuration '" + m + "'");
+        }
+      }
+    } else if (s == "--motions") {
+      a.motions = SplitList(s, value());
+      for (const std::string& m : a.motions) {
+        if (m != "fourier" && m != "stop-and-go" && m != "stop-and-go-short") {
+          throw std::invalid_argument("--motions: unknown motion '" + m + "' (fourier, stop-and-go, stop-and-go-short)");
+        }
+      }
+    } else if (s == "--noises") {
+      for (const std::string& n : SplitList(s, value())) {
+        if (n != "low" && n != "moderate" && n != "high") {
+          throw std::invalid_argument("--noises: unknown level '" + n + "' (low, moderate, high)");
+        }
+        a.noises.push_back("nadeau-" + n);
+      }
     } else if (s == "--help" || s == "-h") {
       std::printf("heft_accuracy [--quick] [--out tables.md] [--csv runs.csv] [--work DIR] [--duration S] "
-                  "[--frames sensor,joint]\n");
+                  "[--frames sensor,joint] [--methods batch,rtls+lp5,...] [--motions fourier,stop-and-go,stop-and-go-short] "
+                  "[--noises low,moderate,high]\n");
       std::exit(0);
     } else {
       throw std::invalid_argument("unknown option '" + s + "'");
@@ -194,14 +288,52 @@ void WritePrefix(const std::string& log, const std::string& prefix, double secon
   if (!out) throw std::runtime_error(prefix + ": cannot write");
 }
 
+/// Writes `prefix` (a log written by WritePrefix) to `mirrored` with `pad` rows mirrored about each
+/// end: before the first row the rows 2 … pad+1 in reverse, after the last row the rows before it in
+/// reverse, with times mirrored about the end's time so they keep increasing. Every row is a real
+/// (regressor, wrench) pair, so the relation F = Y·φ holds for the padded rows too, and a filter
+/// whose delay is `pad` then gives an output centred on every row of the prefix, the ones at the
+/// edges included (the streaming filter alone drops `pad` rows at each end). This is the edge
+/// handling measured beside the filter's own for the estimate at 2 s (docs/accuracy.md).
+void WriteMirroredPrefix(const std::string& prefix, const std::string& mirrored, int pad) {
+  std::ifstream in(prefix);
+  std::string header, line;
+  if (!std::getline(in, header)) throw std::runtime_error(prefix + ": empty log");
+  std::vector<std::string> rest;  // each row without its time field
+  std::vector<double> t;
+  while (std::getline(in, line)) {
+    const std::size_t comma = line.find(',');
+    if (comma == std::string::npos) throw std::runtime_error(prefix + ": a row without fields");
+    t.push_back(std::strtod(line.c_str(), nullptr));
+    rest.push_back(line.substr(comma));
+  }
+  const int n = static_cast<int>(t.size());
+  if (n < pad + 2) throw std::runtime_error(prefix + ": too short to mirror " + std::to_string(pad) + " rows");
+  std::ofstream out(mirrored);
+  out << header << '\n';
+  char b[40];
+  const auto row = [&](double time, int k) {
+    std::snprintf(b, sizeof b, "%.9f", time);
+    out << b << rest[static_cast<std::size_t>(k)] << '\n';
+  };
+  for (int k = pad; k >= 1; --k) row(2.0 * t[0] - t[static_cast<std::size_t>(k)], k);
+  for (int k = 0; k < n; ++k) row(t[static_cast<std::size_t>(k)], k);
+  for (int k = n - 2; k >= n - 1 - pad; --k) row(2.0 * t[static_cast<std::size_t>(n - 1)] - t[static_cast<std::size_t>(k)], k);
+  if (!out) throw std::runtime_error(mirrored + ": cannot write");
+}
+
 struct Run {
   std::string frame, motion, noise, method, tool;
   Errors full, prefix;
+  Errors mirrored;         // the 2 s prefix with mirrored edges (filtered configurations only)
+  bool has_mirrored = false;
   double size = 0.0;
   bool raw_consistent = false, reported_consistent = false, prefix_reported_consistent = false;
   int covered = 0, intervals = 0;  // 95 % intervals holding the truth, of those reported
   double t_converge = kInf;
   double seconds = 0.0;  // estimation wall time
+  double cutoff_hz = 0.0;  // the filter's −3 dB point as heft reports it (0: no filter)
+  std::size_t filter_edge = 0, prefix_filter_edge = 0, prefix_samples = 0;
 };
 
 const char* FrameName(LogFrame f) { return f == LogFrame::kSensor ? "sensor" : "joint"; }
@@ -234,6 +366,7 @@ double Sum(const std::vector<double>& v) {
   return s;
 }
 double Worst(const std::vector<double>& v) { return v.empty() ? std::nan("") : *std::max_element(v.begin(), v.end()); }
+double Least(const std::vector<double>& v) { return v.empty() ? std::nan("") : *std::min_element(v.begin(), v.end()); }
 
 std::string Num(double v, int digits = 3) {
   if (std::isinf(v)) return "∞";
@@ -287,14 +420,19 @@ int main(int argc, char** argv) try {
   std::vector<WorkshopTool> tools = WorkshopTools();
   if (args.quick) tools = {tools[0], tools[tools.size() / 2], tools.back()};
   const std::vector<std::string> noises =
-      args.quick ? std::vector<std::string>{"nadeau-low"}
-                 : std::vector<std::string>{"nadeau-low", "nadeau-moderate", "nadeau-high"};
-  const std::vector<EstimationMethod> methods{EstimationMethod::kBatch, EstimationMethod::kRls,
-                                              EstimationMethod::kRtls, EstimationMethod::kKf};
+      !args.noises.empty() ? args.noises
+      : args.quick         ? std::vector<std::string>{"nadeau-low"}
+                           : std::vector<std::string>{"nadeau-low", "nadeau-moderate", "nadeau-high"};
+  std::vector<Config> configs;
+  for (const Config& c : AllConfigs()) {
+    if (args.methods.empty() || std::find(args.methods.begin(), args.methods.end(), c.name) != args.methods.end()) {
+      configs.push_back(c);
+    }
+  }
   // stop-and-go: waypoints over 80 % of each joint's range (StopAndGoTrajectory::Random's default;
   // the UR5e's ±2π gives long moves, about 3 in 20 s); stop-and-go-short: over 20 % (±72°), shorter
   // moves, more of them.
-  const std::vector<std::string> motions{"fourier", "stop-and-go", "stop-and-go-short"};
+  const std::vector<std::string>& motions = args.motions;
 
   std::vector<Run> runs;
   std::size_t torque_limit_hits = 0, saturated = 0, estimate_failures = 0;
@@ -303,8 +441,11 @@ int main(int argc, char** argv) try {
   // Runs done, on stderr when it is a terminal (cli/progress.hpp).
   heft::cli::Progress progress("heft_accuracy", heft::cli::ProgressUnit::kCount, heft::cli::ProgressMode::kAuto,
                                stderr, "runs");
-  const double total_runs = static_cast<double>(args.frames.size() * motions.size() * noises.size() * tools.size() *
-                                                methods.size());
+  std::size_t configs_per_log = 0;
+  for (const LogFrame frame : args.frames) {
+    for (const Config& c : configs) configs_per_log += !(c.sensor_only && frame != LogFrame::kSensor);
+  }
+  const double total_runs = static_cast<double>(motions.size() * noises.size() * tools.size() * configs_per_log);
   for (const LogFrame frame : args.frames) {
     for (const std::string& motion : motions) {
       for (std::size_t ni = 0; ni < noises.size(); ++ni) {
@@ -335,23 +476,31 @@ int main(int argc, char** argv) try {
           torque_limit_hits += report.torque_limit_hits;
           saturated += report.saturated_readings;
           WritePrefix(log, prefix, kPrefixSeconds);
-          for (const EstimationMethod method : methods) {
+          std::size_t batch_run = runs.size();  // the first run of this log, for the progress line
+          for (const Config& config : configs) {
+            if (config.sensor_only && frame != LogFrame::kSensor) continue;
+            const EstimationMethod method = config.method;
             Run r;
             r.frame = FrameName(frame);
             r.motion = motion;
             r.noise = noises[ni];
-            r.method = ToString(method);
+            r.method = config.name;
             r.tool = tools[ti].name;
             r.size = BoxSize(truth);
             LogEstimationOptions eo;
             eo.method = method;
             if (frame == LogFrame::kJoint) eo.robot = model;
+            // White noise through the filter: σ·√(Σh²) (FilteredNoiseFactor); 1 without a filter.
+            const double noise_factor = config.cutoff_hz > 0.0 ? FilteredNoiseFactor(config.cutoff_hz, so.rate_hz) : 1.0;
+            if (config.cutoff_hz > 0.0) eo.cutoff_hz = config.cutoff_hz;
             if (method == EstimationMethod::kRtls && frame == LogFrame::kSensor) {
-              // The regressor's noise as the log has it (the preset's motion noise).
-              eo.sigma_specific_force = sensor.sigma_accel;
-              eo.sigma_angular_velocity = sensor.sigma_gyro;
-              eo.sigma_angular_acceleration = sensor.sigma_angular_accel;
+              // The regressor's noise as the log has it (the preset's motion noise), filtered if
+              // the configuration filters.
+              eo.sigma_specific_force = noise_factor * sensor.sigma_accel;
+              eo.sigma_angular_velocity = noise_factor * sensor.sigma_gyro;
+              eo.sigma_angular_acceleration = noise_factor * sensor.sigma_angular_accel;
             }
+            if (config.preset_wrench_sigma) eo.channel_sigma = noise_factor * sensor.noise_sigma;
             if (method == EstimationMethod::kKf) {
               eo.process_noise.mass = kKfMass;
               eo.process_noise.first_moment = kKfMoment;
@@ -368,10 +517,22 @@ int main(int argc, char** argv) try {
               r.reported_consistent = full.consistent_phi.CheckConsistency().consistent();
               r.covered = CountCovered(full, truth, r.intervals);
               r.t_converge = ConvergenceTime(trace, truth);
+              r.cutoff_hz = full.filter_cutoff_hz;
+              r.filter_edge = full.samples_filter_edge;
               eo.trace_path.clear();
               const EstimationResult early = EstimateFromLog(prefix, eo);
               r.prefix = Compare(early.consistent_phi, truth);
               r.prefix_reported_consistent = early.consistent_phi.CheckConsistency().consistent();
+              r.prefix_filter_edge = early.samples_filter_edge;
+              r.prefix_samples = early.samples_used;
+              if (config.cutoff_hz > 0.0) {
+                const int L = MovingAverageLengthForCutoff(config.cutoff_hz, so.rate_hz);
+                const std::string mirrored = path("prefix_mirrored.csv");
+                WriteMirroredPrefix(prefix, mirrored, 3 * (L - 1) / 2);
+                const EstimationResult m = EstimateFromLog(mirrored, eo);
+                r.mirrored = Compare(m.consistent_phi, truth);
+                r.has_mirrored = true;
+              }
             } catch (const std::exception& e) {
               ++estimate_failures;
               failures.push_back(r.frame + "/" + motion + "/" + r.noise + "/" + r.method + "/" + r.tool + ": " +
@@ -381,11 +542,12 @@ int main(int argc, char** argv) try {
             progress.Update(static_cast<double>(runs.size()), total_runs);
           }
           progress.Clear();
-          std::fprintf(stderr, "[%s %s %s] %-18s mass %.3f %% COM %.3f mm inertia %.2f %% (batch)\n",
-                       FrameName(frame), motion.c_str(), noises[ni].c_str(), tools[ti].name.c_str(),
-                       100 * runs[runs.size() - methods.size()].full.mass,
-                       1e3 * runs[runs.size() - methods.size()].full.com_m,
-                       100 * runs[runs.size() - methods.size()].full.inertia);
+          if (batch_run < runs.size()) {
+            std::fprintf(stderr, "[%s %s %s] %-18s mass %.3f %% COM %.3f mm inertia %.2f %% (%s)\n",
+                         FrameName(frame), motion.c_str(), noises[ni].c_str(), tools[ti].name.c_str(),
+                         100 * runs[batch_run].full.mass, 1e3 * runs[batch_run].full.com_m,
+                         100 * runs[batch_run].full.inertia, runs[batch_run].method.c_str());
+          }
         }
       }
     }
@@ -419,10 +581,9 @@ int main(int argc, char** argv) try {
      << runs.size() << " estimation runs in " << Num(total_s, 3) << " s. Excitation: condition number "
      << Num(design.metrics.condition_number, 3) << " (random Fourier start " << Num(design.baseline_metrics.condition_number, 3)
      << "). Stop-and-go: " << Num(Median(stop_and_go_moves), 3) << " moves started within the run (median; "
-     << Num(*std::min_element(stop_and_go_moves.begin(), stop_and_go_moves.end()), 3) << " to "
-     << Num(Worst(stop_and_go_moves), 3) << "); stop-and-go-short: " << Num(Median(short_moves), 3) << " ("
-     << Num(*std::min_element(short_moves.begin(), short_moves.end()), 3) << " to " << Num(Worst(short_moves), 3)
-     << "). Torque-limit hits " << torque_limit_hits << ", saturated readings " << saturated << ", failed estimations "
+     << Num(Least(stop_and_go_moves), 3) << " to " << Num(Worst(stop_and_go_moves), 3)
+     << "); stop-and-go-short: " << Num(Median(short_moves), 3) << " (" << Num(Least(short_moves), 3) << " to "
+     << Num(Worst(short_moves), 3) << "). Torque-limit hits " << torque_limit_hits << ", saturated readings " << saturated << ", failed estimations "
      << estimate_failures << ".\n\n";
   for (const std::string& f : failures) md << "- failed: " << f << "\n";
   // The must-holds of issue 5 that these runs answer.
@@ -445,13 +606,14 @@ int main(int argc, char** argv) try {
           "mass 0.64 %):\n";
     for (const LogFrame frame : args.frames) {
       for (const char* motion : {"stop-and-go", "stop-and-go-short"}) {
-        for (const EstimationMethod m : methods) {
-          const Group* g = find(FrameName(frame), motion, "nadeau-high", ToString(m));
+        for (const Config& c : configs) {
+          const char* m = c.name.c_str();
+          const Group* g = find(FrameName(frame), motion, "nadeau-high", m);
           if (!g) continue;
           const double com = 100 * Median(Collect(*g, [](const Run& r) { return r.full.com_m / r.size; }));
           const double in = 100 * Median(Collect(*g, [](const Run& r) { return r.full.inertia; }));
           const double ma = 100 * Median(Collect(*g, [](const Run& r) { return r.full.mass; }));
-          md << "   - " << FrameName(frame) << " frame, " << motion << ", " << ToString(m) << ": COM " << Num(com) << " %, inertia "
+          md << "   - " << FrameName(frame) << " frame, " << motion << ", " << m << ": COM " << Num(com) << " %, inertia "
              << Num(in) << " %, mass " << Num(ma) << " % — "
              << (com < 1.07 && in < 15.0 && ma < 0.64 ? "beats all three" : "does NOT beat all three") << "\n";
         }
@@ -460,15 +622,27 @@ int main(int argc, char** argv) try {
     md << "3. Optimised excitation, low noise, after the first 2 s, median over the tools (target mass < 0.5 %, "
           "COM < 1 mm, inertia < 5 %):\n";
     for (const LogFrame frame : args.frames) {
-      for (const EstimationMethod m : methods) {
-        const Group* g = find(FrameName(frame), "fourier", "nadeau-low", ToString(m));
+      for (const Config& c : configs) {
+        const char* m = c.name.c_str();
+        const Group* g = find(FrameName(frame), "fourier", "nadeau-low", m);
         if (!g) continue;
         const double ma = 100 * Median(Collect(*g, [](const Run& r) { return r.prefix.mass; }));
         const double com = 1e3 * Median(Collect(*g, [](const Run& r) { return r.prefix.com_m; }));
         const double in = 100 * Median(Collect(*g, [](const Run& r) { return r.prefix.inertia; }));
-        md << "   - " << FrameName(frame) << " frame, " << ToString(m) << ": mass " << Num(ma) << " %, COM "
+        std::vector<double> used, edge;
+        for (const Run* r : g->runs) used.push_back(static_cast<double>(r->prefix_samples)),
+                                     edge.push_back(static_cast<double>(r->prefix_filter_edge));
+        md << "   - " << FrameName(frame) << " frame, " << m << ": mass " << Num(ma) << " %, COM "
            << Num(com) << " mm, inertia " << Num(in) << " % — "
-           << (ma < 0.5 && com < 1.0 && in < 5.0 ? "meets all three" : "does NOT meet all three") << "\n";
+           << (ma < 0.5 && com < 1.0 && in < 5.0 ? "meets all three" : "does NOT meet all three");
+        if (c.cutoff_hz > 0.0) {
+          md << " (" << Num(Median(used), 4) << " samples used, " << Num(Median(edge), 4)
+             << " lost to the filter's edges; with the edges mirrored: mass "
+             << Num(100 * Median(Collect(*g, [](const Run& r) { return r.mirrored.mass; }))) << " %, COM "
+             << Num(1e3 * Median(Collect(*g, [](const Run& r) { return r.mirrored.com_m; }))) << " mm, inertia "
+             << Num(100 * Median(Collect(*g, [](const Run& r) { return r.mirrored.inertia; }))) << " %)";
+        }
+        md << "\n";
       }
     }
     md << "   - RTLS against RLS with a noisy regressor (sensor frame), median signed error of tr I_Cm "
@@ -514,8 +688,8 @@ int main(int argc, char** argv) try {
     md << "### " << (frame == LogFrame::kSensor ? "Sensor-frame logs" : "Joint-space logs")
        << ": convergence, and the estimate after the first " << kPrefixSeconds << " s (median / worst)\n\n";
     md << "| motion | noise | method | time to converge s (median; converged) | mass % at 2 s | COM mm at 2 s | "
-          "inertia % at 2 s | consistent at 2 s | estimation s per run |\n";
-    md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+          "inertia % at 2 s | inertia % at 2 s, edges mirrored | consistent at 2 s | estimation s per run |\n";
+    md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
     for (const Group& g : groups) {
       if (g.frame != fname) continue;
       const auto tc = Collect(g, [](const Run& r) { return r.t_converge; });
@@ -528,7 +702,9 @@ int main(int argc, char** argv) try {
          << MedWorst(Collect(g, [](const Run& r) { return r.prefix.mass; }), 100) << " | "
          << MedWorst(Collect(g, [](const Run& r) { return r.prefix.com_m; }), 1e3) << " | "
          << MedWorst(Collect(g, [](const Run& r) { return r.prefix.inertia; }), 100) << " | "
-         << Num(100 * sum2 / static_cast<double>(g.runs.size()), 3) << " % | "
+         << (g.runs.front()->has_mirrored ? MedWorst(Collect(g, [](const Run& r) { return r.mirrored.inertia; }), 100)
+                                          : std::string("–"))
+         << " | " << Num(100 * sum2 / static_cast<double>(g.runs.size()), 3) << " % | "
          << Num(Median(Collect(g, [](const Run& r) { return r.seconds; })), 3) << " |\n";
     }
     md << "\n";
@@ -542,14 +718,18 @@ int main(int argc, char** argv) try {
   if (!args.csv.empty()) {
     std::ofstream out(args.csv);
     out << "frame,motion,noise,method,tool,size_m,mass_rel,com_m,inertia_rel,riemann,trace_bias,raw_consistent,"
-           "reported_consistent,covered,intervals,t_converge_s,mass_rel_2s,com_m_2s,inertia_rel_2s,seconds\n";
+           "reported_consistent,covered,intervals,t_converge_s,mass_rel_2s,com_m_2s,inertia_rel_2s,seconds,cutoff_hz,"
+           "filter_edge_samples,samples_2s,filter_edge_samples_2s,mass_rel_2s_mirrored,com_m_2s_mirrored,"
+           "inertia_rel_2s_mirrored\n";
     out.precision(9);
     for (const Run& r : runs) {
       out << r.frame << ',' << r.motion << ',' << r.noise << ',' << r.method << ',' << r.tool << ',' << r.size << ','
           << r.full.mass << ',' << r.full.com_m << ',' << r.full.inertia << ',' << r.full.riemann << ','
           << r.full.trace_bias << ',' << r.raw_consistent << ',' << r.reported_consistent << ',' << r.covered << ','
           << r.intervals << ',' << r.t_converge << ',' << r.prefix.mass << ',' << r.prefix.com_m << ','
-          << r.prefix.inertia << ',' << r.seconds << '\n';
+          << r.prefix.inertia << ',' << r.seconds << ',' << r.cutoff_hz << ',' << r.filter_edge << ','
+          << r.prefix_samples << ',' << r.prefix_filter_edge << ',' << r.mirrored.mass << ',' << r.mirrored.com_m
+          << ',' << r.mirrored.inertia << '\n';
     }
     if (!out) throw std::runtime_error(args.csv + ": cannot write");
   }
