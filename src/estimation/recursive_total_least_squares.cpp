@@ -143,6 +143,7 @@ void RecursiveTotalLeastSquares<N>::Reset() noexcept {
   info_ = prior_;
   count_ = 0.0;
   omega_moments_.setZero();
+  for (Aug& T : row_products_) T.setZero();
   theta_ = theta0_;
   v_ << theta0_, -1.0;
   samples_used_ = 0;
@@ -176,19 +177,63 @@ double RecursiveTotalLeastSquares<N>::noise_ratio() const noexcept {
 
 template <int N>
 ParamMatrix<N> RecursiveTotalLeastSquares<N>::covariance() const noexcept {
+  // The covariance, first order, rescaled to the a-posteriori residuals. θ solves the estimating
+  // equation g(θ) = Σ_k g_k = 0, g_k = [(M_kᵀ·W·M_k − μ·C_k)·v]_θ (the θ rows of the pencil's
+  // eigen-equation), so Cov(θ) ≈ H⁻¹·Cov(g)·H⁻¹ with H = −∂g/∂θ = A_θθ − μ·C_θθ, which estimates
+  // Σ Y_trueᵀ·W·Y_true. The score of sample k is g_k = Y_kᵀ·W·r_k − μ·C_k,θ·v with the residual
+  // r_k = M_k·v = Y_k·θ − F_k. For TLS, r_k is not the wrench noise alone: r = δF − ΔY·θ, so its
+  // 6×6 covariance across the rows is R_k = diag(σ_r²) + Σ_j σ_j²·(E_j·θ)(E_j·θ)ᵀ over the inputs'
+  // noise components j (E_j = ∂Y/∂x_j): larger than σ_r² by the regressor noise, different for the
+  // force and the torque rows, and correlated across rows (δα enters the torque rows as I·δα and the
+  // force rows as δα×h). One scalar scale (the reduced χ²) cannot carry that: measured, it made the
+  // mass interval cover 100 % and the inertia's 88 % (rtls_test.cpp). So the meat is
+  //   Cov(g) ≈ Σ_k Y_kᵀ·W·R·W·Y_k = Σ_{r,r'} w_r·w_r'·R_rr'·Σ_k y_kr·y_kr'ᵀ,
+  // with R (taken as one matrix for all samples: exact for the s, α and wrench noise, an average
+  // for the ω part) estimated from the a-posteriori residuals,
+  //   R̂_rr' = Σ_k r_kr·r_kr' / (n − N/6) = vᵀ·T_rr'·v / (n − N/6),   T_rr' = Σ_k m_kr·m_kr'ᵀ,
+  // (6n − N degrees of freedom shared by the rows, as in the reduced χ² of batch and RLS). The
+  // measured rows y_kr = y_true + Δy enter the meat: the Δy·rᵀ correlation that adds to it is the
+  // O(σ⁴) term of Cov(g) that the first-order γ·H⁻¹ leaves out (Gleser 1981), to that order. If the
+  // sigmas are wrong by a common factor κ², the estimate does not change, μ absorbs κ² in H and R̂
+  // is measured: the covariance does not depend on the sigmas' scale. With all regressor sigmas
+  // zero and white noise of the modelled level it is the least-squares covariance A_θθ⁻¹.
   Aug C;
   NoiseMatrixInto(count_, omega_moments_, C);
   const double vCv = v_.dot(C * v_);
-  const double gamma = count_ > 0.0 ? vCv / (6.0 * count_) : 1.0;
   const double mu = count_ > 0.0 ? v_.dot(info_ * v_) / vCv : 0.0;
   const ParamMatrix<N> Att = info_.template topLeftCorner<N, N>();
   const ParamMatrix<N> H = Att - mu * C.template topLeftCorner<N, N>();
+  const double dof = count_ - static_cast<double>(N) / 6.0;
+  ParamMatrix<N> S;
+  if (dof > 0.0) {
+    S.setZero();
+    int p = 0;
+    for (int r = 0; r < 6; ++r) {
+      for (int q = r; q < 6; ++q, ++p) {
+        const Aug& T = row_products_[p];
+        const double R = v_.dot(T * v_) / dof;
+        const double c = weight_[r] * weight_[q] * R;
+        if (q == r) {
+          S.noalias() += c * T.template topLeftCorner<N, N>();
+        } else {
+          S.noalias() += c * T.template topLeftCorner<N, N>();
+          S.noalias() += c * T.template topLeftCorner<N, N>().transpose();
+        }
+      }
+    }
+  }
   ParamVector<N> d;
   for (const ParamMatrix<N>* M : {&H, &Att}) {
     if (!Equilibration<N>(*M, d)) continue;
     const Eigen::LLT<ParamMatrix<N>> llt(d.asDiagonal() * (*M) * d.asDiagonal());
     if (llt.info() != Eigen::Success) continue;
-    ParamMatrix<N> P = gamma * (d.asDiagonal() * llt.solve(ParamMatrix<N>::Identity()) * d.asDiagonal());
+    ParamMatrix<N> P;
+    if (dof > 0.0) {
+      const ParamMatrix<N> K = llt.solve(d.asDiagonal() * S * d.asDiagonal());  // Hs⁻¹·(D·S·D)
+      P = d.asDiagonal() * llt.solve(K.transpose()) * d.asDiagonal();              // D·Hs⁻¹·D·S·D·Hs⁻¹·D
+    } else {
+      P = d.asDiagonal() * llt.solve(ParamMatrix<N>::Identity()) * d.asDiagonal();  // the model's (prior)
+    }
     return 0.5 * (P + P.transpose());
   }
   return ParamMatrix<N>::Constant(std::nan(""));
@@ -240,6 +285,13 @@ UpdateStatus RecursiveTotalLeastSquares<N>::Update(const RegressorMatrix<N>& Y, 
     return UpdateStatus::kNumericalFailure;
   }
   info_ = A;
+  int p = 0;
+  for (int r = 0; r < 6; ++r) {
+    for (int q = r; q < 6; ++q, ++p) {
+      row_products_[p] *= lambda;
+      row_products_[p].noalias() += M.row(r).transpose() * M.row(q);
+    }
+  }
   count_ = count;
   omega_moments_ = omega;
   v_ = v;

@@ -84,10 +84,14 @@ class RecursiveTotalLeastSquares {
   void Reset() noexcept;
 
   const ParamVector<N>& theta() const noexcept { return theta_; }
-  /// First-order covariance of θ when the sigmas are the true noise (λ = 1):
-  /// γ·(A_θθ − μ·C_θθ)⁻¹ with μ = vᵀAv / vᵀCv and γ = vᵀCv / (6·n), the mean whitened residual
-  /// variance per row (which exceeds 1 by the regressor noise). Falls back to γ·A_θθ⁻¹ if the
-  /// corrected matrix is not positive definite (weak excitation). Allocation-free, O(N³).
+  /// Covariance of θ, rescaled to the residuals: the sandwich H⁻¹·S·H⁻¹ with the bread
+  /// H = A_θθ − μ·C_θθ (μ = vᵀAv / vᵀCv; ≈ Σ Y_trueᵀ·W·Y_true) and the meat
+  /// S = Σ_{r,r'} w_r·w_r'·R̂_rr'·Σ_k y_kr·y_kr'ᵀ, where R̂ (6×6) is the covariance of the
+  /// a-posteriori residuals Y·θ − F across the wrench rows, estimated from the residuals themselves
+  /// (so the regressor noise's share, different per row and correlated across rows, is in it; the
+  /// .cpp derives it). The sigmas then need be right only in their ratios (they set the estimate),
+  /// not in their scale. Falls back to the bread A_θθ if H is not positive definite (weak
+  /// excitation). Meant for λ = 1. Allocation-free, O(N³).
   ParamMatrix<N> covariance() const noexcept;
   /// μ = vᵀAv / vᵀCv, the smallest generalised eigenvalue: ≈ 1 − N/(6n) when the sigmas match the
   /// data, much larger when they underestimate the noise. 0 before the first sample.
@@ -100,8 +104,8 @@ class RecursiveTotalLeastSquares {
   std::size_t samples_rejected() const noexcept { return samples_rejected_; }
   const RecursiveTotalLeastSquaresOptions& options() const noexcept { return options_; }
 
-  /// Saves or restores the estimate (io/state_archive.hpp): A, the count and ω moments, v, θ and
-  /// the counts. θ₀, the options and what the constructor derives from them (A₀, C0, G) are not
+  /// Saves or restores the estimate (io/state_archive.hpp): A, the count and ω moments, the row
+  /// products, v, θ and the counts. θ₀, the options and what the constructor derives from them (A₀, C0, G) are not
   /// saved: restore into an estimator built with the same ones.
   template <class Archive>
   void VisitState(Archive& ar) {
@@ -109,6 +113,7 @@ class RecursiveTotalLeastSquares {
     ar.Value(info_);
     ar.Value(count_);
     ar.Value(omega_moments_);
+    ar.Value(row_products_);
     ar.Value(v_);
     ar.Value(theta_);
     ar.Value(samples_used_);
@@ -131,6 +136,9 @@ class RecursiveTotalLeastSquares {
   Aug info_;
   double count_ = 0.0;                  // Σ λ^(n−k)
   Mat3 omega_moments_ = Mat3::Zero();   // Σ λ^(n−k)·ω·ωᵀ
+  // Σ λ^(n−k)·m_r·m_r'ᵀ for the 21 row pairs r ≤ r' of M = [Y F] (unweighted), in the order of
+  // RowPairIndex: the residual covariance across rows and the sandwich's meat come from them.
+  Aug row_products_[21];
   AugVec v_;                            // [θ; −1]
   ParamVector<N> theta_;
   std::size_t samples_used_ = 0;
