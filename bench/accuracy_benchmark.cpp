@@ -330,6 +330,10 @@ struct Run {
   double size = 0.0;
   bool raw_consistent = false, reported_consistent = false, prefix_reported_consistent = false;
   int covered = 0, intervals = 0;  // 95 % intervals holding the truth, of those reported
+  // The same with the std inflated by 1/√Σh² where a filter ran and the covariance is not the block
+  // sandwich (RTLS, KF: their covariances take the filtered residuals as white); else as reported.
+  int covered_inflated = 0;
+  bool inflated = false;   // whether the inflation applied
   double t_converge = kInf;
   double seconds = 0.0;  // estimation wall time
   double cutoff_hz = 0.0;  // the filter's −3 dB point as heft reports it (0: no filter)
@@ -338,7 +342,8 @@ struct Run {
 
 const char* FrameName(LogFrame f) { return f == LogFrame::kSensor ? "sensor" : "joint"; }
 
-int CountCovered(const EstimationResult& r, const RigidPayload& truth, int& intervals) {
+/// `std_scale` multiplies the reported std (1: as reported).
+int CountCovered(const EstimationResult& r, const RigidPayload& truth, int& intervals, double std_scale = 1.0) {
   intervals = 0;
   if (!r.uncertainty.available || !(r.consistent_phi.mass() > 0.0)) return 0;
   const Vector10d q = PayloadQuantities(r.consistent_phi.vector());
@@ -349,7 +354,7 @@ int CountCovered(const EstimationResult& r, const RigidPayload& truth, int& inte
   int covered = 0;
   for (int i = 0; i < 10; ++i) {
     ++intervals;
-    covered += std::abs(q[i] - q_true[i]) <= kZ95 * sd[i];
+    covered += std::abs(q[i] - q_true[i]) <= kZ95 * std_scale * sd[i];
   }
   return covered;
 }
@@ -516,6 +521,10 @@ int main(int argc, char** argv) try {
               r.raw_consistent = full.consistency.consistent();
               r.reported_consistent = full.consistent_phi.CheckConsistency().consistent();
               r.covered = CountCovered(full, truth, r.intervals);
+              int unused = 0;
+              const bool sandwich = full.uncertainty.source.rfind("block sandwich", 0) == 0;
+              r.inflated = !sandwich && noise_factor != 1.0;
+              r.covered_inflated = CountCovered(full, truth, unused, r.inflated ? 1.0 / noise_factor : 1.0);
               r.t_converge = ConvergenceTime(trace, truth);
               r.cutoff_hz = full.filter_cutoff_hz;
               r.filter_edge = full.samples_filter_edge;
@@ -665,14 +674,18 @@ int main(int argc, char** argv) try {
                                                   : "Joint-space logs (exact q, dq, ddq; wrench noise only)")
        << ": accuracy after " << args.duration << " s, median / worst over the tools\n\n";
     md << "| motion | noise | method | mass % | COM mm | COM % size | inertia % | Riemannian | tr I bias % | "
-          "raw consistent | reported consistent | 95 % coverage |\n";
-    md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
+          "raw consistent | reported consistent | 95 % coverage | coverage, std ÷ √Σh² |\n";
+    md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
     for (const Group& g : groups) {
       if (g.frame != fname) continue;
       const auto raw = Collect(g, [](const Run& r) { return r.raw_consistent ? 1.0 : 0.0; });
       const auto rep = Collect(g, [](const Run& r) { return r.reported_consistent ? 1.0 : 0.0; });
-      int covered = 0, intervals = 0;
-      for (const Run* r : g.runs) covered += r->covered, intervals += r->intervals;
+      int covered = 0, intervals = 0, inflated = 0;
+      bool any_inflated = false;
+      for (const Run* r : g.runs) {
+        covered += r->covered, intervals += r->intervals, inflated += r->covered_inflated;
+        any_inflated = any_inflated || r->inflated;
+      }
       const double n = static_cast<double>(g.runs.size());
       md << "| " << g.motion << " | " << g.noise.substr(7) << " | " << g.method << " | "
          << MedWorst(Collect(g, [](const Run& r) { return r.full.mass; }), 100) << " | "
@@ -682,7 +695,8 @@ int main(int argc, char** argv) try {
          << MedWorst(Collect(g, [](const Run& r) { return r.full.riemann; }), 1) << " | "
          << Num(100 * Median(Collect(g, [](const Run& r) { return r.full.trace_bias; })), 3) << " | "
          << Num(100 * Sum(raw) / n, 3) << " % | " << Num(100 * Sum(rep) / n, 3) << " % | "
-         << (intervals ? Num(100.0 * covered / intervals, 3) + " %" : std::string("–")) << " |\n";
+         << (intervals ? Num(100.0 * covered / intervals, 3) + " %" : std::string("–")) << " | "
+         << (intervals && any_inflated ? Num(100.0 * inflated / intervals, 3) + " %" : std::string("–")) << " |\n";
     }
     md << "\n";
     md << "### " << (frame == LogFrame::kSensor ? "Sensor-frame logs" : "Joint-space logs")
@@ -720,7 +734,7 @@ int main(int argc, char** argv) try {
     out << "frame,motion,noise,method,tool,size_m,mass_rel,com_m,inertia_rel,riemann,trace_bias,raw_consistent,"
            "reported_consistent,covered,intervals,t_converge_s,mass_rel_2s,com_m_2s,inertia_rel_2s,seconds,cutoff_hz,"
            "filter_edge_samples,samples_2s,filter_edge_samples_2s,mass_rel_2s_mirrored,com_m_2s_mirrored,"
-           "inertia_rel_2s_mirrored\n";
+           "inertia_rel_2s_mirrored,covered_std_inflated\n";
     out.precision(9);
     for (const Run& r : runs) {
       out << r.frame << ',' << r.motion << ',' << r.noise << ',' << r.method << ',' << r.tool << ',' << r.size << ','
@@ -729,7 +743,7 @@ int main(int argc, char** argv) try {
           << r.intervals << ',' << r.t_converge << ',' << r.prefix.mass << ',' << r.prefix.com_m << ','
           << r.prefix.inertia << ',' << r.seconds << ',' << r.cutoff_hz << ',' << r.filter_edge << ','
           << r.prefix_samples << ',' << r.prefix_filter_edge << ',' << r.mirrored.mass << ',' << r.mirrored.com_m
-          << ',' << r.mirrored.inertia << '\n';
+          << ',' << r.mirrored.inertia << ',' << r.covered_inflated << '\n';
     }
     if (!out) throw std::runtime_error(args.csv + ": cannot write");
   }
