@@ -25,8 +25,9 @@
 // the acceleration limit on the shoulder. A criterion aimed at the four lightest tools (their summed
 // predicted inertia variance, NLopt BOBYQA on the same Fourier series), other periods and harmonics,
 // or another centre pose (e.g. the elbow bent, which frees some shoulder torque) moved the floor by
-// at most about 15 % either way in the trials made, none to the ruler's 2 %. Time: the information grows with the log's length; 88 s keeps the
-// test near 20 s of CPU on this machine (wall time 40 s while the machine was loaded).
+// at most about 15 % either way in the trials made, none to the ruler's 2 %. Time: the information
+// grows with the log's length; 88 s keeps the test near 20 s of CPU on this machine (wall time 40 s
+// while the machine was loaded).
 //
 // Measured (seeds 101…120): mass and COM hold for all 20 (worst 0.031 % and 0.10 mm, the ruler).
 // Inertia within 2 % for 19 of 20: every tool but the ruler (2.04 %, floor 3.9 % RMS); the next
