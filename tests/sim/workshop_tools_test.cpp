@@ -185,7 +185,8 @@ TEST(WorkshopToolsRecovery, EveryToolFromAJointSpaceLogAtTheLowNoiseLevel) {
     ASSERT_EQ(o.rate_hz, 1000.0);
     const double floor = LinearisedInertiaError(floor_cov, truth);
     const double reported = LinearisedInertiaError(r.covariance.topLeftCorner(10, 10), truth);
-    std::printf("[ %-18s ] %.3f kg: mass %.4f %%  COM %.4f mm  inertia %.3f %% (predicted RMS %.3f %%; linearised %.3f %%, floor %.3f %%)\n",
+    std::printf("[ %-18s ] %.3f kg: mass %.4f %%  COM %.4f mm  inertia %.3f %% "
+                "(predicted RMS %.3f %%; linearised %.3f %%, floor %.3f %%)\n",
                 tool.name.c_str(), tool.mass, 100 * err.mass, err.com_mm, 100 * err.inertia, 100 * predicted,
                 100 * reported, 100 * floor);
     // Mass and COM: the foundation's bounds, for every tool.
