@@ -74,6 +74,7 @@ void PrintSummary(std::FILE* out, const EstimationResult& r, const std::optional
   PrintVec(out, "residual rms force", r.residual_rms.head<3>(), "N");
   PrintVec(out, "residual rms torque", r.residual_rms.tail<3>(), "N m");
   std::fprintf(out, "  %-22s %s\n", "excitation", r.excitation.Summary().c_str());
+  std::fprintf(out, "  %-22s %s\n", "identifiability", r.identifiability.summary.c_str());
   const ConsistencyReport reported = p.CheckConsistency();
   if (r.projection.projected) {
     std::fprintf(out, "  %-22s %s (projected: the estimator's own estimate failed %s; moved %.3g in the information "

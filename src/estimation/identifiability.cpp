@@ -193,7 +193,7 @@ IdentifiabilityReport AssessIdentifiability(const Eigen::VectorXd& theta, const 
       } else if (!q.excited) {
         not_excited.push_back(q.name);
       } else {
-        std::string t = q.name + " at " + InWords(q.group, q.relative);
+        std::string t = q.name + " " + InWords(q.group, q.relative);
         if (q.group == "bias") t += q.name[1] == 'f' ? " N" : " N·m";
         not_yet.push_back(t);
       }
@@ -224,7 +224,7 @@ IdentifiabilityReport AssessIdentifiability(const Eigen::VectorXd& theta, const 
     s += ": all determined";
   } else {
     if (!not_excited.empty()) s += (s.empty() ? "" : "; ") + Join(not_excited) + " not yet excited";
-    if (!not_yet.empty()) s += (s.empty() ? "" : "; ") + Join(not_yet) + " (not yet within tolerance)";
+    if (!not_yet.empty()) s += (s.empty() ? "" : "; ") + std::string("not yet within tolerance: ") + Join(not_yet);
   }
   s += " (tolerances " + InWords("mass", tolerances.mass_relative) + " of the mass, " +
        InWords("com", tolerances.com) + ", " + InWords("inertia", tolerances.inertia_relative) + " of |I_Cm|";

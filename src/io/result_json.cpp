@@ -77,6 +77,43 @@ Json ChangesJson(const ChangeDetectionReport& report) {
   return changes;
 }
 
+Json IdentifiabilityJson(const IdentifiabilityReport& r) {
+  Json j;
+  j["summary"] = r.summary;
+  j["available"] = r.available;
+  if (!r.available) return j;
+  j["all_determined"] = r.all_determined;
+  const IdentifiabilityTolerances& t = r.tolerances;
+  j["tolerances"] = {{"mass_relative", t.mass_relative},
+                     {"com", t.com},
+                     {"inertia_relative", t.inertia_relative},
+                     {"bias_force", t.bias_force},
+                     {"bias_torque", t.bias_torque},
+                     {"weak_direction", t.weak_direction},
+                     {"payload_size", t.payload_size ? Json(*t.payload_size) : Json(nullptr)}};
+  Json quantities = Json::array();
+  for (const IdentifiedQuantity& q : r.quantities) {
+    quantities.push_back({{"name", q.name},
+                          {"group", q.group},
+                          {"value", Number(q.value)},
+                          {"std", Number(q.std)},
+                          {"relative", Number(q.relative)},
+                          {"tolerance", q.tolerance},
+                          {"excited", q.excited},
+                          {"determined", q.determined}});
+  }
+  j["quantities"] = quantities;
+  if (t.payload_size) j["com_relative_to_size"] = Number(r.com_relative_to_size);
+  Json dirs = Json::array();
+  for (const ExcitationDirection& d : r.poorly_excited) {
+    Json comp = Json::object();
+    for (const auto& [name, w] : d.components) comp[name] = w;
+    dirs.push_back({{"strength", d.relative_strength}, {"components", comp}, {"description", d.Describe()}});
+  }
+  j["poorly_excited"] = dirs;
+  return j;
+}
+
 }  // namespace
 
 std::string ResultToJson(const EstimationResult& r, int indent) {
@@ -149,6 +186,7 @@ std::string ResultToJson(const EstimationResult& r, int indent) {
                              {"samples_rejected", c.samples_rejected}};
   }
   j["excitation"] = ExcitationJson(r.excitation);
+  j["identifiability"] = IdentifiabilityJson(r.identifiability);
   j["residual_rms"] = {{"force", Vector3Json(r.residual_rms.head<3>())}, {"torque", Vector3Json(r.residual_rms.tail<3>())}};
   j["noise_sigma"] = {{"force", Vector3Json(r.channel_sigma.head<3>())}, {"torque", Vector3Json(r.channel_sigma.tail<3>())}};
   j["rows_read"] = r.rows_read;

@@ -12,6 +12,7 @@
 #include "heft/estimation/batch_least_squares.hpp"
 #include "heft/estimation/change_detection.hpp"
 #include "heft/estimation/consistent_estimation.hpp"
+#include "heft/estimation/identifiability.hpp"
 #include "heft/estimation/parameter_kalman_filter.hpp"
 #include "heft/estimation/parameter_uncertainty.hpp"
 #include "heft/estimation/recursive_least_squares.hpp"
@@ -494,8 +495,8 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result) const
       block_sandwich(theta, options.channel_sigma);
       information = rls_->information();
     } else if (rtls_) {
-      covariance = rtls_->covariance();  // scaled by its own residual level (recursive_total_least_squares.hpp)
-      covariance_source = "rtls first-order covariance";
+      covariance = rtls_->covariance();  // rescaled to its residuals (recursive_total_least_squares.hpp)
+      covariance_source = "rtls sandwich (residual covariance across the wrench rows)";
       information = inverse_of(covariance);
     } else {
       const ParamMatrix<N> P = rls_ ? rls_->covariance() : kf_->covariance();
@@ -540,6 +541,10 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result) const
     result.bias = Vec6(options.wrench_sign * consistent.theta.template tail<kNumBiasParams>());
   }
   result.uncertainty = PropagateUncertainty(consistent.theta, covariance, covariance_source);
+  // The stop criterion: the reported estimate's std against the default tolerances, and the poorly
+  // excited directions of the same information the projection used (any scale: only its directions
+  // and their relative strength matter).
+  result.identifiability = AssessIdentifiability(consistent.theta, covariance, information);
   monitor_.Warn(result.warnings);
   return result;
 }

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 #include <stdexcept>
@@ -11,8 +13,13 @@
 
 #include "heft/estimation/batch_least_squares.hpp"
 #include "heft/estimation/recursive_least_squares.hpp"
+#include "heft/io/csv_log.hpp"
+#include "heft/io/result_json.hpp"
 #include "heft/model/regressor.hpp"
 #include "heft/model/rigid_payload.hpp"
+#include "heft/model/synthetic_log.hpp"
+#include "heft/pipeline/estimation_session.hpp"
+#include "heft/pipeline/log_estimation.hpp"
 #include "support/test_payloads.hpp"
 
 namespace heft {
@@ -256,6 +263,79 @@ TEST(Identifiability, UnavailableAndBadTolerancesAreExplained) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("com"), std::string::npos) << e.what();
   }
+}
+
+std::string TempPath(const std::string& name) {
+  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
+  return std::string(HEFT_TEST_TMPDIR) + "/identifiability_" + name;
+}
+
+TEST(Identifiability, EveryMethodsResultAndItsJsonCarryIt) {
+  // heft estimate's result (and so heft live's periodic lines, the same session Result) carry the
+  // report, and the JSON writes it under `identifiability` with the sentence under `summary`.
+  std::mt19937_64 rng(8);
+  const RigidPayload payload = test::GripperClassPayload(rng);
+  SyntheticLogOptions so;
+  so.duration_s = 4.0;
+  so.rate_hz = 1000.0;
+  const std::string log = TempPath("rich.csv");
+  WriteSyntheticLog(log, payload, so);
+  for (const EstimationMethod method :
+       {EstimationMethod::kBatch, EstimationMethod::kRls, EstimationMethod::kRtls, EstimationMethod::kKf}) {
+    for (const bool bias : {false, true}) {
+      LogEstimationOptions o;
+      o.method = method;
+      o.bias = bias;
+      const EstimationResult r = EstimateFromLog(log, o);
+      ASSERT_TRUE(r.identifiability.available) << ToString(method) << " " << r.identifiability.summary;
+      EXPECT_EQ(r.identifiability.quantities.size(), bias ? 16u : 10u);
+      // The std behind the flags is the reported one (`std`), for the excited quantities.
+      EXPECT_NEAR(r.identifiability.quantities[0].std, r.uncertainty.mass, 1e-9 * r.uncertainty.mass);
+      EXPECT_NEAR(r.identifiability.quantities[3].std, r.uncertainty.com.z(), 1e-9 * r.uncertainty.com.z());
+      const nlohmann::json j = nlohmann::json::parse(ResultToJson(r));
+      ASSERT_TRUE(j.contains("identifiability"));
+      EXPECT_EQ(j["identifiability"]["summary"].get<std::string>(), r.identifiability.summary);
+      EXPECT_EQ(j["identifiability"]["quantities"].size(), bias ? 16u : 10u);
+      EXPECT_EQ(j["identifiability"]["all_determined"].get<bool>(), r.identifiability.all_determined);
+      std::printf("%s%s: %s\n", ToString(method), bias ? " --bias" : "", r.identifiability.summary.c_str());
+    }
+  }
+}
+
+TEST(Identifiability, SessionResultMidStreamSaysWhatIsNotYetDetermined) {
+  // The periodic result of a live session after 0.5 s and after 4 s of the same stream: the early
+  // one has fewer quantities determined, never more.
+  std::mt19937_64 rng(9);
+  const RigidPayload payload = test::GripperClassPayload(rng);
+  SyntheticLogOptions so;
+  so.duration_s = 4.0;
+  so.rate_hz = 1000.0;
+  const std::string log = TempPath("stream.csv");
+  WriteSyntheticLog(log, payload, so);
+  LogReader reader(log);
+  LogEstimationOptions o;
+  o.method = EstimationMethod::kRls;
+  EstimationSession session(o, StreamLayout::Of(reader), log);
+  LogSample sample;
+  int early = -1;
+  std::string early_summary;
+  while (reader.Next(sample)) {
+    session.Push(sample);
+    if (early < 0 && sample.t >= 0.5) {
+      const EstimationResult r = session.Result({});
+      early = 0;
+      for (const IdentifiedQuantity& q : r.identifiability.quantities) early += q.determined;
+      early_summary = r.identifiability.summary;
+    }
+  }
+  const EstimationResult r = session.Result({});
+  int late = 0;
+  for (const IdentifiedQuantity& q : r.identifiability.quantities) late += q.determined;
+  std::printf("after 0.5 s: %d determined: %s\nafter 4 s: %d determined: %s\n", early, early_summary.c_str(), late,
+              r.identifiability.summary.c_str());
+  EXPECT_GE(early, 0);
+  EXPECT_LE(early, late);
+  EXPECT_FALSE(r.identifiability.summary.empty());
 }
 
 }  // namespace

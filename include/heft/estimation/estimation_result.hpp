@@ -10,6 +10,7 @@
 
 #include "heft/core/types.hpp"
 #include "heft/estimation/excitation.hpp"
+#include "heft/estimation/identifiability.hpp"
 #include "heft/estimation/parameter_uncertainty.hpp"
 #include "heft/inertia/inertial_parameters.hpp"
 
@@ -89,6 +90,10 @@ struct EstimationResult {
   double wrench_sign = 1.0;
   ChangeDetectionReport change_detection;  ///< enabled only with LogEstimationOptions::detect_changes
   std::vector<std::string> warnings;
+  /// Which quantities of consistent_phi are determined (std within tolerance, excited) and which
+  /// directions are poorly excited, with a one-line stop criterion (identifiability.hpp): from
+  /// `covariance` and the information matrix the consistency projection used.
+  IdentifiabilityReport identifiability;
 };
 
 }  // namespace heft
