@@ -5,12 +5,16 @@
 #include <Eigen/Eigenvalues>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <random>
 #include <stdexcept>
 
 #include "heft/estimation/parameter_uncertainty.hpp"
 #include "heft/estimation/recursive_least_squares.hpp"
+#include "heft/inertia/inertial_parameters.hpp"
 #include "heft/model/regressor.hpp"
+#include "heft/model/synthetic_log.hpp"
+#include "heft/pipeline/log_estimation.hpp"
 #include "support/test_payloads.hpp"
 
 namespace heft {
@@ -327,6 +331,69 @@ TEST(RecursiveTotalLeastSquares, MonteCarloCoverageOf95PercentIntervals) {
         EXPECT_GE(share[i], 90.0) << names[i] << " level " << level << " assumed x" << assumed;
         EXPECT_LE(share[i], 98.0) << names[i] << " level " << level << " assumed x" << assumed;
       }
+    }
+  }
+}
+
+TEST(RecursiveTotalLeastSquares, LogCoverageOf95PercentIntervalsWhateverThePriorSigmas) {
+  // `heft estimate --method rtls` over 200 synthetic logs (2 s at 1 kHz, as
+  // LogEstimation.MonteCarloCoverageOf95PercentIntervals) with the reported, projected estimate and
+  // its `std`. (a) Wrench noise only (as a joint-space log with exact q, dq, ddq), no regressor
+  // sigmas, the default prior channel sigmas (0.1 N, 0.005 N·m) against true noise 0.3× and 4× the
+  // synthetic log's (0.05 N, 0.0025 N·m): before the rescaling, docs/accuracy.md measured 100 % and
+  // 69.5–75 % for exactly this. (b) Noise on the wrench and on a, g, ω, α, sigmas told.
+  // Measured: (a) 91.5–96 % at both levels (the same runs: the covariance does not depend on the
+  // scale), (b) 94–97.5 %.
+  std::mt19937_64 rng(81);
+  const RigidPayload payload = test::GripperClassPayload(rng);
+  Vector10d truth;
+  truth << payload.mass, payload.p_SoCm_S, ElementsFromInertia(payload.I_Cm_S);
+  const char* names[10] = {"m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz"};
+  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
+  const std::string log = std::string(HEFT_TEST_TMPDIR) + "/rtls_log_coverage.csv";
+  struct Case {
+    const char* what;
+    double level;
+    bool regressor_noise;
+  };
+  for (const Case c : {Case{"wrench noise only, 0.3x, default sigmas", 0.3, false},
+                       Case{"wrench noise only, 4x, default sigmas", 4.0, false},
+                       Case{"wrench and motion noise, sigmas told", 1.0, true}}) {
+    constexpr int kRuns = 200;
+    Vector10d inside = Vector10d::Zero();
+    for (int run = 0; run < kRuns; ++run) {
+      SyntheticLogOptions so;
+      so.duration_s = 2.0;
+      so.rate_hz = 1000.0;
+      so.motion.seed = 5;
+      so.noise_seed = 1000 + static_cast<std::uint64_t>(run);
+      so.sigma_force *= c.level;
+      so.sigma_torque *= c.level;
+      if (!c.regressor_noise) so.sigma_accel = so.sigma_gyro = so.sigma_angular_accel = 0.0;
+      WriteSyntheticLog(log, payload, so);
+      LogEstimationOptions o;
+      o.method = EstimationMethod::kRtls;
+      if (c.regressor_noise) {
+        o.channel_sigma << so.sigma_force, so.sigma_force, so.sigma_force, so.sigma_torque, so.sigma_torque,
+            so.sigma_torque;
+        o.sigma_specific_force = so.sigma_accel;
+        o.sigma_angular_velocity = so.sigma_gyro;
+        o.sigma_angular_acceleration = so.sigma_angular_accel;
+      }
+      const EstimationResult r = EstimateFromLog(log, o);
+      ASSERT_TRUE(r.uncertainty.available);
+      Vector10d value, sd;
+      value << r.consistent_phi.mass(), r.consistent_phi.com(), ElementsFromInertia(r.consistent_phi.inertia_com());
+      sd << r.uncertainty.mass, r.uncertainty.com, ElementsFromInertia(r.uncertainty.inertia_com);
+      for (int i = 0; i < 10; ++i) inside[i] += std::abs(value[i] - truth[i]) <= kZ95 * sd[i] ? 1.0 : 0.0;
+    }
+    const Vector10d share = 100.0 * inside / kRuns;
+    std::printf("[ coverage ] heft estimate --method rtls, %s, %d logs:", c.what, kRuns);
+    for (int i = 0; i < 10; ++i) std::printf(" %s %.1f", names[i], share[i]);
+    std::printf("\n");
+    for (int i = 0; i < 10; ++i) {
+      EXPECT_GE(share[i], 90.0) << names[i] << ", " << c.what;
+      EXPECT_LE(share[i], 98.0) << names[i] << ", " << c.what;
     }
   }
 }
