@@ -1,7 +1,9 @@
 // GCC 12 at -O3 reports a false "may be used uninitialized" inside Eigen's tridiagonalisation of
 // the eigen-solver (excitation.cpp shows the same two); the warning is raised where the template is
 // instantiated, so it is silenced for this file.
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 
 #include "heft/estimation/identifiability.hpp"
 
