@@ -613,6 +613,27 @@ int main(int argc, char** argv) try {
        << "unprojected estimates: " << raw << " of " << runs.size() << ").\n";
     md << "2. Stop-and-go, high noise, median over the tools (Nadeau et al.: COM 1.07 % of size, inertia 15 %, "
           "mass 0.64 %):\n";
+    // The configurations the stated rule picks (kRuleCutoff; RTLS with known noise levels, batch without).
+    const std::string lp_rule = "+lp" + std::to_string(static_cast<int>(kRuleCutoff));
+    const std::vector<std::string> rule_configs{"rtls" + lp_rule, "batch" + lp_rule};
+    {
+      std::string line;
+      for (const char* motion : {"stop-and-go", "stop-and-go-short"}) {
+        for (const std::string& name : rule_configs) {
+          const Group* g = find("sensor", motion, "nadeau-high", name);
+          if (!g) continue;
+          const double com = 100 * Median(Collect(*g, [](const Run& r) { return r.full.com_m / r.size; }));
+          const double in = 100 * Median(Collect(*g, [](const Run& r) { return r.full.inertia; }));
+          const double ma = 100 * Median(Collect(*g, [](const Run& r) { return r.full.mass; }));
+          line += std::string(line.empty() ? "" : "; ") + motion + " " + name + " " +
+                  (com < 1.07 && in < 15.0 && ma < 0.64 ? "beats all three" : "does NOT (inertia " + Num(in) + " %)");
+        }
+      }
+      if (!line.empty()) {
+        md << "   - by the stated cutoff rule (" << Num(kRuleCutoff) << " Hz; " << rule_configs[0]
+           << " with known noise levels, " << rule_configs[1] << " without), sensor frame: " << line << "\n";
+      }
+    }
     for (const LogFrame frame : args.frames) {
       for (const char* motion : {"stop-and-go", "stop-and-go-short"}) {
         for (const Config& c : configs) {
@@ -630,6 +651,19 @@ int main(int argc, char** argv) try {
     }
     md << "3. Optimised excitation, low noise, after the first 2 s, median over the tools (target mass < 0.5 %, "
           "COM < 1 mm, inertia < 5 %):\n";
+    {
+      std::string line;
+      for (const std::string& name : rule_configs) {
+        const Group* g = find("sensor", "fourier", "nadeau-low", name);
+        if (!g) continue;
+        const double ma = 100 * Median(Collect(*g, [](const Run& r) { return r.prefix.mass; }));
+        const double com = 1e3 * Median(Collect(*g, [](const Run& r) { return r.prefix.com_m; }));
+        const double in = 100 * Median(Collect(*g, [](const Run& r) { return r.prefix.inertia; }));
+        line += std::string(line.empty() ? "" : "; ") + name + " " +
+                (ma < 0.5 && com < 1.0 && in < 5.0 ? "meets all three" : "does NOT (inertia " + Num(in) + " %)");
+      }
+      if (!line.empty()) md << "   - by the stated cutoff rule, sensor frame: " << line << "\n";
+    }
     for (const LogFrame frame : args.frames) {
       for (const Config& c : configs) {
         const char* m = c.name.c_str();
