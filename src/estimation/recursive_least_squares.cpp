@@ -62,6 +62,29 @@ ParamMatrix<N> RecursiveLeastSquares<N>::covariance() const noexcept {
 
 template <int N>
 UpdateStatus RecursiveLeastSquares<N>::Update(const RegressorMatrix<N>& Y, const Vec6& F) noexcept {
+  return UpdateWithWeights(Y, F, weight_);
+}
+
+template <int N>
+UpdateStatus RecursiveLeastSquares<N>::UpdateHuber(const RegressorMatrix<N>& Y, const Vec6& F,
+                                                   double huber_threshold) noexcept {
+  if (!(huber_threshold > 0.0) || !std::isfinite(huber_threshold)) return UpdateWithWeights(Y, F, weight_);
+  // A non-finite sample gives a non-finite z here (weights unchanged); UpdateWithWeights rejects it.
+  const ParamMatrix<N> P = covariance();
+  const Vec6 e = F - Y * theta_;
+  const Eigen::Matrix<double, 6, N> YP = Y * P;
+  Vec6 weight = weight_;
+  for (int c = 0; c < 6; ++c) {
+    const double s2 = 1.0 / weight_[c] + YP.row(c).dot(Y.row(c));
+    const double z = std::abs(e[c]) / std::sqrt(s2);
+    if (std::isfinite(z) && z > huber_threshold) weight[c] *= huber_threshold / z;
+  }
+  return UpdateWithWeights(Y, F, weight);
+}
+
+template <int N>
+UpdateStatus RecursiveLeastSquares<N>::UpdateWithWeights(const RegressorMatrix<N>& Y, const Vec6& F,
+                                                         const Vec6& weight) noexcept {
   const UpdateStatus status = CheckSample<N>(Y, F, options_.limits);
   if (status != UpdateStatus::kOk) {
     ++samples_rejected_;
@@ -69,7 +92,7 @@ UpdateStatus RecursiveLeastSquares<N>::Update(const RegressorMatrix<N>& Y, const
   }
   const double lambda = options_.forgetting;
   // Into temporaries first; the state changes only once the solve has succeeded.
-  const Eigen::Matrix<double, N, 6> YtW = Y.transpose() * weight_.asDiagonal();
+  const Eigen::Matrix<double, N, 6> YtW = Y.transpose() * weight.asDiagonal();
   ParamMatrix<N> info = lambda * info_;
   info.diagonal().array() += (1.0 - lambda) * prior_info_;
   info.noalias() += YtW * Y;

@@ -398,6 +398,70 @@ TEST(RecursiveTotalLeastSquares, LogCoverageOf95PercentIntervalsWhateverThePrior
   }
 }
 
+TEST(RecursiveLeastSquaresHuber, ContactsBiasPlainRlsButNotHuber) {
+  // 20 s at 1 kHz of a random smooth motion, wrench noise 0.05 N / 0.0025 N·m, and a contact every
+  // second: 60 ms of a push of 5–20 N (random direction) at a point 10 cm out along the sensor's z
+  // (torque p × f), 6 % of the samples. Plain RLS averages the pushes into the payload: errors of
+  // ~1000 of its own std, mass off by 0.17–0.66 %. Huber (k = 2.5) down-weights them: measured 77–177×
+  // smaller errors, mass within 0.01 %. Not unbiased: its worst error is still 7–13 std, because
+  // Huber's influence is bounded, not zero (each down-weighted channel still pulls with k·s; a
+  // redescending weight would remove that). On clean data Huber and plain RLS agree to < 0.1 std.
+  std::mt19937_64 rng(71);
+  const Vec6 sigma = (Vec6() << 0.05, 0.05, 0.05, 0.0025, 0.0025, 0.0025).finished();
+  for (int trial = 0; trial < 3; ++trial) {
+    const RigidPayload payload = test::GripperClassPayload(rng);
+    const Vector10d truth = test::ParametersOf(payload).vector();
+    RecursiveLeastSquaresOptions o;
+    o.channel_sigma = sigma;
+    RecursiveLeastSquares<10> plain(o), huber(o), clean_plain(o), clean_huber(o);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    Vec6 push = Vec6::Zero();
+    int contacts = 0;
+    for (const auto& s : test::TrajectorySamples(payload, 20000, 1000.0, 80 + trial, sigma[0], sigma[3], 90 + trial)) {
+      const long ms = std::lround(1000.0 * s.t) % 1000;
+      if (ms == 500) {  // a new contact: force direction and size
+        Vec3 f(u(rng), u(rng), u(rng));
+        f = f.normalized() * (5.0 + 7.5 * (u(rng) + 1.0));
+        push << f, Vec3(0.0, 0.0, 0.10).cross(f);
+      }
+      const bool contact = ms >= 500 && ms < 560;
+      contacts += contact;
+      const Vec6 F = contact ? Vec6(s.wrench + push) : s.wrench;
+      const Regressor10 y = Y<10>(s.motion);
+      ASSERT_EQ(plain.Update(y, F), UpdateStatus::kOk);
+      ASSERT_EQ(huber.UpdateHuber(y, F, 2.5), UpdateStatus::kOk);
+      ASSERT_EQ(clean_plain.Update(y, s.wrench), UpdateStatus::kOk);
+      ASSERT_EQ(clean_huber.UpdateHuber(y, s.wrench, 2.5), UpdateStatus::kOk);
+    }
+    const Vector10d sd = clean_plain.covariance().diagonal().cwiseSqrt();
+    const Vector10d plain_z = (plain.theta() - truth).cwiseQuotient(sd);
+    const Vector10d huber_z = (huber.theta() - truth).cwiseQuotient(sd);
+    const double clean_diff = (clean_huber.theta() - clean_plain.theta()).cwiseQuotient(sd).cwiseAbs().maxCoeff();
+    std::printf("payload %d, %d contact samples: worst error plain RLS %.1f std (mass %+.3f %%), Huber %.2f std (mass "
+                "%+.4f %%); clean data: Huber - RLS %.3f std\n",
+                trial, contacts, plain_z.cwiseAbs().maxCoeff(), 100 * (plain.theta()[kMass] / truth[kMass] - 1),
+                huber_z.cwiseAbs().maxCoeff(), 100 * (huber.theta()[kMass] / truth[kMass] - 1), clean_diff);
+    EXPECT_GT(plain_z.cwiseAbs().maxCoeff(), 100.0);
+    EXPECT_GT(std::abs(plain.theta()[kMass] / truth[kMass] - 1), 1e-3);
+    EXPECT_LT(huber_z.cwiseAbs().maxCoeff(), 0.02 * plain_z.cwiseAbs().maxCoeff());
+    EXPECT_LT(std::abs(huber.theta()[kMass] / truth[kMass] - 1), 2e-4);
+    EXPECT_LT(clean_diff, 0.5);
+  }
+  // Off: a non-positive threshold is plain Update, bit for bit; a bad sample is rejected as by Update.
+  RecursiveLeastSquares<10> a, b;
+  std::mt19937_64 prng(72);
+  const RigidPayload p = test::RandomPayload(prng);
+  for (const auto& s : test::TrajectorySamples(p, 200, 500.0, 3, 0.1, 0.005)) {
+    ASSERT_EQ(a.Update(Y<10>(s.motion), s.wrench), UpdateStatus::kOk);
+    ASSERT_EQ(b.UpdateHuber(Y<10>(s.motion), s.wrench, 0.0), UpdateStatus::kOk);
+  }
+  EXPECT_TRUE((a.theta().array() == b.theta().array()).all());
+  Regressor10 bad = Y<10>(test::RandomMotion(prng));
+  bad(0, 0) = std::nan("");
+  EXPECT_EQ(b.UpdateHuber(bad, Vec6::Zero(), 2.5), UpdateStatus::kNonFiniteRegressor);
+  EXPECT_EQ(b.samples_rejected(), 1u);
+}
+
 TEST(RecursiveTotalLeastSquares, RejectedSampleLeavesStateBitIdenticalAndIsCounted) {
   std::mt19937_64 rng(66);
   const Noise noise;

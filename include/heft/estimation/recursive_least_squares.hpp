@@ -46,6 +46,17 @@ class RecursiveLeastSquares {
   /// rejected sample (non-finite, out of range, or a solve that fails) leaves the state unchanged.
   [[nodiscard]] UpdateStatus Update(const RegressorMatrix<N>& Y, const Vec6& F) noexcept;
 
+  /// The same update with Huber down-weighting of outlying channels (contacts, bumps, spikes): with
+  /// the a-priori residual e = F − Y·θ and its predicted std s_c = √(σ_c² + (Y·P·Yᵀ)_cc) (noise plus
+  /// the estimate's own uncertainty, so the first samples, under the wide prior, are not taken for
+  /// outliers), channel c's weight 1/σ_c² is multiplied by min(1, k/|e_c/s_c|): Huber's ψ(z)/z
+  /// (Huber 1964), one pass per sample (an M-estimator RLS; the weights use the estimate before the
+  /// sample). Channels within k std keep their full weight, so on clean data this is plain RLS but
+  /// for the few beyond k (k = 2.5: 1.2 % of them, down-weighted in proportion). `huber_threshold`
+  /// k ≤ 0 or not finite: exactly Update. Off unless called. Allocation-free (fixed-size; one extra
+  /// O(N³) covariance per sample) and noexcept; rejects as Update does.
+  [[nodiscard]] UpdateStatus UpdateHuber(const RegressorMatrix<N>& Y, const Vec6& F, double huber_threshold) noexcept;
+
   /// Back to θ₀, P₀.
   void Reset() noexcept;
 
@@ -72,6 +83,8 @@ class RecursiveLeastSquares {
   }
 
  private:
+  UpdateStatus UpdateWithWeights(const RegressorMatrix<N>& Y, const Vec6& F, const Vec6& weight) noexcept;
+
   RecursiveLeastSquaresOptions options_;
   ParamVector<N> theta0_;
   double prior_info_;  // 1 / p₀
