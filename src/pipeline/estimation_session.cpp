@@ -742,7 +742,8 @@ EstimationResult EstimationSession::Result(const StreamCounts& counts) const {
 std::string EstimationSession::Fingerprint() const {
   // Everything that shapes the state or what is done with the next sample; numbers in hex-float so
   // the text is exact.
-  std::string f = "heft-estimation-session/1";
+  // /2: the RTLS state holds its row products (the residual sandwich); a /1 checkpoint is refused.
+  std::string f = "heft-estimation-session/2";
   char buf[64];
   const auto number = [&](const char* key, double v) {
     std::snprintf(buf, sizeof buf, " %s=%a", key, v);
