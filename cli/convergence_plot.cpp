@@ -10,22 +10,6 @@ namespace heft::cli {
 
 namespace {
 
-std::string Escape(const std::string& text) {
-  std::string out;
-  out.reserve(text.size());
-  for (const char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 std::string Format(const char* format, double a) {
   char buf[64];
   std::snprintf(buf, sizeof buf, format, a);
@@ -200,11 +184,11 @@ std::vector<std::pair<int, double>> LegendRows(const std::vector<LegendEntry>& e
 
 std::string LegendSwatch(const LegendEntry& e, double x, double y) {
   if (e.kind == LegendEntry::kBand) {
-    return "<rect x=\"" + Num(x) + "\" y=\"" + Num(y - 9) + "\" width=\"26\" height=\"10\" fill=\"" + Escape(e.color) +
-           "\" fill-opacity=\"0.18\" stroke=\"" + Escape(e.color) + "\" stroke-opacity=\"0.4\"/>\n";
+    return "<rect x=\"" + Num(x) + "\" y=\"" + Num(y - 9) + "\" width=\"26\" height=\"10\" fill=\"" + EscapeXml(e.color) +
+           "\" fill-opacity=\"0.18\" stroke=\"" + EscapeXml(e.color) + "\" stroke-opacity=\"0.4\"/>\n";
   }
   return "<line x1=\"" + Num(x) + "\" y1=\"" + Num(y - 4) + "\" x2=\"" + Num(x + 26) + "\" y2=\"" + Num(y - 4) +
-         "\" stroke=\"" + Escape(e.color) + (e.kind == LegendEntry::kDashed
+         "\" stroke=\"" + EscapeXml(e.color) + (e.kind == LegendEntry::kDashed
                                                  ? "\" stroke-width=\"1.2\" stroke-dasharray=\"6 4\"/>\n"
                                                  : "\" stroke-width=\"1.6\"/>\n");
 }
@@ -240,7 +224,7 @@ void AppendPanel(std::string& svg, const LineChart& c, const ChartExtras& ex, co
 
   svg += "<g>\n";
   svg += "<text x=\"" + Num(left + plot_w / 2) + "\" y=\"" + Num(g.title_y) +
-         "\" text-anchor=\"middle\" font-size=\"13\" font-weight=\"bold\">" + Escape(c.title) + "</text>\n";
+         "\" text-anchor=\"middle\" font-size=\"13\" font-weight=\"bold\">" + EscapeXml(c.title) + "</text>\n";
   // Grid and ticks.
   for (const double t : ay.minor) {
     if (ay.Fraction(t) < 0 || ay.Fraction(t) > 1) continue;
@@ -256,23 +240,23 @@ void AppendPanel(std::string& svg, const LineChart& c, const ChartExtras& ex, co
     svg += "<line x1=\"" + Num(left) + "\" y1=\"" + Num(py(t)) + "\" x2=\"" + Num(left + plot_w) + "\" y2=\"" +
            Num(py(t)) + "\" stroke=\"#d8d8d8\"/>\n";
     svg += "<text class=\"tick y\" x=\"" + Num(left - 6) + "\" y=\"" + Num(py(t) + 4) + "\" text-anchor=\"end\">" +
-           Escape(TickLabel(t)) + "</text>\n";
+           EscapeXml(TickLabel(t)) + "</text>\n";
   }
   for (const double t : ax.ticks) {
     svg += "<line x1=\"" + Num(px(t)) + "\" y1=\"" + Num(y0) + "\" x2=\"" + Num(px(t)) + "\" y2=\"" +
            Num(y0 + plot_h) + "\" stroke=\"#d8d8d8\"/>\n";
     svg += "<text class=\"tick x\" x=\"" + Num(px(t)) + "\" y=\"" + Num(y0 + plot_h + 16) +
-           "\" text-anchor=\"middle\">" + Escape(TickLabel(t)) + "</text>\n";
+           "\" text-anchor=\"middle\">" + EscapeXml(TickLabel(t)) + "</text>\n";
   }
   svg += "<rect x=\"" + Num(left) + "\" y=\"" + Num(y0) + "\" width=\"" + Num(plot_w) + "\" height=\"" + Num(plot_h) +
          "\" fill=\"none\" stroke=\"black\"/>\n";
   // Axis titles.
   svg += "<text class=\"x-title\" x=\"" + Num(left + plot_w / 2) + "\" y=\"" + Num(y0 + plot_h + 36) +
-         "\" text-anchor=\"middle\">" + Escape(c.x_label) + "</text>\n";
+         "\" text-anchor=\"middle\">" + EscapeXml(c.x_label) + "</text>\n";
   const double ly = y0 + plot_h / 2;
   svg += "<text class=\"y-title\" x=\"" + Num(g.y_title_x) + "\" y=\"" + Num(ly) +
          "\" text-anchor=\"middle\" transform=\"rotate(-90 " + Num(g.y_title_x) + " " + Num(ly) + ")\">" +
-         Escape(c.y_label) + "</text>\n";
+         EscapeXml(c.y_label) + "</text>\n";
   // Data, clipped to the plot area.
   svg += "<clipPath id=\"" + clip + "\"><rect x=\"" + Num(left) + "\" y=\"" + Num(y0) + "\" width=\"" + Num(plot_w) +
          "\" height=\"" + Num(plot_h) + "\"/></clipPath>\n";
@@ -297,19 +281,19 @@ void AppendPanel(std::string& svg, const LineChart& c, const ChartExtras& ex, co
       i = j;
     }
     if (d.empty()) continue;
-    svg += "<path clip-path=\"url(#" + clip + ")\" fill=\"" + Escape(b.color) +
-           "\" fill-opacity=\"0.18\" stroke=\"none\" d=\"" + d + "\"><title>" + Escape(b.label) + "</title></path>\n";
+    svg += "<path clip-path=\"url(#" + clip + ")\" fill=\"" + EscapeXml(b.color) +
+           "\" fill-opacity=\"0.18\" stroke=\"none\" d=\"" + d + "\"><title>" + EscapeXml(b.label) + "</title></path>\n";
   }
   for (const PlotReference& r : c.references) {
     if (!Drawable(r.y, c.log_y)) continue;
     svg += "<line x1=\"" + Num(left) + "\" y1=\"" + Num(py(r.y)) + "\" x2=\"" + Num(left + plot_w) + "\" y2=\"" +
-           Num(py(r.y)) + "\" stroke=\"" + Escape(r.color) + "\" stroke-width=\"1.2\" stroke-dasharray=\"6 4\"/>\n";
+           Num(py(r.y)) + "\" stroke=\"" + EscapeXml(r.color) + "\" stroke-width=\"1.2\" stroke-dasharray=\"6 4\"/>\n";
   }
   for (const PlotMarker& m : ex.markers) {
     if (!Drawable(m.x, c.log_x) || ax.Fraction(m.x) < 0 || ax.Fraction(m.x) > 1) continue;
     svg += "<line x1=\"" + Num(px(m.x)) + "\" y1=\"" + Num(y0) + "\" x2=\"" + Num(px(m.x)) + "\" y2=\"" +
-           Num(y0 + plot_h) + "\" stroke=\"" + Escape(m.color) +
-           "\" stroke-width=\"1.4\" stroke-dasharray=\"6 4\"><title>" + Escape(m.label) + "</title></line>\n";
+           Num(y0 + plot_h) + "\" stroke=\"" + EscapeXml(m.color) +
+           "\" stroke-width=\"1.4\" stroke-dasharray=\"6 4\"><title>" + EscapeXml(m.label) + "</title></line>\n";
   }
   for (const PlotSeries& s : c.series) {
     std::string d;
@@ -322,8 +306,8 @@ void AppendPanel(std::string& svg, const LineChart& c, const ChartExtras& ex, co
       d += (pen_down ? " L" : (d.empty() ? "M" : " M")) + Num(px(s.x[i])) + " " + Num(py(s.y[i]));
       pen_down = true;
     }
-    svg += "<path clip-path=\"url(#" + clip + ")\" fill=\"none\" stroke=\"" + Escape(s.color) +
-           "\" stroke-width=\"1.6\" stroke-linejoin=\"round\" d=\"" + d + "\"><title>" + Escape(s.label) +
+    svg += "<path clip-path=\"url(#" + clip + ")\" fill=\"none\" stroke=\"" + EscapeXml(s.color) +
+           "\" stroke-width=\"1.6\" stroke-linejoin=\"round\" d=\"" + d + "\"><title>" + EscapeXml(s.label) +
            "</title></path>\n";
   }
   const std::vector<LegendEntry> entries = LegendEntries(c, ex);
@@ -332,7 +316,7 @@ void AppendPanel(std::string& svg, const LineChart& c, const ChartExtras& ex, co
     for (std::size_t i = 0; i < entries.size(); ++i) {
       const double x = 8 + at[i].second, y = g.legend_y + 15.0 * at[i].first;
       svg += LegendSwatch(entries[i], x, y);
-      svg += "<text x=\"" + Num(x + 30) + "\" y=\"" + Num(y) + "\">" + Escape(entries[i].label) + "</text>\n";
+      svg += "<text x=\"" + Num(x + 30) + "\" y=\"" + Num(y) + "\">" + EscapeXml(entries[i].label) + "</text>\n";
     }
   } else if (!entries.empty()) {
     // Top right inside the plot area.
@@ -345,7 +329,7 @@ void AppendPanel(std::string& svg, const LineChart& c, const ChartExtras& ex, co
     double ey = lyy + 16;
     for (const LegendEntry& e : entries) {
       svg += LegendSwatch(e, lx + 8, ey);
-      svg += "<text x=\"" + Num(lx + 40) + "\" y=\"" + Num(ey) + "\">" + Escape(e.label) + "</text>\n";
+      svg += "<text x=\"" + Num(lx + 40) + "\" y=\"" + Num(ey) + "\">" + EscapeXml(e.label) + "</text>\n";
       ey += 17;
     }
   }
@@ -387,7 +371,7 @@ std::string RenderLineChartsSvg(const std::string& title, const std::vector<Line
          "\" font-family=\"sans-serif\" font-size=\"12\">\n";
   svg += "<rect x=\"0\" y=\"0\" width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
   svg += "<text x=\"" + Num(width / 2.0) + "\" y=\"26\" text-anchor=\"middle\" font-size=\"16\" font-weight=\"bold\">" +
-         Escape(title) + "</text>\n";
+         EscapeXml(title) + "</text>\n";
   for (std::size_t p = 0; p < charts.size(); ++p) {
     PanelGeometry g;
     g.left = left;
@@ -422,7 +406,7 @@ std::string RenderChartSvgElement(const LineChart& chart, const ChartExtras& ext
   g.y0 = top;
   g.plot_h = height - top - 44;  // ticks and the x title below
   if (g.plot_h < 40 || g.plot_w < 40) throw std::invalid_argument("RenderChartSvgElement: the chart is too small");
-  std::string svg = "<svg xmlns=\"http://www.w3.org/2000/svg\" id=\"" + Escape(id) + "\" width=\"" +
+  std::string svg = "<svg xmlns=\"http://www.w3.org/2000/svg\" id=\"" + EscapeXml(id) + "\" width=\"" +
                     std::to_string(width) + "\" height=\"" + std::to_string(height) + "\" viewBox=\"0 0 " +
                     std::to_string(width) + " " + std::to_string(height) +
                     "\" font-family=\"sans-serif\" font-size=\"11\" role=\"img\">\n";
@@ -430,6 +414,22 @@ std::string RenderChartSvgElement(const LineChart& chart, const ChartExtras& ext
   AppendPanel(svg, chart, extras, g, id + "-clip");
   svg += "</svg>\n";
   return svg;
+}
+
+std::string EscapeXml(const std::string& text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&apos;"; break;
+      default: out += c;
+    }
+  }
+  return out;
 }
 
 }  // namespace heft::cli

@@ -75,4 +75,8 @@ std::string RenderChartSvgElement(const LineChart& chart, const ChartExtras& ext
 std::string RenderLineChartsSvg(const std::string& title, const std::vector<LineChart>& charts, int width = 820,
                                 int panel_height = 270);
 
+/// `text` with the five XML special characters (& < > " ') replaced by entities: safe inside SVG
+/// and HTML text and attribute values.
+std::string EscapeXml(const std::string& text);
+
 }  // namespace heft::cli

@@ -44,20 +44,7 @@ std::vector<std::string> SplitComma(const std::string& line) {
   return out;
 }
 
-std::string Html(const std::string& text) {
-  std::string out;
-  out.reserve(text.size());
-  for (const char c : text) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+std::string Html(const std::string& text) { return EscapeXml(text); }
 
 std::string Fmt(double v, const char* format = "%.6g") {
   if (!std::isfinite(v)) return "&#8212;";  // an em dash

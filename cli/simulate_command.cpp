@@ -11,6 +11,7 @@
 
 #include "commands.hpp"
 #include "progress.hpp"
+#include "heft/io/number_list.hpp"
 #include "heft/io/result_json.hpp"
 #include "heft/robot/robot.hpp"
 #include "heft/sim/ft_sensor.hpp"
@@ -55,23 +56,7 @@ struct SimulateArgs {
 };
 
 std::vector<double> ParseList(const std::string& text, const std::string& option) {
-  std::vector<double> out;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    std::size_t used = 0;
-    double v = 0.0;
-    try {
-      v = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !std::isfinite(v)) {
-      throw std::invalid_argument(option + ": '" + item + "' is not a number");
-    }
-    out.push_back(v);
-  }
-  return out;
+  return ParseNumberList(text, option);
 }
 
 Pose ParseGrasp(const std::string& text) {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "heft/io/number_list.hpp"
 #include "heft/compliant/spring_identification.hpp"
 #include "heft/io/result_json.hpp"
 #include "heft/sim/payload_source.hpp"
@@ -33,22 +34,7 @@ struct SpringArgs {
 };
 
 Vec3 ParsePivot(const std::string& text) {
-  std::vector<double> v;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    std::size_t used = 0;
-    double x = 0.0;
-    try {
-      x = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !std::isfinite(x)) {
-      throw std::invalid_argument("--pivot: '" + item + "' is not a number (expected x,y,z in metres)");
-    }
-    v.push_back(x);
-  }
+  const std::vector<double> v = ParseNumberList(text, "--pivot", "x,y,z in metres");
   if (v.size() != 3) throw std::invalid_argument("--pivot: expected 3 numbers x,y,z (m, from the sensor origin, sensor frame)");
   return Vec3(v[0], v[1], v[2]);
 }

@@ -1,3 +1,4 @@
+#include "heft/io/number_list.hpp"
 #include "heft/io/export.hpp"
 
 #include <charconv>
@@ -183,22 +184,7 @@ ExportPayload LoadExportPayload(const std::string& path) {
 }
 
 Pose ParseFramePose(const std::string& text) {
-  std::vector<double> v;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    std::size_t used = 0;
-    double x = 0.0;
-    try {
-      x = std::stod(item, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != item.size() || !std::isfinite(x)) {
-      throw std::invalid_argument("--frame-pose: '" + item + "' is not a number (expected x,y,z,roll,pitch,yaw in m and rad)");
-    }
-    v.push_back(x);
-  }
+  const std::vector<double> v = ParseNumberList(text, "--frame-pose", "x,y,z,roll,pitch,yaw in m and rad");
   if (v.size() != 6) {
     throw std::invalid_argument("--frame-pose: expected 6 numbers x,y,z,roll,pitch,yaw (m, rad), got " +
                                 std::to_string(v.size()) + " in '" + text + "'");
