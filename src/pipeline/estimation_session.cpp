@@ -1,4 +1,5 @@
 #include "heft/pipeline/estimation_session.hpp"
+#include "heft/signal/zero_phase_filter.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -503,6 +504,15 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result) const
       covariance = scale * P;
       covariance_source = std::string(rls_ ? "rls" : "kf") + " covariance x reduced chi-square of the residuals";
       information = rls_ ? rls_->information() : kf_->information();
+    }
+    // RTLS, KF and RLS with forgetting treat the samples as independent. Behind the zero-phase filter
+    // they are not: white noise leaves it with Σh² of its variance but its low-frequency density
+    // unchanged, so for motion slow compared with the filter the white-noise covariance is Σh² times
+    // too small (docs/accuracy.md, "Filtered configurations": coverage 10–30 % before, 86–97 % after).
+    // RLS without forgetting has the block sandwich, which measures the correlation instead.
+    if (covariance_source.rfind("block sandwich", 0) != 0 && conditioner_.filter_length() > 1) {
+      covariance /= MovingAverageCascadeNoiseGain(conditioner_.filter_length());
+      covariance_source += ", / sum(h^2) of the low-pass for its correlated residuals";
     }
   } else {
     theta = solution.theta;

@@ -7,6 +7,21 @@
 
 namespace heft {
 
+double MovingAverageCascadeNoiseGain(int length) {
+  if (length < 1) throw std::invalid_argument("moving-average length must be at least 1");
+  std::vector<double> h(1, 1.0);
+  for (int stage = 0; stage < 3; ++stage) {  // h ← h * box(length) / length
+    std::vector<double> next(h.size() + static_cast<std::size_t>(length) - 1, 0.0);
+    for (std::size_t i = 0; i < h.size(); ++i) {
+      for (int k = 0; k < length; ++k) next[i + static_cast<std::size_t>(k)] += h[i] / length;
+    }
+    h.swap(next);
+  }
+  double sum = 0.0;
+  for (const double v : h) sum += v * v;
+  return sum;
+}
+
 double MovingAverageCascadeCutoff(int length, double rate_hz) {
   if (length <= 1) return rate_hz / 2.0;
   // Solve |H(f)|³ = 1/√2 for one stage |H| = 2^(-1/6) by bisection on (0, fs/L).

@@ -370,8 +370,8 @@ TEST(LogEstimation, MonteCarloCoverageOf95PercentIntervals) {
       if (bias) so.bias << 0.8, -0.5, 0.3, 0.02, -0.01, 0.03;
       // Noise on the wrench only: least squares treats the regressor as exact. With the README's noise
       // on a, g, ω, α as well, batch least squares is biased by errors in variables (inertia and COM
-      // errors of 2–4 std after 2 s; coverage 2–95 %) and RTLS's first-order covariance covers
-      // 82–100 %: not yet within the target (see the report of this work).
+      // errors of 2–4 std after 2 s; coverage 2–95 %); RTLS, told the motion noise, covers 94–97.5 %
+      // (tests/estimation/rtls_test.cpp).
       so.sigma_accel = so.sigma_gyro = so.sigma_angular_accel = 0.0;
       const std::string log = TempPath("coverage.csv");
       WriteSyntheticLog(log, payload, so);
@@ -389,6 +389,60 @@ TEST(LogEstimation, MonteCarloCoverageOf95PercentIntervals) {
     }
     std::printf("[ coverage ] %s, %d runs (%d projected), std from %s; 95 %% intervals holding the truth:\n",
                 bias ? "16 parameters (offsets)" : "10 parameters", runs, projected, source.c_str());
+    for (int i = 0; i < 10; ++i) {
+      const double share = 100.0 * inside[i] / runs;
+      std::printf("  %-4s %5.1f %%\n", names[i], share);
+      EXPECT_GE(share, 90.0) << names[i];
+      EXPECT_LE(share, 98.0) << names[i];
+    }
+  }
+}
+
+// The same coverage behind the zero-phase low-pass (--cutoff) for the estimators without the block
+// sandwich (RTLS, and KF with process noise): the filtered residuals are correlated, and their
+// white-noise covariance, divided by the filter's Σh² (MovingAverageCascadeNoiseGain), must still
+// hold the truth 90–98 % of the time. Without the division the intervals covered 10–30 %
+// (docs/accuracy.md, filtered configurations).
+TEST(LogEstimation, MonteCarloCoverageBehindTheLowPassForRtlsAndKf) {
+  std::mt19937_64 rng(82);
+  const RigidPayload payload = test::GripperClassPayload(rng);
+  Vector10d truth;
+  truth << payload.mass, payload.p_SoCm_S, ElementsFromInertia(payload.I_Cm_S);
+  const char* names[10] = {"m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz"};
+  for (const EstimationMethod method : {EstimationMethod::kRtls, EstimationMethod::kKf}) {
+    const int runs = 200;
+    Eigen::Matrix<int, 10, 1> inside = Eigen::Matrix<int, 10, 1>::Zero();
+    std::string source;
+    for (int run = 0; run < runs; ++run) {
+      SyntheticLogOptions so;
+      so.duration_s = 4.0;
+      so.rate_hz = 1000.0;
+      so.motion.seed = 5;
+      so.noise_seed = 3000 + static_cast<std::uint64_t>(run);
+      so.sigma_accel = so.sigma_gyro = so.sigma_angular_accel = 0.0;
+      const std::string log = TempPath("coverage_lp.csv");
+      WriteSyntheticLog(log, payload, so);
+      LogEstimationOptions o;
+      o.method = method;
+      o.cutoff_hz = 10.0;
+      if (method == EstimationMethod::kKf) {
+        // A slowly drifting payload allowed (zero process noise would make it RLS and the sandwich).
+        o.process_noise.mass = 1e-7;
+        o.process_noise.first_moment = 1e-8;
+        o.process_noise.inertia = 1e-9;
+      }
+      const EstimationResult r = EstimateFromLog(log, o);
+      ASSERT_TRUE(r.uncertainty.available);
+      source = r.uncertainty.source;
+      const PayloadUncertainty& u = r.uncertainty;
+      Vector10d value, sd;
+      value << r.consistent_phi.mass(), r.consistent_phi.com(), ElementsFromInertia(r.consistent_phi.inertia_com());
+      sd << u.mass, u.com, ElementsFromInertia(u.inertia_com);
+      for (int i = 0; i < 10; ++i) inside[i] += std::abs(value[i] - truth[i]) <= kZ95 * sd[i];
+    }
+    EXPECT_NE(source.find("sum(h^2)"), std::string::npos) << source;
+    std::printf("[ coverage ] %s behind a 10 Hz low-pass, %d runs, std from %s:\n", ToString(method), runs,
+                source.c_str());
     for (int i = 0; i < 10; ++i) {
       const double share = 100.0 * inside[i] / runs;
       std::printf("  %-4s %5.1f %%\n", names[i], share);

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <vector>
 
 namespace heft {
@@ -75,6 +76,37 @@ TEST(MovingAverageCascade, RunningSumsDoNotDrift) {
     (void)filter.Push(Eigen::Vector3d(1e6 + (k % 2 ? 1e-3 : -1e-3), 0.1 * (k % 7), 0.0), y);
   }
   EXPECT_NEAR(std::abs(y[0] - 1e6), 8e-6, 1e-8);
+}
+
+TEST(MovingAverageCascade, NoiseGainIsTheVarianceRatioOfFilteredWhiteNoise) {
+  // Σh² against the variance of white noise pushed through the streaming filter: 4·10⁵ outputs, so
+  // the variance estimate's relative std is √(2·Σρ²/n) ≤ 1.8 % (Σρ² ≈ 61 for L = 69), 5 % is ≥ 2.8 of it.
+  EXPECT_DOUBLE_EQ(MovingAverageCascadeNoiseGain(1), 1.0);
+  EXPECT_NEAR(MovingAverageCascadeNoiseGain(3), 141.0 / 729.0, 1e-15);  // h = (1,3,6,7,6,3,1)/27
+  for (const int length : {5, 27, 69}) {
+    MovingAverageCascade<3> filter(length);  // three independent channels
+    std::mt19937_64 rng(static_cast<std::uint64_t>(length));
+    std::normal_distribution<double> normal(0.0, 1.0);
+    double sum = 0.0, sum_sq = 0.0;
+    int n = 0;
+    Eigen::Vector3d x, y;
+    while (n < 400000) {
+      x << normal(rng), normal(rng), normal(rng);
+      if (filter.Push(x, y)) {
+        for (int c = 0; c < 3; ++c) {
+          sum += y[c];
+          sum_sq += y[c] * y[c];
+        }
+        n += 3;
+      }
+    }
+    const double variance = sum_sq / n - (sum / n) * (sum / n);
+    const double gain = MovingAverageCascadeNoiseGain(length);
+    EXPECT_NEAR(variance / gain, 1.0, 0.05) << "length " << length;
+    // Far below 1/L (one box): the cascade's response is spread over 3·(L−1)+1 taps.
+    EXPECT_LT(gain, 1.0 / length);
+  }
+  EXPECT_THROW(MovingAverageCascadeNoiseGain(0), std::invalid_argument);
 }
 
 }  // namespace

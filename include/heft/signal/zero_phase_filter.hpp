@@ -19,6 +19,12 @@ namespace heft {
 int MovingAverageLengthForCutoff(double cutoff_hz, double rate_hz);
 /// The −3 dB frequency (Hz) of the cascade of length `length` at sample rate `rate_hz`.
 double MovingAverageCascadeCutoff(int length, double rate_hz);
+/// Σh² of the cascade's impulse response (three boxes of 1/length): the factor by which the filter
+/// scales the variance of white noise (1 for length 1). White noise of variance σ² leaves the filter
+/// with variance σ²·Σh², but its spectral density at low frequency is unchanged; an estimator that
+/// treats the filtered samples as independent therefore reports a covariance Σh² times too small
+/// when the motion is slow compared with the filter. @throws std::invalid_argument if length < 1.
+double MovingAverageCascadeNoiseGain(int length);
 
 /// Three centred moving averages in cascade over vectors of `Dim` channels.
 template <int Dim>
