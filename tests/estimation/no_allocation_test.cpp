@@ -32,6 +32,18 @@ std::atomic<long> g_allocations{0};
 std::atomic<bool> g_counting{false};
 }  // namespace
 
+#if defined(__SANITIZE_ADDRESS__)
+// Under AddressSanitizer (scripts/sanitize.sh) the sanitizer owns malloc and free, so they cannot be
+// replaced here; its allocator hook sees every heap allocation instead, operator new included.
+#include <sanitizer/allocator_interface.h>
+namespace {
+void CountMalloc(const volatile void*, std::size_t) {
+  if (g_counting) ++g_allocations;
+}
+void IgnoreFree(const volatile void*) {}
+const int g_hooks_installed = __sanitizer_install_malloc_and_free_hooks(CountMalloc, IgnoreFree);
+}  // namespace
+#else
 // glibc's allocator entry points; replacing malloc itself in the executable catches every heap
 // allocation: operator new, Eigen's aligned_malloc and C code alike.
 extern "C" {
@@ -51,6 +63,7 @@ void* realloc(void* p, std::size_t size) {
   return __libc_realloc(p, size);
 }
 }
+#endif
 
 namespace heft {
 namespace {
