@@ -35,7 +35,9 @@ std::atomic<bool> g_counting{false};
 #if defined(__SANITIZE_ADDRESS__)
 // Under AddressSanitizer (scripts/sanitize.sh) the sanitizer owns malloc and free, so they cannot be
 // replaced here; its allocator hook sees every heap allocation instead, operator new included.
-#include <sanitizer/allocator_interface.h>
+// Declared here: GCC's libasan exports it, but GCC ships no <sanitizer/allocator_interface.h>.
+extern "C" int __sanitizer_install_malloc_and_free_hooks(void (*malloc_hook)(const volatile void*, std::size_t),
+                                                        void (*free_hook)(const volatile void*));
 namespace {
 void CountMalloc(const volatile void*, std::size_t) {
   if (g_counting) ++g_allocations;
