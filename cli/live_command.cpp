@@ -257,9 +257,20 @@ void LiveRun::Report(const char* type, double t) {
   if (pushed > samples_mark_) cpu_per_sample_us_ = 1e6 * (cpu - cpu_mark_) / static_cast<double>(pushed - samples_mark_);
   cpu_mark_ = cpu;
   samples_mark_ = pushed;
+  // Periodic lines carry only the latest changes (a long run with many would grow every line, and
+  // the memory behind it); the final line and --final carry them all. They are cut before the result
+  // is serialised: building the whole list's JSON for every line made the heap's high-water mark, and
+  // so RSS, grow with the number of changes (+4.2 MiB/h in the soak, scripts/soak.sh).
+  constexpr std::size_t kChangesPerLine = 8;
+  std::size_t changes_omitted = 0;
   Json j;
   try {
-    const EstimationResult r = session_->Result(Counts(reader_));
+    EstimationResult r = session_->Result(Counts(reader_));
+    std::vector<DetectedChange>& changes = r.change_detection.changes;
+    if (std::string(type) != "final" && changes.size() > kChangesPerLine) {
+      changes_omitted = changes.size() - kChangesPerLine;
+      changes.erase(changes.begin(), changes.begin() + static_cast<std::ptrdiff_t>(changes_omitted));
+    }
     j = Json::parse(ResultToJson(r, -1));
     if (args_.compensate) {
       CompensationPayload p;
@@ -285,16 +296,7 @@ void LiveRun::Report(const char* type, double t) {
   line["type"] = type;
   line["t"] = t;
   for (auto it = j.begin(); it != j.end(); ++it) line[it.key()] = it.value();
-  // Periodic lines carry only the latest changes (a long run with many would grow every line, and
-  // the memory behind it); the final line and --final carry them all.
-  constexpr std::size_t kChangesPerLine = 8;
-  if (std::string(type) != "final" && line.contains("changes") && line["changes"].is_array() &&
-      line["changes"].size() > kChangesPerLine) {
-    Json& changes = line["changes"];
-    const std::size_t omitted = changes.size() - kChangesPerLine;
-    changes.erase(changes.begin(), changes.begin() + static_cast<std::ptrdiff_t>(omitted));
-    line["changes_omitted"] = omitted;
-  }
+  if (changes_omitted > 0) line["changes_omitted"] = changes_omitted;
   line["live"] = LiveJson();
   // The wall time of each EstimationSession::Push since the previous line (the soak test's latency).
   line["live"]["push_us_p50"] = push_latency_.QuantileUs(0.5);
