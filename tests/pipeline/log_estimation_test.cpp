@@ -346,6 +346,38 @@ TEST(LogEstimation, WrongWrenchSignIsReportedAsAConsistentProjection) {
   EXPECT_TRUE(warned);
 }
 
+/// Counts, over Monte-Carlo runs, how often each reported 95 % interval (value ± 1.96 std) of mass,
+/// the COM coordinates and the six inertia elements about the COM holds the truth; Check() prints
+/// the shares and expects each within 90–98 %.
+class IntervalCoverage {
+ public:
+  explicit IntervalCoverage(const RigidPayload& payload) {
+    truth_ << payload.mass, payload.p_SoCm_S, ElementsFromInertia(payload.I_Cm_S);
+  }
+  void Add(const EstimationResult& r) {
+    const PayloadUncertainty& u = r.uncertainty;
+    Vector10d value, sd;
+    value << r.consistent_phi.mass(), r.consistent_phi.com(), ElementsFromInertia(r.consistent_phi.inertia_com());
+    sd << u.mass, u.com, ElementsFromInertia(u.inertia_com);
+    for (int i = 0; i < 10; ++i) inside_[i] += std::abs(value[i] - truth_[i]) <= kZ95 * sd[i];
+    ++runs_;
+  }
+  void Check() const {
+    const char* names[10] = {"m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz"};
+    for (int i = 0; i < 10; ++i) {
+      const double share = 100.0 * inside_[i] / runs_;
+      std::printf("  %-4s %5.1f %%\n", names[i], share);
+      EXPECT_GE(share, 90.0) << names[i];
+      EXPECT_LE(share, 98.0) << names[i];
+    }
+  }
+
+ private:
+  Vector10d truth_;
+  Eigen::Matrix<int, 10, 1> inside_ = Eigen::Matrix<int, 10, 1>::Zero();
+  int runs_ = 0;
+};
+
 /// Must-hold 4 of issue 5 (for wrench noise): 200 logs of one payload (2 s at 1 kHz, the README's
 /// wrench noise 0.05 N, 0.0025 N·m, logged a, g, ω, α exact), each with its own noise seed. Each reported 95 % interval (value ±
 /// 1.96 std) of mass, the COM coordinates and the six inertia elements about the COM must contain
@@ -353,12 +385,9 @@ TEST(LogEstimation, WrongWrenchSignIsReportedAsAConsistentProjection) {
 TEST(LogEstimation, MonteCarloCoverageOf95PercentIntervals) {
   std::mt19937_64 rng(81);
   const RigidPayload payload = test::GripperClassPayload(rng);
-  Vector10d truth;
-  truth << payload.mass, payload.p_SoCm_S, ElementsFromInertia(payload.I_Cm_S);
-  const char* names[10] = {"m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz"};
   for (const bool bias : {false, true}) {
     const int runs = 200;
-    Eigen::Matrix<int, 10, 1> inside = Eigen::Matrix<int, 10, 1>::Zero();
+    IntervalCoverage coverage(payload);
     int projected = 0;
     std::string source;
     for (int run = 0; run < runs; ++run) {
@@ -381,20 +410,11 @@ TEST(LogEstimation, MonteCarloCoverageOf95PercentIntervals) {
       ASSERT_TRUE(r.uncertainty.available);
       projected += r.projection.projected;
       source = r.uncertainty.source;
-      const PayloadUncertainty& u = r.uncertainty;
-      Vector10d value, sd;
-      value << r.consistent_phi.mass(), r.consistent_phi.com(), ElementsFromInertia(r.consistent_phi.inertia_com());
-      sd << u.mass, u.com, ElementsFromInertia(u.inertia_com);
-      for (int i = 0; i < 10; ++i) inside[i] += std::abs(value[i] - truth[i]) <= kZ95 * sd[i];
+      coverage.Add(r);
     }
     std::printf("[ coverage ] %s, %d runs (%d projected), std from %s; 95 %% intervals holding the truth:\n",
                 bias ? "16 parameters (offsets)" : "10 parameters", runs, projected, source.c_str());
-    for (int i = 0; i < 10; ++i) {
-      const double share = 100.0 * inside[i] / runs;
-      std::printf("  %-4s %5.1f %%\n", names[i], share);
-      EXPECT_GE(share, 90.0) << names[i];
-      EXPECT_LE(share, 98.0) << names[i];
-    }
+    coverage.Check();
   }
 }
 
@@ -406,12 +426,9 @@ TEST(LogEstimation, MonteCarloCoverageOf95PercentIntervals) {
 TEST(LogEstimation, MonteCarloCoverageBehindTheLowPassForRtlsAndKf) {
   std::mt19937_64 rng(82);
   const RigidPayload payload = test::GripperClassPayload(rng);
-  Vector10d truth;
-  truth << payload.mass, payload.p_SoCm_S, ElementsFromInertia(payload.I_Cm_S);
-  const char* names[10] = {"m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz"};
   for (const EstimationMethod method : {EstimationMethod::kRtls, EstimationMethod::kKf}) {
     const int runs = 200;
-    Eigen::Matrix<int, 10, 1> inside = Eigen::Matrix<int, 10, 1>::Zero();
+    IntervalCoverage coverage(payload);
     std::string source;
     for (int run = 0; run < runs; ++run) {
       SyntheticLogOptions so;
@@ -434,21 +451,12 @@ TEST(LogEstimation, MonteCarloCoverageBehindTheLowPassForRtlsAndKf) {
       const EstimationResult r = EstimateFromLog(log, o);
       ASSERT_TRUE(r.uncertainty.available);
       source = r.uncertainty.source;
-      const PayloadUncertainty& u = r.uncertainty;
-      Vector10d value, sd;
-      value << r.consistent_phi.mass(), r.consistent_phi.com(), ElementsFromInertia(r.consistent_phi.inertia_com());
-      sd << u.mass, u.com, ElementsFromInertia(u.inertia_com);
-      for (int i = 0; i < 10; ++i) inside[i] += std::abs(value[i] - truth[i]) <= kZ95 * sd[i];
+      coverage.Add(r);
     }
     EXPECT_NE(source.find("sum(h^2)"), std::string::npos) << source;
     std::printf("[ coverage ] %s behind a 10 Hz low-pass, %d runs, std from %s:\n", ToString(method), runs,
                 source.c_str());
-    for (int i = 0; i < 10; ++i) {
-      const double share = 100.0 * inside[i] / runs;
-      std::printf("  %-4s %5.1f %%\n", names[i], share);
-      EXPECT_GE(share, 90.0) << names[i];
-      EXPECT_LE(share, 98.0) << names[i];
-    }
+    coverage.Check();
   }
 }
 
