@@ -5,6 +5,9 @@
 # so a green run means no finding. Too slow for the 30-minute CI on 2 cores (the build alone is longer
 # than a normal -O3 build): run it by hand or nightly (docs/hardening.md).
 #   usage: scripts/sanitize.sh [-jN] [extra ctest args...]     (default -j$(nproc))
+# Not run here: the soak (label soak) and the fuzz smoke (label fuzz). The soak judges memory and
+# keeping up with a 5 kHz stream, which ASan's quarantine (freed memory held back: RSS grew 160 MiB in
+# 1.5 min) and its 5-10x slowdown make meaningless; the fuzz targets are ASan+UBSan builds already.
 # Not built here: the Python module (CPython is not instrumented; the ASan runtime would have to be
 # preloaded into the interpreter) and the benchmarks (no tests). Not run: heft_package_consumer, which
 # links an installed (instrumented) libheft.a into consumers built with plain flags.
@@ -26,6 +29,6 @@ export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:dete
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
 start=$(date +%s)
 status=0
-ctest --test-dir build-asan --output-on-failure "$jobs" -LE package --timeout 1800 "$@" || status=$?
+ctest --test-dir build-asan --output-on-failure "$jobs" -LE "package|soak|fuzz" --timeout 1800 "$@" || status=$?
 echo "sanitize.sh: ctest took $(( $(date +%s) - start )) s, status $status"
 exit "$status"

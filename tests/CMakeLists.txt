@@ -119,11 +119,13 @@ if(HEFT_BUILD_CLI)
   add_test(NAME heft_soak_short
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh --minutes 1.5 --heft $<TARGET_FILE:heft_cli>
             --out ${CMAKE_CURRENT_BINARY_DIR}/soak)
-  # COST: CTest starts the costliest tests first under -j, so the long ones overlap the short ones.
-  set_tests_properties(heft_soak_short PROPERTIES TIMEOUT 300 LABELS soak COST 100)
+  # RUN_SERIAL: the soak measures memory and per-sample wall time, so nothing else runs beside it
+  # (started together with the fuzz smoke, its Push p50 drifted +37 % with the machine's load).
+  set_tests_properties(heft_soak_short PROPERTIES TIMEOUT 300 LABELS soak RUN_SERIAL TRUE)
 endif()
 # Issue 9: the libFuzzer targets (fuzz/, scripts/fuzz.sh; docs/hardening.md): every regression input
 # replayed, then ~10 s of fuzzing per target from its corpus. Built with clang++-14 into build-fuzz/
 # beside the sources; skipped (exit 77) where clang-14 or libclang-rt-14-dev is missing.
 add_test(NAME heft_fuzz_smoke COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --smoke)
+# COST: CTest starts the costliest tests first under -j, so this long one overlaps the short ones.
 set_tests_properties(heft_fuzz_smoke PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77 LABELS fuzz COST 400)
