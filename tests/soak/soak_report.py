@@ -175,7 +175,7 @@ def main():
         f"{max(r['input_backlog_bytes'] for r in body)} bytes, checkpoints written {rows[-1]['checkpoints_written']} "
         f"(skipped {rows[-1]['checkpoints_skipped']})",
         f"  payload changes: {boundaries} fed, {changes} alarms, {found} of the fed ones within 0.1 s of an alarm"
-        f"{found_note}; line size {body[0]['line_bytes']} -> {rows[-2]['line_bytes']} bytes (the lines carry every change)",
+        f"{found_note}; line size {body[0]['line_bytes']} -> {rows[-2]['line_bytes']} bytes (periodic lines carry the latest 8 changes)",
     ]
     text += [("  PASS  " if c else "  FAIL  ") + d for d, c in checks]
     text.append("soak: PASS" if ok else "soak: FAIL")
