@@ -1,6 +1,7 @@
 #include "heft/estimation/recursive_least_squares.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -21,6 +22,16 @@ bool EquilibratedSolve(const ParamMatrix<N>& info, const ParamVector<N>& eta, Pa
 }
 
 }  // namespace
+
+const char* ToString(ForgettingMode mode) noexcept {
+  return mode == ForgettingMode::kDirectional ? "directional" : "exponential";
+}
+
+ForgettingMode ParseForgettingMode(const std::string& name) {
+  if (name == "exponential") return ForgettingMode::kExponential;
+  if (name == "directional") return ForgettingMode::kDirectional;
+  throw std::invalid_argument("forgetting mode must be exponential or directional, got '" + name + "'");
+}
 
 template <int N>
 RecursiveLeastSquares<N>::RecursiveLeastSquares(const RecursiveLeastSquaresOptions& options,
@@ -93,10 +104,37 @@ UpdateStatus RecursiveLeastSquares<N>::UpdateWithWeights(const RegressorMatrix<N
   const double lambda = options_.forgetting;
   // Into temporaries first; the state changes only once the solve has succeeded.
   const Eigen::Matrix<double, N, 6> YtW = Y.transpose() * weight.asDiagonal();
-  ParamMatrix<N> info = lambda * info_;
-  info.diagonal().array() += (1.0 - lambda) * prior_info_;
+  ParamMatrix<N> info;
+  ParamVector<N> eta;
+  if (lambda < 1.0 && options_.forgetting_mode == ForgettingMode::kDirectional) {
+    // Forget (1 − λ) of Yᵀ(Y·P·Yᵀ)⁺Y, the information about this sample's predicted wrench, in
+    // whitened rows (the header). G = W^½·Y (with the prior weights: what is forgotten does not
+    // depend on a Huber down-weighting of this sample).
+    const Vec6 root_w = weight_.cwiseSqrt();
+    const Eigen::Matrix<double, 6, N> G = root_w.asDiagonal() * Y;
+    const ParamMatrix<N> P = covariance();
+    const Mat6 S = G * P * G.transpose();
+    const Eigen::SelfAdjointEigenSolver<Mat6> eig(0.5 * (S + S.transpose()));
+    if (eig.info() != Eigen::Success || !S.allFinite()) {
+      ++samples_rejected_;
+      return UpdateStatus::kNumericalFailure;
+    }
+    const double largest = eig.eigenvalues().maxCoeff();
+    Vec6 inverse = Vec6::Zero();
+    for (int i = 0; i < 6; ++i) {
+      const double e = eig.eigenvalues()[i];
+      if (largest > 0.0 && e > 1e-12 * largest) inverse[i] = 1.0 / e;
+    }
+    const Eigen::Matrix<double, N, 6> GtU = G.transpose() * eig.eigenvectors();
+    const ParamMatrix<N> seen = GtU * inverse.asDiagonal() * GtU.transpose();
+    info = info_ - (1.0 - lambda) * seen;
+    eta = eta_ - (1.0 - lambda) * (seen * theta_);
+  } else {
+    info = lambda * info_;
+    info.diagonal().array() += (1.0 - lambda) * prior_info_;
+    eta = lambda * eta_ + (1.0 - lambda) * prior_info_ * theta0_;
+  }
   info.noalias() += YtW * Y;
-  ParamVector<N> eta = lambda * eta_ + (1.0 - lambda) * prior_info_ * theta0_;
   eta.noalias() += YtW * F;
   ParamVector<N> theta;
   if (!EquilibratedSolve<N>(info, eta, theta) || !theta.allFinite()) {

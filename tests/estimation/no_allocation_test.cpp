@@ -147,6 +147,24 @@ TEST(NoAllocation, RlsUpdate16) {
   RunWithoutAllocation<16>(e);
 }
 
+TEST(NoAllocation, RlsUpdate16DirectionalForgetting) {
+  RecursiveLeastSquaresOptions o;
+  o.forgetting = 0.999;
+  o.forgetting_mode = ForgettingMode::kDirectional;
+  RecursiveLeastSquares<16> e(o);
+  RunWithoutAllocation<16>(e);
+}
+
+/// RecursiveLeastSquares<16>::UpdateHuber (k = 2.5) behind the Update that RunWithoutAllocation calls.
+struct HuberRls16 {
+  RecursiveLeastSquares<16> rls;
+  UpdateStatus Update(const Regressor16& Y, const Vec6& F) noexcept { return rls.UpdateHuber(Y, F, 2.5); }
+};
+TEST(NoAllocation, RlsUpdateHuber16) {
+  HuberRls16 e;
+  RunWithoutAllocation<16>(e);
+}
+
 RecursiveTotalLeastSquaresOptions NoisyRegressorOptions() {
   RecursiveTotalLeastSquaresOptions o;
   o.sigma_specific_force = 0.05;

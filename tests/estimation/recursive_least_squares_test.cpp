@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cstdio>
 #include <limits>
 #include <random>
 
@@ -149,6 +151,129 @@ TEST(RecursiveLeastSquares, RejectedSampleLeavesTheStateUnchanged) {
   }
   EXPECT_EQ(rls.samples_rejected(), 20u);
   EXPECT_EQ(rls.samples_used(), samples.size());
+}
+
+// Directional forgetting (ForgettingMode::kDirectional). A robot that stops re-measures mass and the
+// horizontal first moment every sample and nothing else: exponential forgetting then lets every
+// other direction's information decay to the prior (its std climbs by orders of magnitude), while
+// directional forgetting keeps it. The standard deviations after 3000 samples of motion and after
+// 30000 more of standing still (30 memories at λ = 0.999), at the sensor's noise level.
+TEST(RecursiveLeastSquares, DirectionalForgettingKeepsTheCovarianceThroughAStillPeriod) {
+  std::mt19937_64 rng(56);
+  const RigidPayload payload = test::RandomPayload(rng);
+  const Vector10d truth = test::ParametersOf(payload).vector();
+  const double sf = 0.1, st = 0.005;
+  const auto moving = test::TrajectorySamples(payload, 3000, 500.0, 13, sf, st, 7);
+  RecursiveLeastSquaresOptions o;
+  o.forgetting = 0.999;
+  o.channel_sigma << sf, sf, sf, st, st, st;
+  RecursiveLeastSquaresOptions d = o;
+  d.forgetting_mode = ForgettingMode::kDirectional;
+  RecursiveLeastSquares<10> exponential(o), directional(d);
+  for (const auto& s : moving) {
+    ASSERT_EQ(exponential.Update(Y<10>(s.motion), s.wrench), UpdateStatus::kOk);
+    ASSERT_EQ(directional.Update(Y<10>(s.motion), s.wrench), UpdateStatus::kOk);
+  }
+  const Vector10d std_exp_moving = exponential.covariance().diagonal().cwiseSqrt();
+  const Vector10d std_dir_moving = directional.covariance().diagonal().cwiseSqrt();
+  // Where there is data the two remember alike (same λ): within a factor 2 of each other.
+  for (int i = 0; i < 10; ++i) {
+    EXPECT_GT(std_dir_moving[i], 0.5 * std_exp_moving[i]) << i;
+    EXPECT_LT(std_dir_moving[i], 2.0 * std_exp_moving[i]) << i;
+  }
+  // Stopped about where the motion ended: gravity alone, along the last specific force.
+  SensorMotion still;
+  still.specific_force_S = 9.81 * moving.back().motion.specific_force_S.normalized();
+  const Vec6 F0 = PayloadWrench(payload, still);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (int k = 0; k < 30000; ++k) {
+    Vec6 F = F0;
+    for (int c = 0; c < 6; ++c) F[c] += noise(rng) * (c < 3 ? sf : st);
+    ASSERT_EQ(exponential.Update(Y<10>(still), F), UpdateStatus::kOk);
+    ASSERT_EQ(directional.Update(Y<10>(still), F), UpdateStatus::kOk);
+  }
+  const Vector10d std_exp_still = exponential.covariance().diagonal().cwiseSqrt();
+  const Vector10d std_dir_still = directional.covariance().diagonal().cwiseSqrt();
+  std::printf("[ std after motion -> after standing still ] exponential Ixx %.3g -> %.3g, directional %.3g -> %.3g\n",
+              std_exp_moving[kIxx], std_exp_still[kIxx], std_dir_moving[kIxx], std_dir_still[kIxx]);
+  for (int i = 0; i < 10; ++i) {
+    // Directional: what the still sensor does not re-measure keeps its std (within 5 %); what it
+    // does re-measure (mass, the horizontal first moment) settles where exponential forgetting
+    // settles too, the still data's own level (mass: 2.92e-4 → 3.22e-4 kg for both, when measured).
+    EXPECT_LT(std_dir_still[i], 1.05 * std::max(std_dir_moving[i], std_exp_still[i])) << i;
+  }
+  // Exponential: the inertia's std climbs towards the prior's √p₀ = 100 (the test can fail).
+  for (const int i : {kIxx, kIxy, kIxz, kIyy, kIyz, kIzz}) EXPECT_GT(std_exp_still[i], 100.0 * std_exp_moving[i]) << i;
+  // And the estimate itself stays where the motion left it: within 4 of its std of the truth.
+  for (int i = 0; i < 10; ++i) EXPECT_LT(std::abs(directional.theta()[i] - truth[i]), 4.0 * std_dir_still[i]) << i;
+}
+
+TEST(RecursiveLeastSquares, DirectionalForgettingTracksAPayloadChangeButMoreSlowly) {
+  // The price of directional forgetting: a direction is forgotten only as fast as the samples
+  // re-measure it, so after a change the weakly measured directions (the inertia, here) follow
+  // slowly. The setting of ForgettingTracksAPayloadChange (noise-free, λ = 0.995, memory ≈ 200
+  // samples): exponential forgetting is within 1e-6 of the new payload after 3000 samples; directional
+  // forgetting needed about 21000 when measured (errors 7e-3 at 3000, 1.5e-4 at 10000, 1.6e-8 at 30000).
+  std::mt19937_64 rng(54);
+  const RigidPayload first = test::RandomPayload(rng);
+  const RigidPayload second = test::RandomPayload(rng);
+  RecursiveLeastSquaresOptions o;
+  o.forgetting = 0.995;
+  RecursiveLeastSquaresOptions d = o;
+  d.forgetting_mode = ForgettingMode::kDirectional;
+  RecursiveLeastSquares<10> exponential(o), directional(d);
+  for (const auto& s : test::TrajectorySamples(first, 3000, 500.0, 11)) {
+    ASSERT_EQ(exponential.Update(Y<10>(s.motion), s.wrench), UpdateStatus::kOk);
+    ASSERT_EQ(directional.Update(Y<10>(s.motion), s.wrench), UpdateStatus::kOk);
+  }
+  EXPECT_LT((directional.theta() - test::ParametersOf(first).vector()).cwiseAbs().maxCoeff(), 1e-8);
+  const Vector10d truth = test::ParametersOf(second).vector();
+  const auto error = [&](const RecursiveLeastSquares<10>& e) { return (e.theta() - truth).cwiseAbs().maxCoeff(); };
+  int k = 0;
+  for (const auto& s : test::TrajectorySamples(second, 30000, 500.0, 12)) {
+    ASSERT_EQ(exponential.Update(Y<10>(s.motion), s.wrench), UpdateStatus::kOk);
+    ASSERT_EQ(directional.Update(Y<10>(s.motion), s.wrench), UpdateStatus::kOk);
+    if (++k == 3000) {
+      std::printf("[ after 3000 samples ] error exponential %.3g, directional %.3g\n", error(exponential),
+                  error(directional));
+      EXPECT_LT(error(exponential), 1e-6);
+      EXPECT_GT(error(directional), 100.0 * error(exponential));  // slower: documented, and watched
+      EXPECT_LT(error(directional), 0.05);
+    }
+  }
+  std::printf("[ after 30000 samples ] error directional %.3g\n", error(directional));
+  EXPECT_LT(error(directional), 1e-6) << (directional.theta() - truth).transpose();
+  const Eigen::SelfAdjointEigenSolver<ParamMatrix<10>> eig(directional.information());
+  EXPECT_GT(eig.eigenvalues().minCoeff(), 0.0);
+}
+
+TEST(RecursiveLeastSquares, DirectionalForgettingRejectsASampleWithoutChangingTheState) {
+  std::mt19937_64 rng(57);
+  const RigidPayload payload = test::RandomPayload(rng);
+  RecursiveLeastSquaresOptions o;
+  o.forgetting = 0.99;
+  o.forgetting_mode = ForgettingMode::kDirectional;
+  RecursiveLeastSquares<16> rls(o);
+  const auto samples = test::TrajectorySamples(payload, 300, 100.0, 3, 0.05, 0.002);
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    if (k % 50 == 10) {
+      const Vector16d theta = rls.theta();
+      const ParamMatrix<16> info = rls.information();
+      Vec6 bad = samples[k].wrench;
+      bad[4] = std::numeric_limits<double>::infinity();
+      EXPECT_EQ(rls.Update(Y<16>(samples[k].motion), bad), UpdateStatus::kNonFiniteWrench);
+      EXPECT_EQ(rls.theta(), theta);
+      EXPECT_EQ(rls.information(), info);
+    }
+    ASSERT_EQ(rls.Update(Y<16>(samples[k].motion), samples[k].wrench), UpdateStatus::kOk);
+  }
+  EXPECT_EQ(rls.samples_rejected(), 6u);
+}
+
+TEST(RecursiveLeastSquares, ForgettingModeNames) {
+  EXPECT_EQ(ParseForgettingMode("directional"), ForgettingMode::kDirectional);
+  EXPECT_EQ(ParseForgettingMode(ToString(ForgettingMode::kExponential)), ForgettingMode::kExponential);
+  EXPECT_THROW(ParseForgettingMode("bounded"), std::invalid_argument);
 }
 
 TEST(RecursiveLeastSquares, RejectsBadOptions) {

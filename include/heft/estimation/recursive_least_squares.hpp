@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Recursive weighted least squares with exponential forgetting and a bounded covariance, in
-/// information form.
+/// Recursive weighted least squares with exponential or directional forgetting and a bounded
+/// covariance, in information form.
 ///
 /// With forgetting factor λ ∈ (0, 1], channel weights W = diag(1/σ²) and the prior (θ₀, P₀ = p₀·1),
 /// each sample (Y, F) updates the information matrix Λ and vector η and solves for θ:
@@ -19,6 +19,7 @@
 /// is as accurate as the batch solution. Cost per sample: one 6×N·N×6 product and one N×N Cholesky.
 
 #include <cstddef>
+#include <string>
 
 #include "heft/core/status.hpp"
 #include "heft/core/types.hpp"
@@ -26,8 +27,35 @@
 
 namespace heft {
 
+/// How λ < 1 forgets.
+enum class ForgettingMode {
+  /// Λ ← λ·Λ + (1 − λ)·P₀⁻¹ + YᵀWY: every direction is forgotten at the same rate, towards the prior.
+  /// When the motion stops exciting a direction (a robot standing still), its information decays to
+  /// P₀⁻¹ within a few 1/(1 − λ) samples: bounded by P₀, but P₀ is wide, so that direction's standard
+  /// deviation climbs to the prior's.
+  kExponential,
+  /// Directional forgetting (the idea of Kulhavý 1987 and Bittanti, Bolzern & Campi 1990, there for
+  /// one output; here for the six rows of a wrench): forget only what the new sample re-measures,
+  ///   Λ ← Λ − (1 − λ)·Yᵀ(Y·P·Yᵀ)⁺·Y + YᵀWY,   η ← η − (1 − λ)·Yᵀ(Y·P·Yᵀ)⁺·Y·θ + YᵀWF,
+  /// P = Λ⁻¹. Yᵀ(Y·P·Yᵀ)⁻¹Y is the information Λ holds about the sample's predicted wrench Y·θ; it lies
+  /// in the row space of Y and never exceeds Λ (Cauchy–Schwarz in the P metric), so Λ stays positive
+  /// definite and a direction the samples do not see (v with Y·v = 0) keeps its information. Along a
+  /// direction that is seen every sample the information settles near (its per-sample information)
+  /// / (1 − λ), as with exponential forgetting; so the memory is the same where there is data, and
+  /// after a still period the covariance is what it was before it (no blow-up). The pseudo-inverse is
+  /// taken in whitened units (W^½·Y·P·Yᵀ·W^½, eigenvalues below 1e-12 of the largest dropped), because a
+  /// still sensor's regressor has rank 3. Cost: one N×N inverse and one 6×6 eigen-decomposition more
+  /// per sample.
+  kDirectional,
+};
+/// "exponential" or "directional".
+const char* ToString(ForgettingMode mode) noexcept;
+/// @throws std::invalid_argument naming the accepted values.
+ForgettingMode ParseForgettingMode(const std::string& name);
+
 struct RecursiveLeastSquaresOptions {
   double forgetting = 1.0;           ///< λ ∈ (0, 1]; 1 = no forgetting. Memory ≈ 1/(1 − λ) samples.
+  ForgettingMode forgetting_mode = ForgettingMode::kExponential;  ///< how λ < 1 forgets
   double initial_covariance = 1e4;   ///< p₀: P₀ = p₀·1 (parameter units squared), also the bound on P
   Vec6 channel_sigma = DefaultChannelSigma();  ///< noise σ per channel [fx … tz] (N, N·m)
   SampleLimits limits;
