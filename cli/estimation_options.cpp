@@ -13,6 +13,17 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
   cmd->add_option("--forgetting", args.forgetting, "RLS forgetting factor in (0, 1]; 1 = no forgetting")
       ->check(CLI::Range(1e-6, 1.0))
       ->capture_default_str();
+  cmd->add_option("--forgetting-mode", args.forgetting_mode,
+                  "rls with --forgetting < 1: exponential (every direction forgotten alike; during still periods "
+                  "the unexcited directions' std climbs to the prior's) or directional (only what each sample "
+                  "re-measures is forgotten: no covariance blow-up when the robot stands still)")
+      ->check(CLI::IsMember({"exponential", "directional"}))
+      ->capture_default_str();
+  cmd->add_option("--huber", args.huber,
+                  "rls: Huber down-weighting of wrench channels beyond K predicted std (contacts, bumps, spikes); "
+                  "2.5 is a common choice; 0 = off")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--wrench-sign", args.wrench_sign,
                   "+1 if the log holds the wrench the sensor exerts on the payload (heft's convention), -1 if the "
                   "wrench the payload exerts on the sensor")
@@ -63,6 +74,8 @@ LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args, const CL
   options.method = ParseEstimationMethod(args.method);
   options.bias = args.bias;
   options.forgetting = args.forgetting;
+  options.forgetting_mode = ParseForgettingMode(args.forgetting_mode);
+  options.huber_threshold = args.huber;
   options.wrench_sign = args.wrench_sign;
   options.strict = args.strict;
   if (cmd->count("--cutoff") > 0) options.cutoff_hz = args.cutoff_hz;

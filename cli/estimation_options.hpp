@@ -15,6 +15,8 @@ struct EstimationArgs {
   std::string method = "batch";
   bool bias = false;
   double forgetting = 1.0;
+  std::string forgetting_mode = "exponential";
+  double huber = 0.0;
   double wrench_sign = 1.0;
   bool strict = false;
   double cutoff_hz = 0.0;

@@ -314,17 +314,20 @@ void InitEstimators(py::module_& m) {
   using Rls = PyEstimator<RecursiveLeastSquares, RecursiveLeastSquaresOptions>;
   py::class_<Rls> rls(m, "RecursiveLeastSquares",
                       "Recursive weighted least squares with forgetting, information form (recursive_least_squares.hpp).");
-  rls.def(py::init([](bool bias, double forgetting, double initial_covariance, std::optional<Array> initial_theta,
-                      std::optional<Array> channel_sigma, double max_abs_wrench, double max_abs_regressor) {
+  rls.def(py::init([](bool bias, double forgetting, const std::string& forgetting_mode, double initial_covariance,
+                      std::optional<Array> initial_theta, std::optional<Array> channel_sigma, double max_abs_wrench,
+                      double max_abs_regressor) {
             const CommonArgs c = ParseCommon(channel_sigma, max_abs_wrench, max_abs_regressor);
             RecursiveLeastSquaresOptions o;
             o.channel_sigma = c.channel_sigma;
             o.limits = c.limits;
             o.forgetting = forgetting;
+            o.forgetting_mode = ParseForgettingMode(forgetting_mode);
             o.initial_covariance = initial_covariance;
             return std::make_unique<Rls>(bias, o, initial_theta);
           }),
-          py::arg("bias") = false, py::kw_only(), py::arg("forgetting") = 1.0, py::arg("initial_covariance") = 1e4,
+          py::arg("bias") = false, py::kw_only(), py::arg("forgetting") = 1.0,
+          py::arg("forgetting_mode") = "exponential", py::arg("initial_covariance") = 1e4,
           py::arg("initial_theta") = py::none(), py::arg("channel_sigma") = py::none(),
           py::arg("max_abs_wrench") = default_limits.max_abs_wrench,
           py::arg("max_abs_regressor") = default_limits.max_abs_regressor);

@@ -206,6 +206,8 @@ std::string ResultToJson(const EstimationResult& r, int indent) {
                   {"derived_joint_acceleration", r.derived_joint_acceleration}};
   }
   if (r.method == "rls" || r.method == "rtls") j["forgetting"] = r.forgetting;
+  if (!r.forgetting_mode.empty()) j["forgetting_mode"] = r.forgetting_mode;
+  if (r.huber_threshold > 0.0) j["huber_threshold"] = r.huber_threshold;
   j["wrench_sign"] = r.wrench_sign;
   j["warnings"] = r.warnings;
   j["units"] = "SI: kg, m, kg*m^2, N, N*m; frame: sensor frame S, inertia_origin about its origin";

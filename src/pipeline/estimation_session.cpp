@@ -264,6 +264,7 @@ class CoreImpl final : public EstimationSession::Core {
     if (options.method == EstimationMethod::kRls) {
       RecursiveLeastSquaresOptions o;
       o.forgetting = options.forgetting;
+      o.forgetting_mode = options.forgetting_mode;
       o.channel_sigma = options.channel_sigma;
       o.limits = options.limits;
       rls_ = std::make_unique<RecursiveLeastSquares<N>>(o);
@@ -322,7 +323,8 @@ class CoreImpl final : public EstimationSession::Core {
     if (recursive() && batch_status == UpdateStatus::kOk) {
       UpdateStatus st;
       if (rls_) {
-        st = rls_->Update(Y_, conditioned_.F);
+        st = options_.huber_threshold > 0.0 ? rls_->UpdateHuber(Y_, conditioned_.F, options_.huber_threshold)
+                                           : rls_->Update(Y_, conditioned_.F);
       } else if (rtls_) {
         st = rtls_->Update(Y_, conditioned_.F);
       } else {
@@ -613,6 +615,10 @@ std::unique_ptr<EstimationSession::Core> EstimationSession::MakeCore(double meas
   base.forgetting = options_.method == EstimationMethod::kRls || options_.method == EstimationMethod::kRtls
                         ? options_.forgetting
                         : 1.0;
+  if (options_.method == EstimationMethod::kRls && options_.forgetting < 1.0) {
+    base.forgetting_mode = ToString(options_.forgetting_mode);
+  }
+  if (options_.method == EstimationMethod::kRls) base.huber_threshold = options_.huber_threshold;
   base.wrench_sign = options_.wrench_sign;
   base.sample_rate_hz = measured_rate;
   const double rate = measured_rate > 0 ? measured_rate : 1000.0;
@@ -769,6 +775,11 @@ std::string EstimationSession::Fingerprint() const {
   f += std::string(" method=") + ToString(options_.method);
   f += options_.bias ? " bias=1" : " bias=0";
   number("forgetting", options_.forgetting);
+  // Only when set, so that checkpoints written before these options existed still load.
+  if (options_.forgetting_mode != ForgettingMode::kExponential) {
+    f += std::string(" forgetting_mode=") + ToString(options_.forgetting_mode);
+  }
+  if (options_.huber_threshold != 0.0) number("huber", options_.huber_threshold);
   number("sigma_s", options_.sigma_specific_force);
   number("sigma_w", options_.sigma_angular_velocity);
   number("sigma_dw", options_.sigma_angular_acceleration);

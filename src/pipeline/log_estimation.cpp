@@ -31,6 +31,16 @@ void ValidateLogEstimationOptions(const LogEstimationOptions& options) {
     throw std::invalid_argument("--cutoff must be positive, got " + std::to_string(*options.cutoff_hz));
   }
   if (!(options.trace_interval_s >= 0.0)) throw std::invalid_argument("trace interval must be >= 0");
+  if (!(options.huber_threshold >= 0.0) || !std::isfinite(options.huber_threshold)) {
+    throw std::invalid_argument("--huber must be >= 0 (0 = off), got " + std::to_string(options.huber_threshold));
+  }
+  if (options.huber_threshold > 0.0 && options.method != EstimationMethod::kRls) {
+    throw std::invalid_argument(std::string("--huber applies to --method rls, not ") + ToString(options.method));
+  }
+  if (options.forgetting_mode == ForgettingMode::kDirectional && options.method != EstimationMethod::kRls) {
+    throw std::invalid_argument(std::string("--forgetting-mode directional applies to --method rls, not ") +
+                                ToString(options.method));
+  }
 }
 
 const char* ToString(EstimationMethod method) noexcept {

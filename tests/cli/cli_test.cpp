@@ -40,8 +40,8 @@ TEST(Cli, HelpDescribesEveryOptionAndTheLogFormat) {
   EXPECT_NE(top.out.find("demo"), std::string::npos);
   const CliRun est = Heft("estimate --help");
   EXPECT_EQ(est.code, 0);
-  for (const char* word : {"--method", "--bias", "--forgetting", "--wrench-sign", "--strict", "--output", "--trace",
-                           "--cutoff", "dwx dwy dwz", "sx sy sz", "Exit codes"}) {
+  for (const char* word : {"--method", "--bias", "--forgetting", "--forgetting-mode", "--huber", "--wrench-sign",
+                           "--strict", "--output", "--trace", "--cutoff", "dwx dwy dwz", "sx sy sz", "Exit codes"}) {
     EXPECT_NE(est.out.find(word), std::string::npos) << word;
   }
 }
@@ -72,6 +72,26 @@ TEST(Cli, EstimateWritesTheResultJson) {
   EXPECT_EQ(j["bias"]["force"].size(), 3u);
   EXPECT_EQ(j["method"], "batch");
   EXPECT_TRUE(j["physically_consistent"].get<bool>());
+}
+
+TEST(Cli, RlsTakesDirectionalForgettingAndHuber) {
+  const std::string out = Tmp("result_rls_options.json");
+  const CliRun r = Heft("estimate " + GoodLog() +
+                        " --method rls --forgetting 0.999 --forgetting-mode directional --huber 2.5 -o " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  std::ifstream f(out);
+  const auto j = nlohmann::json::parse(f);
+  EXPECT_EQ(j["method"], "rls");
+  EXPECT_EQ(j["forgetting_mode"], "directional");
+  EXPECT_EQ(j["huber_threshold"].get<double>(), 2.5);
+  EXPECT_NEAR(j["mass"].get<double>(), 0.9, 0.01);
+  EXPECT_EQ(Heft("estimate " + GoodLog() + " --forgetting-mode bounded").code, 2);
+  const CliRun batch = Heft("estimate " + GoodLog() + " --huber 2.5");
+  EXPECT_NE(batch.code, 0);
+  EXPECT_NE(batch.out.find("--huber applies to --method rls, not batch"), std::string::npos) << batch.out;
+  const CliRun rtls = Heft("estimate " + GoodLog() + " --method rtls --forgetting 0.99 --forgetting-mode directional");
+  EXPECT_NE(rtls.code, 0);
+  EXPECT_NE(rtls.out.find("--forgetting-mode directional applies to --method rls"), std::string::npos) << rtls.out;
 }
 
 TEST(Cli, MissingColumnIsNamed) {

@@ -530,6 +530,121 @@ void ExpectPliers(const EstimationResult& r, const std::string& label) {
   EXPECT_LT(com_error_mm, 1.0) << label;
 }
 
+/// A sensor-frame log of `moving` (5000 rows at 500 Hz) followed by `still_rows` rows standing still
+/// where the motion ended (gravity along its last specific force), with `contact` added to the
+/// force on rows k with k % 1000 in [500, 560) (a 6 % share of contact bursts), wrench noise σ.
+std::string MovingThenStillLog(const std::string& name, const RigidPayload& payload, int still_rows,
+                               const Vec3& contact, std::uint64_t seed) {
+  const double sf = 0.05, st = 0.0025;
+  const auto moving = test::TrajectorySamples(payload, 5000, 500.0, seed, sf, st, seed + 1);
+  const std::string path = TempPath(name);
+  LogWriter w(path);
+  const Vec3 g(0.0, 0.0, -9.81);
+  int k = 0;
+  const auto write = [&](double t, Vec6 F, const SensorMotion& m) {
+    if (k % 1000 >= 500 && k % 1000 < 560) F.head<3>() += contact;
+    ++k;
+    w.Write(t, F, m.specific_force_S + g, g, m.w_WS_S, m.alpha_WS_S);
+  };
+  for (const auto& s : moving) write(s.t, s.wrench, s.motion);
+  SensorMotion still;
+  still.specific_force_S = 9.81 * moving.back().motion.specific_force_S.normalized();
+  const Vec6 F0 = PayloadWrench(payload, still);
+  std::mt19937_64 rng(seed + 2);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (int i = 1; i <= still_rows; ++i) {
+    Vec6 F = F0;
+    for (int c = 0; c < 6; ++c) F[c] += noise(rng) * (c < 3 ? sf : st);
+    write(moving.back().t + i / 500.0, F, still);
+  }
+  w.Close();
+  return path;
+}
+
+TEST(LogEstimation, DirectionalForgettingKeepsTheInertiaStdThroughAStillPeriod) {
+  // --method rls --forgetting 0.999 along 10 s of motion, then 60 s standing still (30 memories):
+  // exponential forgetting reports the inertia's std climbing towards the prior's, directional keeps
+  // what the motion determined (recursive_least_squares.hpp, ForgettingMode).
+  std::mt19937_64 rng(81);
+  const RigidPayload payload = test::RandomPayload(rng);
+  const std::string moving = MovingThenStillLog("moving_only.csv", payload, 0, Vec3::Zero(), 30);
+  const std::string still = MovingThenStillLog("moving_then_still.csv", payload, 30000, Vec3::Zero(), 30);
+  LogEstimationOptions o;
+  o.method = EstimationMethod::kRls;
+  o.forgetting = 0.999;
+  o.channel_sigma << 0.05, 0.05, 0.05, 0.0025, 0.0025, 0.0025;
+  LogEstimationOptions d = o;
+  d.forgetting_mode = ForgettingMode::kDirectional;
+  const EstimationResult exp_moving = EstimateFromLog(moving, o), exp_still = EstimateFromLog(still, o);
+  const EstimationResult dir_moving = EstimateFromLog(moving, d), dir_still = EstimateFromLog(still, d);
+  EXPECT_EQ(exp_still.forgetting_mode, "exponential");
+  EXPECT_EQ(dir_still.forgetting_mode, "directional");
+  ASSERT_TRUE(exp_still.uncertainty.available && dir_still.uncertainty.available);
+  const double exp_before = exp_moving.uncertainty.inertia_com.norm(), exp_after = exp_still.uncertainty.inertia_com.norm();
+  const double dir_before = dir_moving.uncertainty.inertia_com.norm(), dir_after = dir_still.uncertainty.inertia_com.norm();
+  std::printf("[ inertia std, Frobenius ] exponential %.3g -> %.3g kg m^2, directional %.3g -> %.3g kg m^2\n",
+              exp_before, exp_after, dir_before, dir_after);
+  EXPECT_GT(exp_after, 100.0 * exp_before);
+  EXPECT_LT(dir_after, 1.5 * dir_before);
+  EXPECT_LT(RelativeInertiaError(dir_still.consistent_phi, payload), 0.05);
+  for (const EstimationResult* r : {&exp_still, &dir_still}) {
+    EXPECT_TRUE(r->consistent_phi.CheckConsistency().consistent());
+  }
+}
+
+TEST(LogEstimation, HuberDownWeightsContactBursts) {
+  // 6 % of the rows carry a 20 N contact on the force: plain RLS takes it for payload, --huber 2.5
+  // bounds its influence.
+  std::mt19937_64 rng(82);
+  const RigidPayload payload = test::RandomPayload(rng);
+  const std::string log = MovingThenStillLog("contacts.csv", payload, 0, Vec3(12.0, -8.0, 14.0), 31);
+  LogEstimationOptions o;
+  o.method = EstimationMethod::kRls;
+  o.channel_sigma << 0.05, 0.05, 0.05, 0.0025, 0.0025, 0.0025;
+  LogEstimationOptions h = o;
+  h.huber_threshold = 2.5;
+  const EstimationResult plain = EstimateFromLog(log, o), huber = EstimateFromLog(log, h);
+  EXPECT_EQ(huber.huber_threshold, 2.5);
+  EXPECT_EQ(plain.huber_threshold, 0.0);
+  const double plain_mass = std::abs(plain.consistent_phi.mass() - payload.mass) / payload.mass;
+  const double huber_mass = std::abs(huber.consistent_phi.mass() - payload.mass) / payload.mass;
+  const double plain_com = (plain.consistent_phi.com() - payload.p_SoCm_S).norm();
+  const double huber_com = (huber.consistent_phi.com() - payload.p_SoCm_S).norm();
+  std::printf("[ contacts ] mass error plain %.3g %%, huber %.3g %%; COM error plain %.3g mm, huber %.3g mm\n",
+              100 * plain_mass, 100 * huber_mass, 1e3 * plain_com, 1e3 * huber_com);
+  EXPECT_LT(huber_mass, 0.1 * plain_mass);
+  EXPECT_LT(huber_com, 0.1 * plain_com);
+  EXPECT_TRUE(huber.consistent_phi.CheckConsistency().consistent());
+}
+
+TEST(LogEstimation, DirectionalForgettingAndHuberAreForRlsOnly) {
+  const std::string log = TempPath("rls_only.csv");
+  std::mt19937_64 rng(83);
+  WriteSyntheticLog(log, test::RandomPayload(rng), NoiseFree());
+  for (const auto method : {EstimationMethod::kBatch, EstimationMethod::kRtls, EstimationMethod::kKf}) {
+    LogEstimationOptions o;
+    o.method = method;
+    o.huber_threshold = 2.5;
+    EXPECT_THROW(
+        {
+          try {
+            (void)EstimateFromLog(log, o);
+          } catch (const std::invalid_argument& e) {
+            EXPECT_NE(std::string(e.what()).find("--huber applies to --method rls"), std::string::npos) << e.what();
+            throw;
+          }
+        },
+        std::invalid_argument);
+    o.huber_threshold = 0.0;
+    o.forgetting_mode = ForgettingMode::kDirectional;
+    EXPECT_THROW((void)EstimateFromLog(log, o), std::invalid_argument);
+  }
+  LogEstimationOptions o;
+  o.method = EstimationMethod::kRls;
+  o.huber_threshold = -1.0;
+  EXPECT_THROW((void)EstimateFromLog(log, o), std::invalid_argument);
+}
+
 TEST(LogEstimationChangeDetection, GraspIsListedAndTheEstimateIsOfThePayloadAfterIt) {
   for (const EstimationMethod method : {EstimationMethod::kBatch, EstimationMethod::kRls}) {
     LogEstimationOptions o = DetectingOptions();

@@ -87,6 +87,8 @@ struct EstimationResult {
   bool derived_joint_velocity = false;
   bool derived_joint_acceleration = false;
   double forgetting = 1.0;
+  std::string forgetting_mode;        ///< rls with forgetting < 1: "exponential" or "directional"; else empty
+  double huber_threshold = 0.0;       ///< rls: the Huber threshold k in std; 0 = no down-weighting
   double wrench_sign = 1.0;
   ChangeDetectionReport change_detection;  ///< enabled only with LogEstimationOptions::detect_changes
   std::vector<std::string> warnings;

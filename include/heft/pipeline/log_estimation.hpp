@@ -11,6 +11,7 @@
 #include "heft/estimation/change_detection.hpp"
 #include "heft/estimation/estimation_result.hpp"
 #include "heft/estimation/parameter_kalman_filter.hpp"
+#include "heft/estimation/recursive_least_squares.hpp"
 #include "heft/estimation/sample_check.hpp"
 #include "heft/robot/robot_model.hpp"
 
@@ -28,6 +29,12 @@ struct LogEstimationOptions {
   EstimationMethod method = EstimationMethod::kBatch;
   bool bias = false;             ///< estimate the six sensor offsets too (16 parameters)
   double forgetting = 1.0;       ///< RLS / RTLS forgetting factor λ ∈ (0, 1]
+  /// rls: how λ < 1 forgets (recursive_least_squares.hpp); kDirectional keeps what a still robot
+  /// does not re-measure, so the covariance does not climb to the prior's during still periods.
+  ForgettingMode forgetting_mode = ForgettingMode::kExponential;
+  /// rls: Huber down-weighting of outlying wrench channels beyond k predicted std
+  /// (RecursiveLeastSquares::UpdateHuber): contacts and spikes bias the estimate far less. 0: off.
+  double huber_threshold = 0.0;
   /// RTLS noise model of the regressor's signals (std per component): specific force (m/s²),
   /// angular velocity (rad/s), angular acceleration (rad/s²). All 0: RTLS equals RLS.
   double sigma_specific_force = 0.0;
@@ -65,7 +72,8 @@ struct LogEstimationOptions {
 inline constexpr double kDefaultDerivativeCutoffHz = 10.0;
 
 /// @throws std::invalid_argument naming the option: forgetting outside (0, 1], a wrench sign other
-/// than ±1, a non-positive cutoff or a negative trace interval.
+/// than ±1, a non-positive cutoff, a negative trace interval, a negative or non-finite Huber
+/// threshold, or directional forgetting or Huber with a method other than rls.
 void ValidateLogEstimationOptions(const LogEstimationOptions& options);
 
 /// Runs the estimation. @throws LogFormatError for a file that cannot be read, is empty, lacks a
