@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -67,8 +68,8 @@ struct Config {
 
 /// The cutoffs measured (Hz) and the one the stated rule picks (docs/accuracy.md, "Filtered
 /// configurations"): the motions' angular accelerations lie below 2/T_min ≈ 4 Hz for the shortest
-/// move T_min = 0.5 s that StopAndGoOptions allows, the Fourier excitation's highest harmonic is
-/// 0.5 Hz; 5 Hz is the first measured cutoff above both.
+/// move T_min = 0.5 s that StopAndGoOptions allows, the Fourier excitations' highest harmonics are
+/// 0.5 Hz (fourier) and 3 Hz (fourier-2s); 5 Hz is the first measured cutoff above all of them.
 constexpr double kCutoffs[] = {2.0, 5.0, 10.0};
 constexpr double kRuleCutoff = 5.0;
 
@@ -115,7 +116,7 @@ struct Args {
   double duration = 20.0;
   std::vector<LogFrame> frames{LogFrame::kSensor, LogFrame::kJoint};
   std::vector<std::string> methods;  // config names; empty: all
-  std::vector<std::string> motions{"fourier", "stop-and-go", "stop-and-go-short"};
+  std::vector<std::string> motions{"fourier", "fourier-2s", "stop-and-go", "stop-and-go-short"};
   std::vector<std::string> noises;   // empty: all three (quick: low)
 };
 
@@ -172,8 +173,9 @@ Args ParseArgs(int argc, char** argv) {
     } else if (s == "--motions") {
       a.motions = SplitList(s, value());
       for (const std::string& m : a.motions) {
-        if (m != "fourier" && m != "stop-and-go" && m != "stop-and-go-short") {
-          throw std::invalid_argument("--motions: unknown motion '" + m + "' (fourier, stop-and-go, stop-and-go-short)");
+        if (m != "fourier" && m != "fourier-2s" && m != "stop-and-go" && m != "stop-and-go-short") {
+          throw std::invalid_argument("--motions: unknown motion '" + m +
+                                      "' (fourier, fourier-2s, stop-and-go, stop-and-go-short)");
         }
       }
     } else if (s == "--noises") {
@@ -185,7 +187,8 @@ Args ParseArgs(int argc, char** argv) {
       }
     } else if (s == "--help" || s == "-h") {
       std::printf("heft_accuracy [--quick] [--out tables.md] [--csv runs.csv] [--work DIR] [--duration S] "
-                  "[--frames sensor,joint] [--methods batch,rtls+lp5,...] [--motions fourier,stop-and-go,stop-and-go-short] "
+                  "[--frames sensor,joint] [--methods batch,rtls+lp5,...] "
+                  "[--motions fourier,fourier-2s,stop-and-go,stop-and-go-short] "
                   "[--noises low,moderate,high]\n");
       std::exit(0);
     } else {
@@ -421,6 +424,30 @@ int main(int argc, char** argv) try {
   if (!design.limits.Holds()) throw std::runtime_error("the excitation design exceeds a joint limit");
   std::fprintf(stderr, "excitation: condition number %.3f (baseline %.3f), %d evaluations\n",
                design.metrics.condition_number, design.baseline_metrics.condition_number, design.evaluations);
+  // fourier-2s: an excitation designed for the 2 s of must-hold 3 (Kubus et al. 2008 optimised
+  // theirs for convergence within ~1.5 s): a 2 s period (6 harmonics, up to 3 Hz, below the 5 Hz
+  // cutoff rule), repeated to fill the duration, the log-determinant criterion, about the upright
+  // pose, with acceleration limits (UR publishes none) assumed as in tests/sim/workshop_tools_test.cpp:
+  // 40 rad/s² on the wrists (ur_rtde's UR_JOINT_ACCELERATION_MAX), 30 on the base, 8 on the shoulder;
+  // here also 25 on the elbow: at 40 the elbow's 150 N·m clipped the torque for the three heaviest
+  // tools along this faster motion (the simulator's torque-limit hits; none at 25).
+  ExcitationOptions xs;
+  xs.harmonics = 6;
+  xs.period = kPrefixSeconds;
+  xs.periods = std::max(1, static_cast<int>(std::ceil(args.duration / xs.period - 1e-9)));
+  xs.objective = ExcitationObjective::kLogDeterminant;
+  xs.q_center = JointVector::Zero(6);
+  xs.q_center << 0.0, -std::numbers::pi / 2, 0.0, -std::numbers::pi / 2, 0.0, 0.0;
+  xs.max_evaluations = 3000;
+  xs.starts = 2;
+  xs.samples_per_period = 100;
+  RobotModel accel_limited = model;
+  const double ddq_max[6] = {30.0, 8.0, 25.0, 40.0, 40.0, 40.0};
+  for (int j = 0; j < 6; ++j) accel_limited.links[static_cast<std::size_t>(j)].limits.ddq_max = ddq_max[j];
+  const ExcitationDesign design_2s = DesignExcitation(Robot(accel_limited), xs);
+  if (!design_2s.limits.Holds()) throw std::runtime_error("the 2 s excitation design exceeds a joint limit");
+  std::fprintf(stderr, "excitation 2 s: condition number %.3f, log det %.2f, %d evaluations\n",
+               design_2s.metrics.condition_number, design_2s.metrics.log_determinant, design_2s.evaluations);
 
   std::vector<WorkshopTool> tools = WorkshopTools();
   if (args.quick) tools = {tools[0], tools[tools.size() / 2], tools.back()};
@@ -466,8 +493,8 @@ int main(int argc, char** argv) try {
           so.frame = frame;
           const std::string log = path("log.csv"), prefix = path("prefix.csv"), trace = path("trace.csv");
           SimulationReport report;
-          if (motion == "fourier") {
-            report = SimulateToLog(model, truth, design.trajectory, so, log);
+          if (motion == "fourier" || motion == "fourier-2s") {
+            report = SimulateToLog(model, truth, (motion == "fourier" ? design : design_2s).trajectory, so, log);
           } else {
             // Enough waypoints for the duration; each tool its own random set (the same set for
             // every noise level and frame).
@@ -479,6 +506,10 @@ int main(int argc, char** argv) try {
             report = SimulateToLog(model, truth, sg, so, log);
           }
           torque_limit_hits += report.torque_limit_hits;
+          if (report.torque_limit_hits > 0) {
+            std::fprintf(stderr, "heft_accuracy: %s, %s, %s: %zu torque-limit hits\n", motion.c_str(),
+                         tools[ti].name.c_str(), FrameName(frame), static_cast<std::size_t>(report.torque_limit_hits));
+          }
           saturated += report.saturated_readings;
           WritePrefix(log, prefix, kPrefixSeconds);
           std::size_t batch_run = runs.size();  // the first run of this log, for the progress line
@@ -589,7 +620,8 @@ int main(int argc, char** argv) try {
      << tools.size() << " tools, " << args.duration << " s at 1 kHz per run, UR5e, grasp 15 cm along the sensor z; "
      << runs.size() << " estimation runs in " << Num(total_s, 3) << " s. Excitation: condition number "
      << Num(design.metrics.condition_number, 3) << " (random Fourier start " << Num(design.baseline_metrics.condition_number, 3)
-     << "). Stop-and-go: " << Num(Median(stop_and_go_moves), 3) << " moves started within the run (median; "
+     << "); fourier-2s: condition number " << Num(design_2s.metrics.condition_number, 3) << ", log det "
+     << Num(design_2s.metrics.log_determinant, 4) << ". Stop-and-go: " << Num(Median(stop_and_go_moves), 3) << " moves started within the run (median; "
      << Num(Least(stop_and_go_moves), 3) << " to " << Num(Worst(stop_and_go_moves), 3)
      << "); stop-and-go-short: " << Num(Median(short_moves), 3) << " (" << Num(Least(short_moves), 3) << " to "
      << Num(Worst(short_moves), 3) << "). Torque-limit hits " << torque_limit_hits << ", saturated readings " << saturated << ", failed estimations "
@@ -651,10 +683,10 @@ int main(int argc, char** argv) try {
     }
     md << "3. Optimised excitation, low noise, after the first 2 s, median over the tools (target mass < 0.5 %, "
           "COM < 1 mm, inertia < 5 %):\n";
-    {
+    for (const char* motion : {"fourier", "fourier-2s"}) {
       std::string line;
       for (const std::string& name : rule_configs) {
-        const Group* g = find("sensor", "fourier", "nadeau-low", name);
+        const Group* g = find("sensor", motion, "nadeau-low", name);
         if (!g) continue;
         const double ma = 100 * Median(Collect(*g, [](const Run& r) { return r.prefix.mass; }));
         const double com = 1e3 * Median(Collect(*g, [](const Run& r) { return r.prefix.com_m; }));
@@ -662,12 +694,13 @@ int main(int argc, char** argv) try {
         line += std::string(line.empty() ? "" : "; ") + name + " " +
                 (ma < 0.5 && com < 1.0 && in < 5.0 ? "meets all three" : "does NOT (inertia " + Num(in) + " %)");
       }
-      if (!line.empty()) md << "   - by the stated cutoff rule, sensor frame: " << line << "\n";
+      if (!line.empty()) md << "   - " << motion << ", by the stated cutoff rule, sensor frame: " << line << "\n";
     }
     for (const LogFrame frame : args.frames) {
+      for (const char* motion : {"fourier", "fourier-2s"}) {
       for (const Config& c : configs) {
         const char* m = c.name.c_str();
-        const Group* g = find(FrameName(frame), "fourier", "nadeau-low", m);
+        const Group* g = find(FrameName(frame), motion, "nadeau-low", m);
         if (!g) continue;
         const double ma = 100 * Median(Collect(*g, [](const Run& r) { return r.prefix.mass; }));
         const double com = 1e3 * Median(Collect(*g, [](const Run& r) { return r.prefix.com_m; }));
@@ -675,7 +708,7 @@ int main(int argc, char** argv) try {
         std::vector<double> used, edge;
         for (const Run* r : g->runs) used.push_back(static_cast<double>(r->prefix_samples)),
                                      edge.push_back(static_cast<double>(r->prefix_filter_edge));
-        md << "   - " << FrameName(frame) << " frame, " << m << ": mass " << Num(ma) << " %, COM "
+        md << "   - " << motion << ", " << FrameName(frame) << " frame, " << m << ": mass " << Num(ma) << " %, COM "
            << Num(com) << " mm, inertia " << Num(in) << " % — "
            << (ma < 0.5 && com < 1.0 && in < 5.0 ? "meets all three" : "does NOT meet all three");
         if (c.cutoff_hz > 0.0) {
@@ -686,6 +719,7 @@ int main(int argc, char** argv) try {
              << Num(100 * Median(Collect(*g, [](const Run& r) { return r.mirrored.inertia; }))) << " %)";
         }
         md << "\n";
+      }
       }
     }
     md << "   - RTLS against RLS with a noisy regressor (sensor frame), median signed error of tr I_Cm "
