@@ -150,10 +150,20 @@ def test_option_errors_carry_the_cpp_message():
         heft.BatchLeastSquares(channel_sigma=[0.1, 0.1, -1, 0.01, 0.01, 0.01])
     with pytest.raises(ValueError, match="iterations"):
         heft.RecursiveTotalLeastSquares(iterations=0)
+    with pytest.raises(ValueError, match="exponential or directional"):
+        heft.RecursiveLeastSquares(forgetting=0.99, forgetting_mode="bounded")
     with pytest.raises(ValueError, match=r"expected Y of shape \(n, 6, 10\)"):
         heft.RecursiveLeastSquares().fit(np.zeros((5, 6, 16)), np.zeros((5, 6)))
     with pytest.raises(ValueError, match="t applies to the Kalman filter only"):
         heft.RecursiveLeastSquares().fit(np.zeros((5, 6, 10)), np.zeros((5, 6)), t=np.arange(5.0))
+
+
+def test_directional_forgetting_fits_like_exponential_on_rich_motion():
+    """Both modes recover the payload from exciting motion (the still-period difference is tested in C++)."""
+    Y, F, truth = make_data(2000, False, noise=0.0)
+    for mode in ("exponential", "directional"):
+        rls = heft.RecursiveLeastSquares(forgetting=0.995, forgetting_mode=mode).fit(Y, F)
+        np.testing.assert_allclose(rls.theta_, truth, atol=1e-6)
 
 
 def test_kalman_filter_tracks_a_changing_mass():

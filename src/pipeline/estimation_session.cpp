@@ -331,7 +331,15 @@ class CoreImpl final : public EstimationSession::Core {
         st = kf_->Update(Y_, conditioned_.F, std::isnan(previous_t_) ? 0.0 : std::max(0.0, conditioned_.t - previous_t_));
       }
       if (st == UpdateStatus::kOk) {
-        residual_sq_ += (conditioned_.F - Y_ * recursive_theta()).cwiseAbs2();
+        const Vec6 residual = conditioned_.F - Y_ * recursive_theta();
+        residual_sq_ += residual.cwiseAbs2();
+        if (options_.huber_threshold > 0.0) {
+          for (int c = 0; c < 6; ++c) {
+            const double z = std::abs(residual[c]) / options_.channel_sigma[c];
+            huber_psi2_ += std::min(z, options_.huber_threshold) * std::min(z, options_.huber_threshold);
+            huber_dpsi_ += z <= options_.huber_threshold ? 1.0 : 0.0;
+          }
+        }
         previous_t_ = conditioned_.t;
       }
     }
@@ -352,11 +360,7 @@ class CoreImpl final : public EstimationSession::Core {
     const BatchSolution<N> solution = batch_.Solve();
     ParamMatrix<N> covariance;
     if (recursive()) {
-      const double n = std::max<double>(1.0, static_cast<double>(samples_used()));
-      double chi2 = 0.0;
-      for (int c = 0; c < 6; ++c) chi2 += residual_sq_[c] / (options_.channel_sigma[c] * options_.channel_sigma[c]);
-      const double scale = chi2 / std::max(1.0, 6.0 * n - static_cast<double>(N));
-      covariance = rtls_ ? rtls_->covariance() : scale * (rls_ ? rls_->covariance() : kf_->covariance());
+      covariance = rtls_ ? rtls_->covariance() : NoiseScale() * (rls_ ? rls_->covariance() : kf_->covariance());
     } else {
       trace_theta_ = solution.theta;
       covariance = solution.covariance;
@@ -368,6 +372,22 @@ class CoreImpl final : public EstimationSession::Core {
     trace_residual_count_ = 0;
     ++trace_rows_;
     next_trace_t_ = conditioned_.t + options_.trace_interval_s;
+  }
+
+  /// The factor on the recursive estimator's P = Λ⁻¹ (computed with the prior sigmas) for the
+  /// covariance: the reduced χ² of the whitened a-posteriori residuals; with --huber, Huber's
+  /// asymptotic factor for an M-estimator, (Σψ(z)²/(6n − N)) / (Σψ'(z)/(6n))² (Huber 1981, §7),
+  /// so that the rows it down-weighted (contacts) do not inflate the noise level.
+  double NoiseScale() const noexcept {
+    const double n = std::max<double>(1.0, static_cast<double>(samples_used()));
+    const double dof = std::max(1.0, 6.0 * n - static_cast<double>(N));
+    if (rls_ && options_.huber_threshold > 0.0) {
+      const double inliers = std::max(huber_dpsi_, 1.0) / (6.0 * n);
+      return huber_psi2_ / dof / (inliers * inliers);
+    }
+    double chi2 = 0.0;
+    for (int c = 0; c < 6; ++c) chi2 += residual_sq_[c] / (options_.channel_sigma[c] * options_.channel_sigma[c]);
+    return chi2 / dof;
   }
 
   std::size_t samples_used() const noexcept override {
@@ -396,6 +416,10 @@ class CoreImpl final : public EstimationSession::Core {
     ar.Value(previous_t_);
     ar.Value(next_trace_t_);
     ar.Value(residual_sq_);
+    if (options_.huber_threshold > 0.0) {  // only then in the fingerprint, so older checkpoints load
+      ar.Value(huber_psi2_);
+      ar.Value(huber_dpsi_);
+    }
     ar.Value(conditioner_rejects_);
     ar.Value(t_first_);
     ar.Value(t_last_);
@@ -440,6 +464,8 @@ class CoreImpl final : public EstimationSession::Core {
   double previous_t_ = std::numeric_limits<double>::quiet_NaN();
   double next_trace_t_ = -std::numeric_limits<double>::infinity();
   Vec6 residual_sq_ = Vec6::Zero();
+  double huber_psi2_ = 0.0;  // --huber: Σ ψ(z)² and Σ ψ'(z) over the a-posteriori whitened residuals
+  double huber_dpsi_ = 0.0;
   std::size_t conditioner_rejects_ = 0;
   double t_first_ = std::numeric_limits<double>::quiet_NaN();
   double t_last_ = std::numeric_limits<double>::quiet_NaN();
@@ -489,12 +515,12 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result) const
     result.channel_sigma = options.channel_sigma;
     const double n = std::max<double>(1.0, static_cast<double>(result.samples_used));
     result.residual_rms = (residual_sq_ / n).cwiseSqrt();
-    // Reduced χ² of the whitened a-posteriori residuals: the noise level relative to the prior sigmas.
-    double chi2 = 0.0;
-    for (int c = 0; c < 6; ++c) chi2 += residual_sq_[c] / (options.channel_sigma[c] * options.channel_sigma[c]);
-    const double scale = chi2 / std::max(1.0, 6.0 * n - static_cast<double>(N));
-    if (rls_ && options.forgetting == 1.0 && enough_blocks) {
-      // λ = 1: RLS is weighted least squares with the prior weights (and a negligible prior).
+    // The noise level relative to the prior sigmas (NoiseScale: reduced χ², or Huber's factor).
+    const double scale = NoiseScale();
+    if (rls_ && options.forgetting == 1.0 && enough_blocks && options.huber_threshold == 0.0) {
+      // λ = 1: RLS is weighted least squares with the prior weights (and a negligible prior). Not
+      // with --huber: the sandwich of the unweighted rows would count the down-weighted contacts
+      // (measured: a mass std 36x its error).
       block_sandwich(theta, options.channel_sigma);
       information = rls_->information();
     } else if (rtls_) {
@@ -504,7 +530,10 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result) const
     } else {
       const ParamMatrix<N> P = rls_ ? rls_->covariance() : kf_->covariance();
       covariance = scale * P;
-      covariance_source = std::string(rls_ ? "rls" : "kf") + " covariance x reduced chi-square of the residuals";
+      covariance_source = std::string(rls_ ? "rls" : "kf") +
+                          (rls_ && options.huber_threshold > 0.0
+                               ? " (Huber-weighted) covariance x Huber's factor sum(psi^2)/(sum psi')^2 of the residuals"
+                               : " covariance x reduced chi-square of the residuals");
       information = rls_ ? rls_->information() : kf_->information();
     }
     // RTLS, KF and RLS with forgetting treat the samples as independent. Behind the zero-phase filter

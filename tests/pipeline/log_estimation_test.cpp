@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -362,14 +363,20 @@ class IntervalCoverage {
     for (int i = 0; i < 10; ++i) inside_[i] += std::abs(value[i] - truth_[i]) <= kZ95 * sd[i];
     ++runs_;
   }
-  void Check() const {
+  /// Prints the shares and, if `assert_band`, expects each in [90, 98] %; returns the lowest.
+  double Check(bool assert_band = true) const {
     const char* names[10] = {"m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz"};
+    double lowest = 100.0;
     for (int i = 0; i < 10; ++i) {
       const double share = 100.0 * inside_[i] / runs_;
+      lowest = std::min(lowest, share);
       std::printf("  %-4s %5.1f %%\n", names[i], share);
-      EXPECT_GE(share, 90.0) << names[i];
-      EXPECT_LE(share, 98.0) << names[i];
+      if (assert_band) {
+        EXPECT_GE(share, 90.0) << names[i];
+        EXPECT_LE(share, 98.0) << names[i];
+      }
     }
+    return lowest;
   }
 
  private:
@@ -534,9 +541,9 @@ void ExpectPliers(const EstimationResult& r, const std::string& label) {
 /// where the motion ended (gravity along its last specific force), with `contact` added to the
 /// force on rows k with k % 1000 in [500, 560) (a 6 % share of contact bursts), wrench noise σ.
 std::string MovingThenStillLog(const std::string& name, const RigidPayload& payload, int still_rows,
-                               const Vec3& contact, std::uint64_t seed) {
+                               const Vec3& contact, std::uint64_t seed, std::uint64_t noise_seed = 0) {
   const double sf = 0.05, st = 0.0025;
-  const auto moving = test::TrajectorySamples(payload, 5000, 500.0, seed, sf, st, seed + 1);
+  const auto moving = test::TrajectorySamples(payload, 5000, 500.0, seed, sf, st, noise_seed ? noise_seed : seed + 1);
   const std::string path = TempPath(name);
   LogWriter w(path);
   const Vec3 g(0.0, 0.0, -9.81);
@@ -610,11 +617,48 @@ TEST(LogEstimation, HuberDownWeightsContactBursts) {
   const double huber_mass = std::abs(huber.consistent_phi.mass() - payload.mass) / payload.mass;
   const double plain_com = (plain.consistent_phi.com() - payload.p_SoCm_S).norm();
   const double huber_com = (huber.consistent_phi.com() - payload.p_SoCm_S).norm();
-  std::printf("[ contacts ] mass error plain %.3g %%, huber %.3g %%; COM error plain %.3g mm, huber %.3g mm\n",
-              100 * plain_mass, 100 * huber_mass, 1e3 * plain_com, 1e3 * huber_com);
+  std::printf("[ contacts ] mass error plain %.3g %%, huber %.3g %%; COM error plain %.3g mm, huber %.3g mm; "
+              "reported mass std plain %.3g %%, huber %.3g %% (%s)\n",
+              100 * plain_mass, 100 * huber_mass, 1e3 * plain_com, 1e3 * huber_com,
+              100 * plain.uncertainty.mass / payload.mass, 100 * huber.uncertainty.mass / payload.mass,
+              huber.uncertainty.source.c_str());
   EXPECT_LT(huber_mass, 0.1 * plain_mass);
   EXPECT_LT(huber_com, 0.1 * plain_com);
   EXPECT_TRUE(huber.consistent_phi.CheckConsistency().consistent());
+}
+
+TEST(LogEstimation, HuberMonteCarloCoverageOf95PercentIntervals) {
+  // --huber's std (NoiseScale: Huber's factor on the Huber-weighted P) against 200 noise seeds of one
+  // payload and motion, on clean logs and on logs with the contact bursts above. Clean: the std is
+  // right (94–96.5 % when measured). With contacts Huber keeps a bias (its influence is bounded, not
+  // zero: each clipped channel still pulls with k·σ) that the std does not contain: mass 70.5 %,
+  // cy 61 %, cz 81.5 % when measured; the others 93–98.5 %. Reported, not asserted to the band; a
+  // redescending weight would remove it (not built).
+  std::mt19937_64 rng(84);
+  const RigidPayload payload = test::RandomPayload(rng);
+  for (const bool contacts : {false, true}) {
+    IntervalCoverage coverage(payload);
+    std::string source;
+    for (int run = 0; run < 200; ++run) {
+      const std::string log = MovingThenStillLog("huber_coverage.csv", payload, 0,
+                                                 contacts ? Vec3(12.0, -8.0, 14.0) : Vec3::Zero(), 32,
+                                                 2000 + static_cast<std::uint64_t>(run));
+      LogEstimationOptions o;
+      o.method = EstimationMethod::kRls;
+      o.channel_sigma << 0.05, 0.05, 0.05, 0.0025, 0.0025, 0.0025;
+      o.huber_threshold = 2.5;
+      const EstimationResult r = EstimateFromLog(log, o);
+      ASSERT_TRUE(r.uncertainty.available);
+      source = r.uncertainty.source;
+      coverage.Add(r);
+    }
+    std::printf("[ coverage ] rls --huber 2.5, %s, std from %s:\n", contacts ? "contact bursts on 6 % of rows" : "clean",
+                source.c_str());
+    const double lowest = coverage.Check(!contacts);
+    // The bias stays below about 2 std here (for this payload and motion; HuberDownWeightsContactBursts
+    // has 9.5 std on mass): the test fails if the down-weighting breaks.
+    if (contacts) EXPECT_GT(lowest, 40.0);
+  }
 }
 
 TEST(LogEstimation, DirectionalForgettingAndHuberAreForRlsOnly) {
