@@ -420,6 +420,9 @@ int LiveRun::Finish(const LogReader* reader) {
 int LiveRun::Run() {
   InstallStopHandlers();
   options_ = ToLogEstimationOptions(args_.estimation, cmd_);
+  // --detect-changes: restart the estimate at each change from the detector's buffer (a stream
+  // cannot be read a second time, as heft estimate reads its file).
+  options_.restart_on_change = options_.detect_changes;
   if (!args_.netft.empty() && cmd_->count("--wrench-sign") == 0) {
     options_.wrench_sign = -1.0;  // the Net F/T reports the load on the sensor (docs/netft.md)
   }

@@ -302,6 +302,8 @@ ChangeDetectorStep ChangeDetector<N>::Update(double t, const RegressorMatrix<N>&
         }
         Restart(change_index);
         step.change_detected = true;
+        step.change_t = t_change;
+        step.change_index = change_index;
         break;
       }
       g_ = g_new;

@@ -84,15 +84,25 @@ PayloadUncertainty PropagateUncertainty(const Eigen::VectorXd& theta, const Eige
 }
 
 template <int N>
-BlockCovariance<N>::BlockCovariance(std::size_t initial_block_samples) : block_length_(initial_block_samples) {
+BlockCovariance<N>::BlockCovariance(std::size_t initial_block_samples)
+    : initial_block_length_(initial_block_samples), block_length_(initial_block_samples) {
   if (initial_block_samples == 0) throw std::invalid_argument("BlockCovariance: initial_block_samples must be >= 1");
   blocks_.resize(kMaxBlocks);
+  Reset();
+}
+
+template <int N>
+void BlockCovariance<N>::Reset() noexcept {
   for (Block& b : blocks_) {
     for (int c = 0; c < 6; ++c) {
       b.info[c].setZero();
       b.rhs[c].setZero();
     }
+    b.count = 0;
   }
+  current_ = 0;
+  block_length_ = initial_block_length_;
+  samples_ = 0;
 }
 
 template <int N>

@@ -151,6 +151,8 @@ class EstimationSession::Core {
   virtual void Load(StateReader& in) = 0;
   virtual void CloseTrace() = 0;
   virtual const ConditionedSample* LastConditioned() const noexcept = 0;
+  /// restart_on_change: the change time of the last restart; NaN if none.
+  virtual double restart_t() const noexcept = 0;
   EstimationResult base;  // the fields known when the chain starts (method, rate, filter, robot)
 };
 
@@ -317,21 +319,33 @@ class CoreImpl final : public EstimationSession::Core {
     }
     if (cs != ConditionerStatus::kReady) return;
     ToParameterRegressor<N>(conditioned_.Y, Y_);
-    if (detector_) (void)detector_->Update(conditioned_.t, Y_, conditioned_.F);  // its rejections: samples_rejected()
-    const UpdateStatus batch_status = batch_.Update(Y_, conditioned_.F);
-    if (batch_status == UpdateStatus::kOk) blocks_.Update(Y_, conditioned_.F);
+    if (detector_) {
+      const ChangeDetectorStep step = detector_->Update(conditioned_.t, Y_, conditioned_.F);  // its rejections: samples_rejected()
+      if (step.change_detected && options_.restart_on_change) {
+        RestartAt(step);
+        if (trace_) WriteTrace();
+        return;
+      }
+    }
+    Estimate(conditioned_.t, Y_, conditioned_.F);
+    if (trace_) WriteTrace();
+  }
+
+  /// One sample into the batch accumulator, the block covariance and the recursive estimator.
+  void Estimate(double t, const RegressorMatrix<N>& Y, const Vec6& F) noexcept {
+    const UpdateStatus batch_status = batch_.Update(Y, F);
+    if (batch_status == UpdateStatus::kOk) blocks_.Update(Y, F);
     if (recursive() && batch_status == UpdateStatus::kOk) {
       UpdateStatus st;
       if (rls_) {
-        st = options_.huber_threshold > 0.0 ? rls_->UpdateHuber(Y_, conditioned_.F, options_.huber_threshold)
-                                           : rls_->Update(Y_, conditioned_.F);
+        st = options_.huber_threshold > 0.0 ? rls_->UpdateHuber(Y, F, options_.huber_threshold) : rls_->Update(Y, F);
       } else if (rtls_) {
-        st = rtls_->Update(Y_, conditioned_.F);
+        st = rtls_->Update(Y, F);
       } else {
-        st = kf_->Update(Y_, conditioned_.F, std::isnan(previous_t_) ? 0.0 : std::max(0.0, conditioned_.t - previous_t_));
+        st = kf_->Update(Y, F, std::isnan(previous_t_) ? 0.0 : std::max(0.0, t - previous_t_));
       }
       if (st == UpdateStatus::kOk) {
-        const Vec6 residual = conditioned_.F - Y_ * recursive_theta();
+        const Vec6 residual = F - Y * recursive_theta();
         residual_sq_ += residual.cwiseAbs2();
         if (options_.huber_threshold > 0.0) {
           for (int c = 0; c < 6; ++c) {
@@ -340,11 +354,31 @@ class CoreImpl final : public EstimationSession::Core {
             huber_dpsi_ += z <= options_.huber_threshold ? 1.0 : 0.0;
           }
         }
-        previous_t_ = conditioned_.t;
+        previous_t_ = t;
       }
     }
-    if (trace_) WriteTrace();
   }
+
+  /// restart_on_change: the detector raised an alarm at this sample. Every estimator starts again
+  /// and is fed the detector's buffered samples from the change point on (this one included), so
+  /// that the estimate describes the payload after the change, as EstimateFromLog's second pass over
+  /// the file gives. Allocation-free (Reset keeps every estimator's storage).
+  void RestartAt(const ChangeDetectorStep& step) noexcept {
+    batch_.Reset();
+    blocks_.Reset();
+    if (rls_) rls_->Reset();
+    if (rtls_) rtls_->Reset();
+    if (kf_) kf_->Reset();
+    residual_sq_.setZero();
+    huber_psi2_ = huber_dpsi_ = 0.0;
+    previous_t_ = std::numeric_limits<double>::quiet_NaN();
+    restart_t_ = step.change_t;
+    detector_->ForEachBufferedSince(step.change_index, [this](double t, const RegressorMatrix<N>& Y, const Vec6& F) {
+      Estimate(t, Y, F);
+    });
+  }
+
+  double restart_t() const noexcept override { return restart_t_; }
 
   /// The trace's residuals are a-priori: of each sample against the estimate before it (the
   /// recursive estimator's, or for batch the estimate of the previous trace row).
@@ -420,6 +454,7 @@ class CoreImpl final : public EstimationSession::Core {
       ar.Value(huber_psi2_);
       ar.Value(huber_dpsi_);
     }
+    if (options_.restart_on_change) ar.Value(restart_t_);  // only then in the fingerprint
     ar.Value(conditioner_rejects_);
     ar.Value(t_first_);
     ar.Value(t_last_);
@@ -464,6 +499,7 @@ class CoreImpl final : public EstimationSession::Core {
   double previous_t_ = std::numeric_limits<double>::quiet_NaN();
   double next_trace_t_ = -std::numeric_limits<double>::infinity();
   Vec6 residual_sq_ = Vec6::Zero();
+  double restart_t_ = std::numeric_limits<double>::quiet_NaN();  // restart_on_change: the last restart's change time
   double huber_psi2_ = 0.0;  // --huber: Σ ψ(z)² and Σ ψ'(z) over the a-posteriori whitened residuals
   double huber_dpsi_ = 0.0;
   std::size_t conditioner_rejects_ = 0;
@@ -738,7 +774,10 @@ EstimationResult EstimationSession::Result(const StreamCounts& counts) const {
   result.row_errors = counts.row_errors;
   result.duration_s = std::isnan(first_t_) ? 0.0 : last_t_ - first_t_;
   result = core->Finish(std::move(result));
-  if (result.change_detection.enabled) result.change_detection.estimate_from_t = std::isnan(first_t_) ? 0.0 : first_t_;
+  if (result.change_detection.enabled) {
+    result.change_detection.estimate_from_t =
+        !std::isnan(core->restart_t()) ? core->restart_t() : std::isnan(first_t_) ? 0.0 : first_t_;
+  }
   if (result.change_detection.enabled && !result.change_detection.changes.empty()) {
     // Fed one sample at a time, the session cannot go back to the last change (EstimateFromLog
     // re-reads its file from there): say that this estimate mixes the payloads.
@@ -809,6 +848,7 @@ std::string EstimationSession::Fingerprint() const {
     f += std::string(" forgetting_mode=") + ToString(options_.forgetting_mode);
   }
   if (options_.huber_threshold != 0.0) number("huber", options_.huber_threshold);
+  if (options_.detect_changes && options_.restart_on_change) f += " restart=1";
   number("sigma_s", options_.sigma_specific_force);
   number("sigma_w", options_.sigma_angular_velocity);
   number("sigma_dw", options_.sigma_angular_acceleration);

@@ -66,6 +66,7 @@ EstimationResult EstimatePass(const std::string& path, const LogEstimationOption
   LogReader reader(path, reader_options);
   LogEstimationOptions pass_options = options;
   pass_options.detect_changes = detect;
+  pass_options.restart_on_change = false;  // the second pass over the file does it (the trace stays whole)
   EstimationSession session(pass_options, StreamLayout::Of(reader), path, t_from);
   LogSample sample;
   if (options.progress) {

@@ -209,7 +209,8 @@ TEST(FaultsCli, RepeatedAndBackwardTimestampsAreNamed) {
 
 // The hammer released at t = 5 s: heft estimate --detect-changes lists the release with the mass
 // before it and estimates the empty sensor after it; heft live --detect-changes lists the same
-// release but its estimate blends before and after, and it now warns that it does.
+// release and, restarting its estimators at the change from the detector's buffer, gives the same
+// estimate of the empty sensor after it.
 TEST(FaultsCli, ReleaseMidMotionWithAndWithoutDetectChanges) {
   const heft::RigidPayload truth = Hammer();
   Log log = SyntheticLog(truth, 7);
@@ -243,14 +244,17 @@ TEST(FaultsCli, ReleaseMidMotionWithAndWithoutDetectChanges) {
   EXPECT_EQ(final_line["changes"].back()["change"], "release");
   EXPECT_NEAR(final_line["changes"].back()["mass_before"].get<double>(), truth.mass, 0.005 * truth.mass);
   EXPECT_LT(std::abs(final_line["changes"].back()["mass_after"].get<double>()), 0.005);
-  // heft live cannot re-read the stream from the change, so its estimate is of every sample: the
-  // blend. It must say so (a weakness: docs/hardening.md proposes restarting the estimators there).
-  std::printf("live --detect-changes: final mass %.4f kg, warnings %s\n", final_line["mass"].get<double>(),
-              final_line["warnings"].dump().c_str());
-  EXPECT_TRUE(HasWarning(final_line, "1 payload change(s) detected (the last: release at t = 5 s) but this estimate "
-                                     "uses every sample from t = 0 s on"))
-      << final_line["warnings"];
-  EXPECT_FALSE(HasWarning(r, "payload change(s) detected")) << r["warnings"];  // heft estimate restarted there
+  // heft live restarts its estimators at the change from the detector's buffer: its estimate is of
+  // the payload after the release, as heft estimate's (which re-reads the file from the change).
+  std::printf("live --detect-changes: final mass %.6f kg (heft estimate %.6f kg), from t = %s, warnings %s\n",
+              final_line["mass"].get<double>(), r["mass"].get<double>(),
+              final_line["change_detection"]["estimate_from_t"].dump().c_str(), final_line["warnings"].dump().c_str());
+  EXPECT_LT(std::abs(final_line["mass"].get<double>()), 0.005);
+  EXPECT_EQ(final_line["change_detection"]["estimate_from_t"], r["change_detection"]["estimate_from_t"]);
+  EXPECT_EQ(final_line["samples_used"], r["samples_used"]);
+  EXPECT_NEAR(final_line["mass"].get<double>(), r["mass"].get<double>(), 1e-9);
+  EXPECT_FALSE(HasWarning(final_line, "payload change(s) detected")) << final_line["warnings"];
+  EXPECT_FALSE(HasWarning(r, "payload change(s) detected")) << r["warnings"];
 }
 
 // heft live --netft: the wrench from the loopback fake box, the joint states on standard input

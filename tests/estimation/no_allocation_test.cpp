@@ -13,6 +13,7 @@
 #include <random>
 
 #include "heft/estimation/batch_least_squares.hpp"
+#include "heft/pipeline/estimation_session.hpp"
 #include "heft/estimation/change_detection.hpp"
 #include "heft/estimation/parameter_kalman_filter.hpp"
 #include "heft/estimation/recursive_least_squares.hpp"
@@ -254,6 +255,49 @@ void ChangeDetectorWithoutAllocation() {
 }
 TEST(NoAllocation, ChangeDetector10) { ChangeDetectorWithoutAllocation<10>(); }
 TEST(NoAllocation, ChangeDetector16) { ChangeDetectorWithoutAllocation<16>(); }
+
+// The whole per-sample path of heft live with --detect-changes: EstimationSession::Push through the
+// stuck-reading monitor, the conditioner, the change detector and the estimators, across a payload
+// change whose alarm restarts every estimator from the detector's buffer (restart_on_change).
+TEST(NoAllocation, EstimationSessionPushAcrossAChangeThatRestartsTheEstimate) {
+  std::mt19937_64 rng(72);
+  const RigidPayload first = test::RandomPayload(rng);
+  RigidPayload second = first;
+  second.mass += 0.5;
+  std::vector<LogSample> samples;
+  for (const RigidPayload& p : {first, second}) {
+    const double t0 = samples.empty() ? 0.0 : samples.back().t + 0.001;
+    for (const auto& s : test::TrajectorySamples(p, 4000, 1000.0, 3, 0.05, 0.0025, samples.size() + 5)) {
+      LogSample l;
+      l.t = t0 + s.t;
+      l.wrench = s.wrench;
+      l.specific_force_S = s.motion.specific_force_S;
+      l.w_WS_S = s.motion.w_WS_S;
+      l.alpha_WS_S = s.motion.alpha_WS_S;
+      samples.push_back(l);
+    }
+  }
+  for (const auto method : {EstimationMethod::kRls, EstimationMethod::kBatch}) {
+    LogEstimationOptions o;
+    o.method = method;
+    o.detect_changes = true;
+    o.restart_on_change = true;
+    StreamLayout layout;
+    layout.has_angular_acceleration = true;
+    EstimationSession session(o, layout, "memory");
+    std::size_t k = 0;
+    for (; k < EstimationSession::kRateSamples + 10; ++k) session.Push(samples[k]);  // starts the chain (allocates)
+    {
+      NoAllocationScope scope;
+      for (; k < samples.size(); ++k) session.Push(samples[k]);
+      EXPECT_EQ(scope.count(), 0) << ToString(method);
+    }
+    const EstimationResult r = session.Result({});
+    ASSERT_EQ(r.change_detection.changes.size(), 1u);
+    EXPECT_NEAR(r.change_detection.estimate_from_t, samples[4000].t, 0.05);
+    EXPECT_NEAR(r.phi.mass(), second.mass, 0.01 * second.mass);
+  }
+}
 
 TEST(NoAllocation, BatchEstimateForTraces) {
   std::mt19937_64 rng(72);

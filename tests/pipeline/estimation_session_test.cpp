@@ -206,6 +206,75 @@ TEST(EstimationSession, ResumeIsBitIdenticalWithChangeDetectionAcrossAPayloadCha
   CheckResume(log, o, {n / 2 - 10, n / 2 + 50, n / 2 + 400, n - 100}, "change");
 }
 
+/// Two payloads one after the other (the second 0.8 kg heavier), 6 s each, sensor-frame with dw*.
+Log TwoPayloadLog() {
+  std::mt19937_64 rng(5);
+  const RigidPayload a = test::RandomPayload(rng);
+  RigidPayload b = a;
+  b.mass += 0.8;
+  SyntheticLogOptions so;
+  so.duration_s = 6.0;
+  const std::string pa = TmpPath("a.csv"), pb = TmpPath("b.csv");
+  WriteSyntheticLog(pa, a, so);
+  so.noise_seed = 8;
+  WriteSyntheticLog(pb, b, so);
+  Log log = ReadAll(pa);
+  const Log second = ReadAll(pb);
+  const double t_end = log.samples.back().t;
+  for (LogSample s : second.samples) {
+    s.t += t_end + 0.001;
+    log.samples.push_back(s);
+  }
+  return log;
+}
+
+TEST(EstimationSession, RestartOnChangeGivesWhatTheSecondPassOverTheFileGives) {
+  // heft live (restart_on_change) against heft estimate (EstimateFromLog reads the file again from
+  // the last change): the same estimate, bit for bit, for every method.
+  const Log log = TwoPayloadLog();
+  const std::string path = TmpPath("two.csv");
+  {
+    LogWriter w(path);
+    for (const LogSample& s : log.samples) w.Write(s.t, s.wrench, s.specific_force_S, Vec3::Zero(), s.w_WS_S, s.alpha_WS_S);
+    w.Close();
+  }
+  for (const auto method : {EstimationMethod::kBatch, EstimationMethod::kRls, EstimationMethod::kRtls,
+                            EstimationMethod::kKf}) {
+    SCOPED_TRACE(ToString(method));
+    LogEstimationOptions o;
+    o.method = method;
+    o.detect_changes = true;
+    const EstimationResult file = EstimateFromLog(path, o);
+    ASSERT_EQ(file.change_detection.changes.size(), 1u);
+    o.restart_on_change = true;
+    EstimationSession live(o, log.layout, "live");
+    for (const LogSample& s : log.samples) live.Push(s);
+    const EstimationResult r = live.Result(log.counts);
+    ASSERT_EQ(r.change_detection.changes.size(), 1u);
+    EXPECT_EQ(r.change_detection.estimate_from_t, file.change_detection.estimate_from_t);
+    EXPECT_EQ(r.samples_used, file.samples_used);
+    EXPECT_EQ(r.phi.vector(), file.phi.vector());
+    EXPECT_TRUE(r.covariance == file.covariance);
+    for (const std::string& w : r.warnings) EXPECT_EQ(w.find("payload change(s) detected"), std::string::npos) << w;
+    // Without the restart the session's estimate is the blend, and says so.
+    o.restart_on_change = false;
+    EstimationSession blend(o, log.layout, "blend");
+    for (const LogSample& s : log.samples) blend.Push(s);
+    const EstimationResult rb = blend.Result(log.counts);
+    EXPECT_GT(std::abs(rb.phi.mass() - file.phi.mass()), 0.1);
+  }
+}
+
+TEST(EstimationSession, ResumeIsBitIdenticalWithRestartOnChange) {
+  const Log log = TwoPayloadLog();
+  LogEstimationOptions o;
+  o.method = EstimationMethod::kRls;
+  o.detect_changes = true;
+  o.restart_on_change = true;
+  const std::size_t n = log.samples.size();
+  CheckResume(log, o, {n / 2 - 10, n / 2 + 50, n / 2 + 400, n - 100}, "restart");
+}
+
 TEST(EstimationSession, ResumeIsBitIdenticalOnAJointSpaceLog) {
   const RobotModel model = RobotPreset("ur5e");
   const Robot robot(model);

@@ -162,6 +162,8 @@ enum class DetectorPhase { kConverging, kCalibrating, kMonitoring };
 struct [[nodiscard]] ChangeDetectorStep {
   UpdateStatus status = UpdateStatus::kOk;
   bool change_detected = false;    ///< an alarm at this sample (the estimate restarted)
+  double change_t = 0.0;           ///< with change_detected: the change time (ChangeEvent::t), stored or not
+  std::uint64_t change_index = 0;  ///< with change_detected: the change point's sample (ForEachBufferedSince)
   bool change_classified = false;  ///< the latest change was classified at this sample
 };
 
@@ -194,6 +196,18 @@ class ChangeDetector {
   double last_energy() const noexcept { return z_; }
   /// The learned wrench-noise covariance Σ_F (zero before the first calibration).
   const Mat6& noise_covariance() const noexcept { return noise_; }
+  /// Calls f(t, Y, F) for each buffered sample from the sample `from_index` on, oldest first: after
+  /// an alarm, with the step's change_index, exactly the samples the detector's own restart replayed
+  /// (the current one included). Allocation-free (f permitting).
+  template <class Fn>
+  void ForEachBufferedSince(std::uint64_t from_index, Fn&& f) const {
+    const std::size_t cap = buffer_.size();
+    const std::size_t first = (buffer_head_ + cap - buffer_count_) % cap;
+    for (std::size_t i = 0; i < buffer_count_; ++i) {
+      const Buffered& b = buffer_[(first + i) % cap];
+      if (b.index >= from_index) f(b.t, b.Y, b.F);
+    }
+  }
   /// The detected changes, oldest first (at most max_events; see changes_detected()).
   const std::vector<ChangeEvent<N>>& events() const noexcept { return events_; }
   std::size_t changes_detected() const noexcept { return changes_detected_; }

@@ -72,6 +72,8 @@ class BlockCovariance {
 
   /// Adds one sample. Allocation-free, noexcept; the caller passes only samples the estimator accepted.
   void Update(const RegressorMatrix<N>& Y, const Vec6& F) noexcept;
+  /// Back to no samples and the initial block length, in the same storage. Allocation-free.
+  void Reset() noexcept;
 
   /// Number of blocks holding samples (the last may be partial).
   int blocks() const noexcept;
@@ -119,6 +121,7 @@ class BlockCovariance {
   };
   std::vector<Block> blocks_;
   int current_ = 0;
+  std::size_t initial_block_length_;
   std::size_t block_length_;
   std::size_t samples_ = 0;
 };

@@ -57,6 +57,12 @@ struct LogEstimationOptions {
   /// its motion derivatives (dw*, or dq and ddq) and no --cutoff: on filtered logs the residuals are
   /// correlated and the detector false-alarms, so EstimateFromLog refuses them (std::invalid_argument).
   bool detect_changes = false;
+  /// With detect_changes, in an EstimationSession (`heft live`): at each detected change every
+  /// estimator restarts and is fed the detector's buffered samples from the change on, so the
+  /// estimate describes the payload after the last change while the stream goes on (EstimateFromLog
+  /// reads its file a second time instead, and ignores this). The buffer holds
+  /// change_detector.buffer_samples samples; a change point is always within it.
+  bool restart_on_change = false;
   /// The detector's options; its channel_sigma is replaced by `channel_sigma` above and its
   /// sample_rate_hz by the log's median rate.
   ChangeDetectorOptions change_detector;
