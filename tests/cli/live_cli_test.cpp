@@ -97,6 +97,12 @@ TEST(LiveCli, MalformedLinesAreSkippedCountedAndNamed) {
 
 // Must-hold 2: a 7 kHz stream for 60 s through a pipe, paced in real time.
 TEST(LiveCli, KeepsUpWithA7kHzStreamFor60sWithFlatMemory) {
+#if defined(__SANITIZE_ADDRESS__)
+  // Under scripts/sanitize.sh heft runs 5-10x slower and ASan's quarantine holds freed memory back
+  // (measured: 83 us per sample, RSS +23 MiB in 50 s): keeping up and flat memory cannot be judged.
+  // The live code paths are exercised by the other LiveCli tests.
+  GTEST_SKIP() << "a real-time and memory test; meaningless in an AddressSanitizer build";
+#endif
   const double rate = 7000.0, duration = 60.0;
   const std::string log = WriteLog("live_7k.csv", duration, rate, 21);
   const std::vector<std::string> lines = LogLines(log);
@@ -258,7 +264,12 @@ TEST(LiveCli, UdpDatagramsOfCsvLines) {
   std::string header = lines[0];
   header.pop_back();
   LiveProcess live({"--udp", "127.0.0.1:" + std::to_string(port), "--header", header, "-o", out}, out + ".stdout", err);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // let it bind
+  // Datagrams sent before the socket is bound are lost: wait until heft says it listens (a fixed
+  // 300 ms was too short for a heft built with the sanitizers, scripts/sanitize.sh).
+  for (int waited = 0; ReadFile(err).find("listening on udp") == std::string::npos && waited < 60000; waited += 10) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_NE(ReadFile(err).find("listening on udp"), std::string::npos) << ReadFile(err);
   const int s = ::socket(AF_INET, SOCK_DGRAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
@@ -312,10 +323,16 @@ TEST(LiveCli, NetFtWrenchJoinedWithJointStatesFromStdin) {
                     "--report-every", "0.5", "-o", out},
                    out + ".stdout", err);
   ASSERT_TRUE(live.Write("t,q1,q2,q3,q4,q5,q6\n"));
-  // Joint states at 500 Hz on the steady clock, for the 3 s the box streams.
+  // Joint states at 500 Hz on the steady clock while the box streams (3 s from heft's start request,
+  // which a slow start — a sanitizer build — delays), and 400 ms beyond its last record.
   const auto start = std::chrono::steady_clock::now();
+  auto streamed = std::chrono::steady_clock::time_point::max();
   char line[256];
-  while (std::chrono::steady_clock::now() - start < std::chrono::milliseconds(3400)) {
+  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(60) &&
+         std::chrono::steady_clock::now() - streamed < std::chrono::milliseconds(400)) {
+    if (streamed == std::chrono::steady_clock::time_point::max() && fake.report().streams_completed >= 1) {
+      streamed = std::chrono::steady_clock::now();
+    }
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
     std::snprintf(line, sizeof line, "%.9f,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", t, q[0], q[1], q[2], q[3], q[4], q[5]);
     ASSERT_TRUE(live.Write(line));
