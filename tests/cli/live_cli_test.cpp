@@ -270,6 +270,7 @@ TEST(LiveCli, UdpDatagramsOfCsvLines) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
   ASSERT_NE(ReadFile(err).find("listening on udp"), std::string::npos) << ReadFile(err);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // and into its receive loop
   const int s = ::socket(AF_INET, SOCK_DGRAM, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
@@ -279,8 +280,10 @@ TEST(LiveCli, UdpDatagramsOfCsvLines) {
     std::string datagram;
     for (std::size_t k = i; k < std::min(lines.size(), i + 10); ++k) datagram += lines[k];
     ASSERT_GT(::sendto(s, datagram.data(), datagram.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-    // Paced as a 1 kHz driver would send (10 lines every 10 ms), 20 times faster.
-    if (i % 50 == 1) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    // Paced as a 1 kHz driver would send (10 lines every 10 ms), 10 times faster: a datagram a
+    // millisecond, so that a loaded machine (or a sanitizer build) does not overflow the socket's
+    // receive buffer, which a real-time 1 kHz driver would not either.
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   ::close(s);
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
