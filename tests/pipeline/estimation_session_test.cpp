@@ -174,38 +174,6 @@ TEST(EstimationSession, ResumeIsBitIdenticalThroughTheFilterAndAGap) {
   CheckResume(log, o, {5, 300, 1999, 2000, 2003, 2030}, "imu");
 }
 
-TEST(EstimationSession, ResumeIsBitIdenticalWithChangeDetectionAcrossAPayloadChange) {
-  // Two payloads one after the other: the detector alarms and classifies in the second half.
-  std::mt19937_64 rng(5);
-  const RigidPayload a = test::RandomPayload(rng);
-  RigidPayload b = a;
-  b.mass += 0.8;
-  SyntheticLogOptions so;
-  so.duration_s = 6.0;
-  const std::string pa = TmpPath("a.csv"), pb = TmpPath("b.csv");
-  WriteSyntheticLog(pa, a, so);
-  so.noise_seed = 8;
-  WriteSyntheticLog(pb, b, so);
-  Log log = ReadAll(pa);
-  const Log second = ReadAll(pb);
-  const double t_end = log.samples.back().t;
-  for (LogSample s : second.samples) {
-    s.t += t_end + 0.001;
-    log.samples.push_back(s);
-  }
-  LogEstimationOptions o;
-  o.method = EstimationMethod::kRls;
-  o.detect_changes = true;
-  {
-    EstimationSession whole(o, log.layout, "whole");
-    for (const LogSample& s : log.samples) whole.Push(s);
-    const EstimationResult r = whole.Result(log.counts);
-    ASSERT_GE(r.change_detection.changes.size(), 1u) << "the test needs a detected change";
-  }
-  const std::size_t n = log.samples.size();
-  CheckResume(log, o, {n / 2 - 10, n / 2 + 50, n / 2 + 400, n - 100}, "change");
-}
-
 /// Two payloads one after the other (the second 0.8 kg heavier), 6 s each, sensor-frame with dw*.
 Log TwoPayloadLog() {
   std::mt19937_64 rng(5);
@@ -226,6 +194,22 @@ Log TwoPayloadLog() {
     log.samples.push_back(s);
   }
   return log;
+}
+
+TEST(EstimationSession, ResumeIsBitIdenticalWithChangeDetectionAcrossAPayloadChange) {
+  // Two payloads one after the other: the detector alarms and classifies in the second half.
+  const Log log = TwoPayloadLog();
+  LogEstimationOptions o;
+  o.method = EstimationMethod::kRls;
+  o.detect_changes = true;
+  {
+    EstimationSession whole(o, log.layout, "whole");
+    for (const LogSample& s : log.samples) whole.Push(s);
+    const EstimationResult r = whole.Result(log.counts);
+    ASSERT_GE(r.change_detection.changes.size(), 1u) << "the test needs a detected change";
+  }
+  const std::size_t n = log.samples.size();
+  CheckResume(log, o, {n / 2 - 10, n / 2 + 50, n / 2 + 400, n - 100}, "change");
 }
 
 TEST(EstimationSession, RestartOnChangeGivesWhatTheSecondPassOverTheFileGives) {
