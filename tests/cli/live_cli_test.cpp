@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -263,6 +264,7 @@ TEST(LiveCli, UdpDatagramsOfCsvLines) {
   const std::string out = Tmp("live_udp.jsonl"), err = Tmp("live_udp.err");
   std::string header = lines[0];
   header.pop_back();
+  std::filesystem::remove(err);  // a previous run's "listening" must not be read before the child truncates it
   LiveProcess live({"--udp", "127.0.0.1:" + std::to_string(port), "--header", header, "-o", out}, out + ".stdout", err);
   // Datagrams sent before the socket is bound are lost: wait until heft says it listens (a fixed
   // 300 ms was too short for a heft built with the sanitizers, scripts/sanitize.sh).
