@@ -20,6 +20,20 @@ void RequirePositiveMass(double m) {
 
 }  // namespace
 
+double StudentT975(int dof) {
+  if (dof < 1) throw std::invalid_argument("StudentT975: degrees of freedom must be >= 1, got " + std::to_string(dof));
+  // Closed forms for ν = 1 (Cauchy: tan(π(p − ½))) and ν = 2 ((2p − 1)/√(2p(1 − p))), p = 0.975;
+  // the expansion below is poor for ν < 3.
+  if (dof == 1) return 12.706204736174696;
+  if (dof == 2) return 4.302652729749463;
+  // Abramowitz & Stegun 26.7.5 (Fisher's expansion in 1/ν about the normal quantile), to 1/ν⁴.
+  const double z = kZ95, v = dof;
+  const double z2 = z * z, z3 = z2 * z, z5 = z3 * z2, z7 = z5 * z2, z9 = z7 * z2;
+  return z + (z3 + z) / (4 * v) + (5 * z5 + 16 * z3 + 3 * z) / (96 * v * v) +
+         (3 * z7 + 19 * z5 + 17 * z3 - 15 * z) / (384 * v * v * v) +
+         (79 * z9 + 776 * z7 + 1482 * z5 - 1920 * z3 - 945 * z) / (92160 * v * v * v * v);
+}
+
 Vector10d PayloadQuantities(const Vector10d& phi) {
   const double m = phi[kMass];
   RequirePositiveMass(m);
@@ -166,7 +180,14 @@ ParamMatrix<N> BlockCovariance<N>::Covariance(const ParamVector<N>& theta, const
     }
     meat.noalias() += score * score.transpose();
   }
-  if (nb > 1) meat *= static_cast<double>(nb) / static_cast<double>(nb - 1);
+  if (nb > 1) {
+    // CR1: G/(G−1) on the meat, and the Student t with G−1 degrees of freedom for the interval
+    // (Cameron & Miller 2015, "A practitioner's guide to cluster-robust inference", J. Human
+    // Resources 50(2), sections VI.B–C): heft's interval is value ± kZ95·std, so the t quantile is
+    // folded into the covariance. With 50 blocks the std grows by 3.5 %, with 128 by 1.4 %.
+    const double t = StudentT975(nb - 1) / kZ95;
+    meat *= static_cast<double>(nb) / static_cast<double>(nb - 1) * t * t;
+  }
   const ParamMatrix<N> bread = SolveNormalEquations<N>(A, ParamVector<N>::Zero(), rank_tolerance).inverse;
   ParamMatrix<N> cov = bread * meat * bread;
   return 0.5 * (cov + cov.transpose());

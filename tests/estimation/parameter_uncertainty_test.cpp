@@ -5,6 +5,8 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "heft/estimation/batch_least_squares.hpp"
@@ -106,6 +108,17 @@ TEST(ParameterUncertainty, DeltaMethodMatchesMonteCarloPropagation) {
 /// (moving-average) wrench noise. For each parameter, the variance over runs of the error divided by
 /// the reported std must be ≈ 1: the block sandwich covariance achieves it in both cases; the model
 /// covariance (Σ YᵀWY)⁻¹ with σ̂ from the residuals only for white noise.
+TEST(ParameterUncertainty, StudentTQuantileMatchesTheTables) {
+  // t(0.975; ν) from the standard tables (e.g. NIST/SEMATECH e-Handbook, table 1.3.6.7.2).
+  const std::pair<int, double> table[] = {{1, 12.706205}, {2, 4.302653}, {10, 2.228139}, {15, 2.131450},
+                                          {20, 2.085963}, {29, 2.045230}, {30, 2.042272}, {60, 2.000298},
+                                          {120, 1.979930}};
+  for (const auto& [dof, t] : table) EXPECT_NEAR(StudentT975(dof), t, 1e-5) << dof;
+  EXPECT_NEAR(StudentT975(3), 3.182446, 4e-3);
+  EXPECT_NEAR(StudentT975(1000000), kZ95, 1e-5);  // t − z ≈ (z³ + z)/(4ν) = 2.4e-6
+  EXPECT_THROW(StudentT975(0), std::invalid_argument);
+}
+
 TEST(ParameterUncertainty, BlockCovarianceIsRightForWhiteAndCorrelatedNoise) {
   std::mt19937_64 rng(4);
   const RigidPayload payload = test::GripperClassPayload(rng);

@@ -38,6 +38,11 @@ inline constexpr double kZ95 = 1.959963984540054;
 /// @throws std::domain_error if m ≤ 0.
 Vector10d PayloadQuantities(const Vector10d& phi);
 
+/// The 97.5 % quantile of Student's t with `dof` degrees of freedom (exact for 1 and 2, Abramowitz &
+/// Stegun 26.7.5 to 1/ν⁴ from 3 on: within 1e-5 of the tables from ν = 10, 4e-3 at ν = 3).
+/// @throws std::invalid_argument if dof < 1.
+double StudentT975(int dof);
+
 /// ∂q/∂φ (10×10, rows as PayloadQuantities, columns in φ's order). @throws std::domain_error if m ≤ 0.
 ParamMatrix<kNumInertialParams> PayloadQuantityJacobian(const Vector10d& phi);
 
@@ -84,15 +89,21 @@ class BlockCovariance {
   /// 1/channel_sigma² (θ should minimise that weighted cost, e.g. BatchSolution's θ and
   /// channel_sigma). The bread is the pseudo-inverse of SolveNormalEquations, so unexcited
   /// directions get zero variance, as in BatchSolution::covariance. Zero matrix without samples.
+  /// With G blocks the meat is scaled by G/(G−1)·(t₀.₉₇₅(G−1)/z₀.₉₇₅)² (CR1 and Student's t with
+  /// G−1 degrees of freedom, as cluster-robust inference with few clusters asks): value ± kZ95·std
+  /// is then the t interval.
   ParamMatrix<N> Covariance(const ParamVector<N>& theta, const Vec6& channel_sigma,
                             double rank_tolerance = kDefaultRankTolerance) const;
 
   /// The total information Σ YᵀWY with W = diag(1/channel_sigma²).
   ParamMatrix<N> Information(const Vec6& channel_sigma) const noexcept;
 
-  /// Fewest blocks for which heft uses the sandwich estimate (3·N, at least 30): with fewer, the
-  /// estimate of the meat matrix is too noisy.
-  static constexpr int kMinBlocks = 3 * N > 30 ? 3 * N : 30;
+  /// Fewest blocks for which heft uses the sandwich estimate (50, or 3·N if more): with fewer, the
+  /// estimate of the meat matrix is too noisy and its intervals too short even with CR1 and t(G−1).
+  /// Cameron & Miller 2015 (section VI) put the "few clusters" trouble below about 50; measured
+  /// here (LogEstimation.MonteCarloCoverageBehindTheLowPassWithoutTheBlockSandwich, batch, 30
+  /// blocks, CR1 and t): 89–94.5 % coverage of the 95 % intervals, against 91.5–95.5 % at 126.
+  static constexpr int kMinBlocks = 3 * N > 50 ? 3 * N : 50;
 
   /// Saves or restores the blocks (io/state_archive.hpp). Restoring copies into the storage the
   /// constructor allocated (and checks its size), so Update stays allocation-free afterwards.
