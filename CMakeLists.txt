@@ -32,6 +32,7 @@ add_library(heft
   src/estimation/batch_least_squares.cpp
   src/estimation/recursive_least_squares.cpp
   src/estimation/excitation.cpp
+  src/signal/spectrum.cpp
   src/signal/zero_phase_filter.cpp
   src/io/csv_log.cpp
   src/io/result_json.cpp

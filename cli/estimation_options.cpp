@@ -1,5 +1,9 @@
 #include "estimation_options.hpp"
 
+#include <cmath>
+#include <exception>
+#include <string>
+
 namespace heft::cli {
 
 void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string& strict_help) {
@@ -30,10 +34,22 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
       ->check(CLI::IsMember({-1.0, 1.0}))
       ->capture_default_str();
   cmd->add_flag("--strict", args.strict, strict_help);
-  cmd->add_option("--cutoff", args.cutoff_hz,
-                  "Zero-phase low-pass cutoff (Hz) for wrench and regressor; default: none if the log has dw*, "
-                  "10 Hz when the angular acceleration is derived")
-      ->check(CLI::PositiveNumber);
+  cmd->add_option("--cutoff", args.cutoff,
+                  "Zero-phase low-pass cutoff (Hz) for wrench and regressor, or 'auto' (heft estimate): the highest "
+                  "frequency where the log's wrench stands 10 dB above its noise floor, from its spectrum; default: "
+                  "none if the log has dw*, 10 Hz when the angular acceleration is derived")
+      ->check(CLI::Validator(
+          [](std::string& value) -> std::string {
+            if (value == "auto") return {};
+            try {
+              std::size_t used = 0;
+              const double hz = std::stod(value, &used);
+              if (used == value.size() && hz > 0.0 && std::isfinite(hz)) return {};
+            } catch (const std::exception&) {
+            }
+            return "must be a positive frequency in Hz or 'auto', got '" + value + "'";
+          },
+          "HZ|auto"));
   cmd->add_option("--noise-force", args.noise_force, "Prior force noise std (N): weights of force rows")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -78,7 +94,13 @@ LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args, const CL
   options.huber_threshold = args.huber;
   options.wrench_sign = args.wrench_sign;
   options.strict = args.strict;
-  if (cmd->count("--cutoff") > 0) options.cutoff_hz = args.cutoff_hz;
+  if (cmd->count("--cutoff") > 0) {
+    if (args.cutoff == "auto") {
+      options.auto_cutoff = true;
+    } else {
+      options.cutoff_hz = std::stod(args.cutoff);
+    }
+  }
   options.channel_sigma << args.noise_force, args.noise_force, args.noise_force, args.noise_torque, args.noise_torque,
       args.noise_torque;
   options.sigma_specific_force = args.noise_accel;

@@ -12,6 +12,7 @@ add_executable(heft_unit_tests
   estimation/batch_least_squares_test.cpp
   estimation/recursive_least_squares_test.cpp
   estimation/excitation_test.cpp
+  signal/spectrum_test.cpp
   signal/zero_phase_filter_test.cpp
   io/csv_log_test.cpp
   pipeline/log_estimation_test.cpp

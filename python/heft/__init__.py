@@ -82,14 +82,20 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
     a preset name ("ur5e", "panda"), a .yaml/.urdf path, a RobotModel or a Robot, for joint-space
     logs. The other options are the CLI's (docs/cli.md): --forgetting, --wrench-sign, --strict,
     --cutoff, the RTLS noise sigmas, the KF process noise, --detect-changes, --trace.
+    ``cutoff_hz="auto"`` is ``--cutoff auto`` (the cutoff from the log's wrench spectrum, read from
+    the file first): with a path only.
     """
+    auto_cutoff = isinstance(cutoff_hz, str) and cutoff_hz == "auto"
+    if auto_cutoff and not isinstance(log, (str, _os.PathLike)):
+        raise ValueError("estimate: cutoff_hz='auto' needs a log path (the wrench's spectrum is measured by "
+                         "reading the file before the estimate); give arrays a cutoff in Hz")
     options = _heft._make_options(
         method, bool(bias), _robot_model(robot), float(forgetting), float(wrench_sign), bool(strict),
-        None if cutoff_hz is None else float(cutoff_hz),
+        None if cutoff_hz is None or auto_cutoff else float(cutoff_hz),
         None if channel_sigma is None else _np.asarray(channel_sigma, dtype=_np.float64),
         float(sigma_specific_force), float(sigma_angular_velocity), float(sigma_angular_acceleration),
         float(q_mass), float(q_first_moment), float(q_inertia), float(q_force_bias), float(q_torque_bias),
-        bool(detect_changes), "" if trace is None else _os.fspath(trace), float(trace_interval))
+        bool(detect_changes), "" if trace is None else _os.fspath(trace), float(trace_interval), auto_cutoff)
     if isinstance(log, (str, _os.PathLike)):
         if arrays:
             raise TypeError("estimate: give a path or arrays, not both (got %s)" % ", ".join(sorted(arrays)))

@@ -74,7 +74,8 @@ LogEstimationOptions MakeOptions(const std::string& method, bool bias, const std
                                  const std::optional<Array>& channel_sigma, double sigma_specific_force,
                                  double sigma_angular_velocity, double sigma_angular_acceleration, double q_mass,
                                  double q_first_moment, double q_inertia, double q_force_bias, double q_torque_bias,
-                                 bool detect_changes, const std::string& trace, double trace_interval) {
+                                 bool detect_changes, const std::string& trace, double trace_interval,
+                                 bool auto_cutoff) {
   LogEstimationOptions o;
   o.method = ParseEstimationMethod(method);
   o.bias = bias;
@@ -83,6 +84,7 @@ LogEstimationOptions MakeOptions(const std::string& method, bool bias, const std
   SetWrenchSign(o, wrench_sign);
   o.strict = strict;
   o.cutoff_hz = cutoff_hz;
+  o.auto_cutoff = auto_cutoff;
   if (channel_sigma) o.channel_sigma = Vec6(VectorData(*channel_sigma, 6, "channel_sigma"));
   o.sigma_specific_force = sigma_specific_force;
   o.sigma_angular_velocity = sigma_angular_velocity;
@@ -585,7 +587,8 @@ void InitRobotSimIo(py::module_& m) {
         py::arg("wrench_sign"), py::arg("strict"), py::arg("cutoff_hz"), py::arg("channel_sigma"),
         py::arg("sigma_specific_force"), py::arg("sigma_angular_velocity"), py::arg("sigma_angular_acceleration"),
         py::arg("q_mass"), py::arg("q_first_moment"), py::arg("q_inertia"), py::arg("q_force_bias"),
-        py::arg("q_torque_bias"), py::arg("detect_changes"), py::arg("trace"), py::arg("trace_interval"));
+        py::arg("q_torque_bias"), py::arg("detect_changes"), py::arg("trace"), py::arg("trace_interval"),
+        py::arg("auto_cutoff") = false);
 }
 
 }  // namespace heft::python

@@ -80,6 +80,17 @@ def test_python_equals_cli(heft_cli, logs, tmp_path, log, cli_args, kwargs):
         log, " ".join(cli_args), max_rel_diff(from_path, expected), max_rel_diff(from_arrays, expected)))
 
 
+def test_auto_cutoff_equals_cli(heft_cli, logs, tmp_path):
+    """cutoff_hz="auto" is --cutoff auto: the same result as the CLI's; arrays are refused (no file to
+    measure the spectrum from first)."""
+    path = logs["sensor"]["path"]
+    expected = cli_estimate(heft_cli, path, tmp_path, ["--cutoff", "auto"])
+    assert "auto" in expected["filter"]
+    assert_same(heft.estimate(path, cutoff_hz="auto"), expected, "path")
+    with pytest.raises(ValueError, match="needs a log path"):
+        heft.estimate(heft.read_log(path), cutoff_hz="auto")
+
+
 def test_keyword_arrays_and_a_g_columns(logs):
     """Keyword arrays, and a + g in place of the specific force, give the same estimate."""
     path = logs["sensor"]["path"]

@@ -572,15 +572,6 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result) const
                                : " covariance x reduced chi-square of the residuals");
       information = rls_ ? rls_->information() : kf_->information();
     }
-    // RTLS, KF and RLS with forgetting treat the samples as independent. Behind the zero-phase filter
-    // they are not: white noise leaves it with Σh² of its variance but its low-frequency density
-    // unchanged, so for motion slow compared with the filter the white-noise covariance is Σh² times
-    // too small (docs/accuracy.md, "Filtered configurations": coverage 10–30 % before, 86–97 % after).
-    // RLS without forgetting has the block sandwich, which measures the correlation instead.
-    if (covariance_source.rfind("block sandwich", 0) != 0 && conditioner_.filter_length() > 1) {
-      covariance /= MovingAverageCascadeNoiseGain(conditioner_.filter_length());
-      covariance_source += ", / sum(h^2) of the low-pass for its correlated residuals";
-    }
   } else {
     theta = solution.theta;
     result.samples_used = batch_.samples_used();
@@ -596,11 +587,17 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result) const
     } else {
       covariance = solution.covariance;
       covariance_source = "model covariance (too few samples for blocks)";
-      if (conditioner_.filter_length() > 1) {
-        result.warnings.push_back("std from the model covariance (the log is too short for the block estimate); "
-                                  "the filter correlates the residuals, so std is too small");
-      }
     }
+  }
+  // RTLS, KF, RLS with forgetting and batch without enough blocks treat the samples as independent.
+  // Behind the zero-phase filter they are not: white noise leaves it with Σh² of its variance but its
+  // low-frequency density unchanged, so for motion slow compared with the filter the white-noise
+  // covariance is Σh² times too small (docs/accuracy.md, "Filtered configurations": coverage 10–30 %
+  // before, 86–97 % after; batch at --cutoff auto's 1 Hz along stop-and-go: 8.5–11.5 % before).
+  // The block sandwich measures the correlation instead.
+  if (covariance_source.rfind("block sandwich", 0) != 0 && conditioner_.filter_length() > 1) {
+    covariance /= MovingAverageCascadeNoiseGain(conditioner_.filter_length());
+    covariance_source += ", / sum(h^2) of the low-pass for its correlated residuals";
   }
   result.covariance = covariance;
   result.excitation = solution.excitation;
@@ -649,6 +646,10 @@ EstimationSession::EstimationSession(const LogEstimationOptions& options, const 
                                      std::string source, double t_from)
     : options_(options), layout_(layout), source_(std::move(source)), t_from_(t_from) {
   ValidateLogEstimationOptions(options_);
+  if (options_.auto_cutoff) {
+    throw std::invalid_argument(source_ + ": --cutoff auto needs the whole log's spectrum before the first sample "
+                                "(heft estimate); a stream needs a cutoff in Hz");
+  }
   if (layout_.joint_count > 0) {
     if (!options_.robot) {
       throw std::invalid_argument(source_ + ": a joint-space log (columns q1..q" + std::to_string(layout_.joint_count) +

@@ -9,6 +9,8 @@
 
 #include "heft/io/csv_log.hpp"
 #include "heft/pipeline/estimation_session.hpp"
+#include "heft/signal/spectrum.hpp"
+#include "heft/signal/zero_phase_filter.hpp"
 
 namespace heft {
 
@@ -29,6 +31,12 @@ void ValidateLogEstimationOptions(const LogEstimationOptions& options) {
   }
   if (options.cutoff_hz && !(*options.cutoff_hz > 0.0)) {
     throw std::invalid_argument("--cutoff must be positive, got " + std::to_string(*options.cutoff_hz));
+  }
+  if (options.auto_cutoff && options.cutoff_hz) {
+    throw std::invalid_argument("--cutoff auto and a cutoff in Hz exclude each other");
+  }
+  if (options.auto_cutoff && options.detect_changes) {
+    throw std::invalid_argument("--cutoff auto filters the log, and --detect-changes needs it unfiltered");
   }
   if (!(options.trace_interval_s >= 0.0)) throw std::invalid_argument("trace interval must be >= 0");
   if (!(options.huber_threshold >= 0.0) || !std::isfinite(options.huber_threshold)) {
@@ -103,11 +111,111 @@ EstimationResult EstimatePass(const std::string& path, const LogEstimationOption
 
 }  // namespace
 
-EstimationResult EstimateFromLog(const std::string& path, const LogEstimationOptions& options) {
-  ValidateLogEstimationOptions(options);
+AutoCutoffChoice AutoCutoffFromLog(const std::string& path, const LogEstimationOptions& options) {
+  LogReaderOptions reader_options;
+  reader_options.strict = options.strict;
+  if (options.robot) reader_options.joint_count = options.robot->dof();
+  LogReader reader(path, reader_options);
+  // The rate from the median step of the first rows (EstimationSession measures it the same way
+  // over the whole log; the spectrum needs it before its segments are sized).
+  constexpr std::size_t kRateRows = 257;
+  std::vector<LogSample> head;
+  LogSample sample;
+  while (head.size() < kRateRows && reader.Next(sample)) head.push_back(sample);
+  if (head.size() < 32) {
+    throw std::runtime_error(path + ": --cutoff auto needs at least 32 usable rows to measure the wrench's spectrum, the log has " +
+                             std::to_string(head.size()));
+  }
+  std::vector<double> steps;
+  for (std::size_t i = 1; i < head.size(); ++i) {
+    if (head[i].t > head[i - 1].t) steps.push_back(head[i].t - head[i - 1].t);
+  }
+  if (steps.empty()) throw std::runtime_error(path + ": --cutoff auto: the first rows' times do not increase");
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+  const double rate = 1.0 / steps[steps.size() / 2];
+  // Segments of 8 s (0.125 Hz bins) where the log holds three of them, else shorter: one spectrum
+  // per length, all in one pass; the longest with three segments is read, or with fewer if none has.
+  int longest = 16;
+  while (longest < 8.0 * rate && longest < (1 << 20)) longest *= 2;
+  std::vector<WelchSpectrum> spectra;
+  for (int L = longest; L >= 16; L /= 2) spectra.emplace_back(6, L, rate);
+  std::size_t rows = 0;
+  const auto push = [&](const LogSample& s) {
+    for (WelchSpectrum& w : spectra) w.Push(s.wrench.data());
+    ++rows;
+  };
+  for (const LogSample& s : head) push(s);
+  while (reader.Next(sample)) push(sample);
+  const WelchSpectrum* chosen = nullptr;
+  for (const WelchSpectrum& w : spectra) {
+    if (w.segments() >= 3) {
+      chosen = &w;
+      break;
+    }
+  }
+  if (chosen == nullptr) {
+    for (const WelchSpectrum& w : spectra) {
+      if (w.segments() >= 1) {
+        chosen = &w;
+        break;
+      }
+    }
+  }
+  if (chosen == nullptr) throw std::runtime_error(path + ": --cutoff auto: the log is too short for a spectrum");
+  const SignalBand band = FindSignalBand(*chosen, 10.0);
+  AutoCutoffChoice choice;
+  choice.band_hz = band.band_hz;
+  choice.channel = band.channel;
+  choice.resolution_hz = band.resolution_hz;
+  choice.segments = band.segments;
+  // The filter's edges (3·(L−1)/2 rows at each end) may cost at most a tenth of the log.
+  const int max_length = std::max(1, static_cast<int>(static_cast<double>(rows) / 30.0) + 1);
+  int edge_length = max_length % 2 == 1 ? max_length : max_length - 1;
+  const double edge_cutoff = edge_length > 1 ? MovingAverageCascadeCutoff(edge_length, rate) : 0.2 * rate;
+  const double nyquist_cutoff = 0.2 * rate;
+  if (band.band_hz <= 0.0) {
+    choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
+    choice.set_by = "no band";
+  } else if (band.band_hz < edge_cutoff) {
+    choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
+    choice.set_by = "edge";
+  } else if (band.band_hz > nyquist_cutoff) {
+    choice.cutoff_hz = nyquist_cutoff;
+    choice.set_by = "nyquist";
+  } else {
+    choice.cutoff_hz = band.band_hz;
+    choice.set_by = "band";
+  }
+  return choice;
+}
+
+EstimationResult EstimateFromLog(const std::string& path, const LogEstimationOptions& given) {
+  ValidateLogEstimationOptions(given);
+  LogEstimationOptions options = given;
+  std::optional<AutoCutoffChoice> automatic;
+  if (options.auto_cutoff) {
+    automatic = AutoCutoffFromLog(path, options);
+    options.cutoff_hz = automatic->cutoff_hz;
+    options.auto_cutoff = false;
+  }
+  const auto with_auto = [&](EstimationResult r) {
+    if (automatic) {
+      r.auto_cutoff.used = true;
+      r.auto_cutoff.band_hz = automatic->band_hz;
+      r.auto_cutoff.channel = automatic->channel;
+      r.auto_cutoff.resolution_hz = automatic->resolution_hz;
+      r.auto_cutoff.segments = automatic->segments;
+      r.auto_cutoff.set_by = automatic->set_by;
+      if (automatic->set_by == "no band") {
+        r.warnings.push_back("--cutoff auto: no wrench channel rises 10 dB above its noise floor; the cutoff is the "
+                             "lowest whose filter edges keep 90 % of the log");
+      }
+    }
+    return r;
+  };
   constexpr double kWholeLog = -std::numeric_limits<double>::infinity();
   EstimationResult first = EstimatePass(path, options, kWholeLog, options.detect_changes);
-  if (!options.detect_changes || first.change_detection.changes.empty()) return first;
+  if (!options.detect_changes || first.change_detection.changes.empty()) return with_auto(std::move(first));
   // The estimate must describe the payload after the last change: a second pass over the file that
   // feeds the estimator only the samples from the change's time on (the conditioner does not filter,
   // so each sample is conditioned on its own and the cut is exact).

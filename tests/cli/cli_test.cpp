@@ -94,6 +94,28 @@ TEST(Cli, RlsTakesDirectionalForgettingAndHuber) {
   EXPECT_NE(rtls.out.find("--forgetting-mode directional applies to --method rls"), std::string::npos) << rtls.out;
 }
 
+TEST(Cli, CutoffAutoReportsTheBandItFoundAndOnlyEstimateTakesIt) {
+  // GoodLog derives α from the gyro (no dw*), so a filter runs anyway; auto sets its cutoff.
+  const std::string out = Tmp("result_auto_cutoff.json");
+  const CliRun r = Heft("estimate " + GoodLog() + " --cutoff auto -o " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("set by --cutoff auto"), std::string::npos) << r.out;
+  std::ifstream f(out);
+  const auto j = nlohmann::json::parse(f);
+  EXPECT_TRUE(j["filter"]["applied"].get<bool>());
+  ASSERT_TRUE(j["filter"].contains("auto")) << j["filter"].dump();
+  for (const char* key : {"band_hz", "channel", "resolution_hz", "segments", "set_by"}) {
+    EXPECT_TRUE(j["filter"]["auto"].contains(key)) << key;
+  }
+  EXPECT_GT(j["filter"]["cutoff_hz"].get<double>(), 0.0);
+  EXPECT_NEAR(j["mass"].get<double>(), 0.9, 0.01);
+  EXPECT_EQ(Heft("estimate " + GoodLog() + " --cutoff automatic").code, 2);
+  EXPECT_EQ(Heft("estimate " + GoodLog() + " --cutoff -3").code, 2);
+  const CliRun live = Heft("live --cutoff auto -o " + Tmp("live_auto.jsonl") + " < " + GoodLog());
+  EXPECT_NE(live.code, 0);
+  EXPECT_NE(live.out.find("--cutoff auto needs the whole log"), std::string::npos) << live.out;
+}
+
 TEST(Cli, MissingColumnIsNamed) {
   const std::string p = Tmp("missing.csv");
   Write(p, "t,fx,fy,tx,ty,tz,sx,sy,sz,wx,wy,wz\n0,1,2,3,4,5,6,7,8,9,10,11\n");

@@ -13,10 +13,12 @@
 #include "heft/io/csv_log.hpp"
 #include "heft/model/regressor.hpp"
 #include "heft/model/synthetic_log.hpp"
+#include "heft/pipeline/estimation_session.hpp"
 #include "heft/pipeline/sample_conditioner.hpp"
 #include "heft/robot/robot_loader.hpp"
 #include "heft/sim/payload_source.hpp"
 #include "heft/sim/simulation.hpp"
+#include "heft/sim/trajectory.hpp"
 #include "support/joint_log.hpp"
 #include "support/test_payloads.hpp"
 
@@ -430,10 +432,12 @@ TEST(LogEstimation, MonteCarloCoverageOf95PercentIntervals) {
 // white-noise covariance, divided by the filter's Σh² (MovingAverageCascadeNoiseGain), must still
 // hold the truth 90–98 % of the time. Without the division the intervals covered 10–30 %
 // (docs/accuracy.md, filtered configurations).
-TEST(LogEstimation, MonteCarloCoverageBehindTheLowPassForRtlsAndKf) {
+TEST(LogEstimation, MonteCarloCoverageBehindTheLowPassWithoutTheBlockSandwich) {
+  // RTLS, KF, and batch on a log too short for 30 blocks of 5·L samples (4 s: 29 blocks at 10 Hz),
+  // whose model covariance treats the filtered samples as independent: each is divided by Σh².
   std::mt19937_64 rng(82);
   const RigidPayload payload = test::GripperClassPayload(rng);
-  for (const EstimationMethod method : {EstimationMethod::kRtls, EstimationMethod::kKf}) {
+  for (const EstimationMethod method : {EstimationMethod::kRtls, EstimationMethod::kKf, EstimationMethod::kBatch}) {
     const int runs = 200;
     IntervalCoverage coverage(payload);
     std::string source;
@@ -461,6 +465,7 @@ TEST(LogEstimation, MonteCarloCoverageBehindTheLowPassForRtlsAndKf) {
       coverage.Add(r);
     }
     EXPECT_NE(source.find("sum(h^2)"), std::string::npos) << source;
+    if (method == EstimationMethod::kBatch) EXPECT_EQ(source.rfind("model covariance", 0), 0u) << source;
     std::printf("[ coverage ] %s behind a 10 Hz low-pass, %d runs, std from %s:\n", ToString(method), runs,
                 source.c_str());
     coverage.Check();
@@ -780,6 +785,110 @@ TEST(LogEstimationChangeDetection, FilteredLogsAreRefusedWithTheReason) {
   LogEstimationOptions io;
   io.detect_changes = true;
   EXPECT_NE(message(imu, io).find("dwx dwy dwz"), std::string::npos) << message(imu, io);
+}
+
+
+// --cutoff auto (AutoCutoffFromLog): the cutoff from the wrench's spectrum. The logs: heft's simulator
+// moves a UR5e stop-and-go through random waypoints over 80 % of its joint ranges (the accuracy
+// benchmark's "stop-and-go"), 20 s at 1 kHz, a workshop tool 15 cm out along the sensor z, sensor-frame
+// log with Nadeau et al.'s high noise on wrench and motion.
+std::string StopAndGoSensorLog(const std::string& tool, std::uint64_t seed) {
+  Pose X_SG = Pose::Identity();
+  X_SG.translation() = Vec3(0.0, 0.0, 0.15);
+  const RobotModel model = RobotPreset("ur5e");
+  SimulationOptions o;
+  o.duration_s = 20.0;
+  o.rate_hz = 1000.0;
+  o.sensor = FtSensorPreset("nadeau-high");
+  o.seed = seed;
+  o.frame = LogFrame::kSensor;
+  const std::string path = PerTestPath(tool + ".csv");
+  SimulateToLog(model, MountedPayload(FindWorkshopTool(tool), X_SG), StopAndGoTrajectory::Random(model, 16, seed, {}, 0.8),
+                o, path);
+  return path;
+}
+
+TEST(LogEstimation, AutoCutoffSitsAtTheWrenchBandAndBeatsTheFixedFiveHertzAlongStopAndGo) {
+  // The moves last seconds, so the wrench's band is about 1 Hz: the auto cutoff lies there, well below
+  // the fixed 5 Hz of the accuracy benchmark's stated rule, and lets through less of the regressor's
+  // noise. Measured on 10 tools before this test was written (heft simulate, 6 waypoints): auto 0.73-
+  // 1.10 Hz, median inertia error 7.7 % against 11.0 % at 5 Hz, lower for every tool. Here, 5 tools.
+  const Pose X_SG = [] {
+    Pose p = Pose::Identity();
+    p.translation() = Vec3(0.0, 0.0, 0.15);
+    return p;
+  }();
+  std::vector<double> auto_errors, fixed_errors;
+  std::uint64_t seed = 11;
+  for (const char* tool : {"Hammer", "Pliers", "Hacksaw", "Rubber Mallet", "Socket Wrench"}) {
+    const std::string log = StopAndGoSensorLog(tool, seed++);
+    const RigidPayload truth = MountedPayload(FindWorkshopTool(tool), X_SG);
+    LogEstimationOptions o;
+    o.auto_cutoff = true;
+    const AutoCutoffChoice choice = AutoCutoffFromLog(log, o);
+    const EstimationResult a = EstimateFromLog(log, o);
+    EXPECT_TRUE(a.filtered);
+    EXPECT_TRUE(a.auto_cutoff.used);
+    EXPECT_EQ(a.auto_cutoff.set_by, "band") << tool;
+    EXPECT_EQ(a.auto_cutoff.segments, 3) << tool;  // 8 s segments, half-overlapping, in 20 s
+    EXPECT_NEAR(a.auto_cutoff.resolution_hz, 1000.0 / 8192, 1e-12);
+    EXPECT_DOUBLE_EQ(a.auto_cutoff.band_hz, choice.band_hz);
+    EXPECT_GT(a.filter_cutoff_hz, 0.3) << tool;
+    EXPECT_LT(a.filter_cutoff_hz, 3.0) << tool;
+    // The filter's length is the one for the band (odd lengths: its −3 dB point within a few %).
+    EXPECT_NEAR(a.filter_cutoff_hz / choice.band_hz, 1.0, 0.03) << tool;
+    LogEstimationOptions f;
+    f.cutoff_hz = 5.0;
+    const EstimationResult b = EstimateFromLog(log, f);
+    EXPECT_FALSE(b.auto_cutoff.used);
+    auto_errors.push_back(RelativeInertiaError(a.consistent_phi, truth));
+    fixed_errors.push_back(RelativeInertiaError(b.consistent_phi, truth));
+    std::printf("  %-14s auto %.2f Hz (%s): inertia %.1f %%; 5 Hz: %.1f %%\n", tool, a.filter_cutoff_hz,
+                a.auto_cutoff.channel >= 0 ? "band" : "none", 100 * auto_errors.back(), 100 * fixed_errors.back());
+  }
+  std::sort(auto_errors.begin(), auto_errors.end());
+  std::sort(fixed_errors.begin(), fixed_errors.end());
+  EXPECT_LT(auto_errors[2], fixed_errors[2]);
+}
+
+TEST(LogEstimation, AutoCutoffRefusesWhatItCannotDo) {
+  const std::string log = PerTestPath("auto_short.csv");
+  SyntheticLogOptions so = NoiseFree();
+  so.duration_s = 0.05;  // 26 rows at 500 Hz
+  WriteSyntheticLog(log, RigidPayload{}, so);
+  LogEstimationOptions o;
+  o.auto_cutoff = true;
+  try {
+    (void)EstimateFromLog(log, o);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("at least 32 usable rows"), std::string::npos) << e.what();
+  }
+  LogEstimationOptions both = o;
+  both.cutoff_hz = 5.0;
+  EXPECT_THROW(ValidateLogEstimationOptions(both), std::invalid_argument);
+  LogEstimationOptions detect = o;
+  detect.detect_changes = true;
+  EXPECT_THROW(ValidateLogEstimationOptions(detect), std::invalid_argument);
+  // A stream has no spectrum before its first sample.
+  EXPECT_THROW(EstimationSession(o, StreamLayout{}, "stream"), std::invalid_argument);
+}
+
+TEST(LogEstimation, AutoCutoffOnANoiseFreeLogFiltersLittleAndChangesNothing) {
+  // Without noise the wrench's floor is the CSV's rounding, so the band reaches far up the motion's
+  // harmonics (the wrench holds products of the pose's 0.1-1 Hz sines): above the motion's own sines;
+  // and whatever is cut, the filtered model holds exactly, so the estimate is the noise-free one.
+  std::mt19937_64 rng(71);
+  const RigidPayload payload = test::RandomPayload(rng);
+  const std::string log = PerTestPath("auto_noise_free.csv");
+  WriteSyntheticLog(log, payload, NoiseFree());
+  LogEstimationOptions o;
+  o.auto_cutoff = true;
+  const EstimationResult r = EstimateFromLog(log, o);
+  EXPECT_TRUE(r.auto_cutoff.used);
+  EXPECT_GT(r.filter_cutoff_hz, 1.0);  // above the motion's own sines (0.1-1 Hz)
+  std::printf("  auto cutoff on the noise-free log: %.2f Hz (%s)\n", r.filter_cutoff_hz, r.auto_cutoff.set_by.c_str());
+  EXPECT_LT((r.phi.vector() - test::ParametersOf(payload).vector()).cwiseAbs().maxCoeff(), 1e-6);
 }
 
 }  // namespace

@@ -81,6 +81,16 @@ struct EstimationResult {
   bool filtered = false;
   bool derived_angular_acceleration = false;
   double filter_cutoff_hz = 0.0;
+  /// `--cutoff auto`: the wrench's measured band and what set the cutoff (log_estimation.hpp's
+  /// AutoCutoffChoice: band_hz, channel 0..5 = fx..tz or −1, resolution_hz, segments, set_by).
+  struct AutoCutoff {
+    bool used = false;
+    double band_hz = 0.0;
+    int channel = -1;
+    double resolution_hz = 0.0;
+    int segments = 0;
+    std::string set_by;
+  } auto_cutoff;
   int filter_length = 1;
   std::size_t filter_restarts = 0;
   std::string robot;                  ///< the robot's name, for joint-space logs

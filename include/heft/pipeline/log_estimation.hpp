@@ -47,6 +47,10 @@ struct LogEstimationOptions {
   /// Low-pass cutoff (Hz) applied to wrench and regressor. Unset: no filter when the log has dw*,
   /// kDefaultDerivativeCutoffHz when α must be derived from the gyro.
   std::optional<double> cutoff_hz;
+  /// `--cutoff auto`: set the cutoff from the log's own spectrum (AutoCutoffFromLog), in a pass over
+  /// the file before the estimate; cutoff_hz must then be unset. EstimateFromLog only (a stream has
+  /// no spectrum before it starts).
+  bool auto_cutoff = false;
   Vec6 channel_sigma = DefaultChannelSigma();
   SampleLimits limits;
   /// The robot, for joint-space logs (q1 … qN): the sensor's motion then comes from its kinematics.
@@ -76,6 +80,29 @@ struct LogEstimationOptions {
 };
 
 inline constexpr double kDefaultDerivativeCutoffHz = 10.0;
+
+/// What `--cutoff auto` measured and chose (EstimationResult::auto_cutoff).
+struct AutoCutoffChoice {
+  double cutoff_hz = 0.0;     ///< the cutoff used
+  double band_hz = 0.0;       ///< the wrench's band: its highest frequency 10 dB above its noise floor
+  int channel = -1;           ///< the wrench channel (0..5: fx..tz) that set the band; −1: none
+  double resolution_hz = 0.0; ///< the spectrum's bin spacing
+  int segments = 0;           ///< Welch segments averaged
+  /// "band": cutoff = band; "edge": raised so that the filter's edges lose at most 10 % of the log;
+  /// "nyquist": lowered to a fifth of the rate; "no band": no channel rose above its floor (the
+  /// edge limit then sets the cutoff).
+  std::string set_by;
+};
+
+/// `--cutoff auto`: reads the log's wrench (constant memory), takes its power spectrum (Welch, 8 s
+/// segments where the log allows three, shorter otherwise: spectrum.hpp) and sets the cutoff at the
+/// highest frequency where any wrench channel stands 10 dB above its white-noise floor. Motion above
+/// that band is buried in the wrench's noise and cannot inform the estimate; below it nothing is
+/// cut. Because the same zero-phase filter runs over wrench and regressor, a cutoff inside the motion's
+/// band would lose excitation but bias nothing (docs/accuracy.md, "The automatic cutoff"). The cutoff
+/// is then kept within [the lowest whose filter edges lose ≤ 10 % of the rows, rate / 5].
+/// @throws LogFormatError as EstimateFromLog; std::runtime_error for a log too short (< 32 rows).
+AutoCutoffChoice AutoCutoffFromLog(const std::string& path, const LogEstimationOptions& options);
 
 /// @throws std::invalid_argument naming the option: forgetting outside (0, 1], a wrench sign other
 /// than ±1, a non-positive cutoff, a negative trace interval, a negative or non-finite Huber
