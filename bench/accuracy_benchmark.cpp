@@ -5,7 +5,8 @@
 // logged in the sensor frame (motion with the presets' accelerometer and angular-acceleration
 // noise, as Nadeau et al.) and in joint space (exact q, dq, ddq; wrench noise only). Every
 // estimation method of `heft estimate` on every log, and on sensor-frame logs the same methods
-// behind the zero-phase low-pass (`--cutoff`, named e.g. batch+lp5). Prints markdown tables
+// behind the zero-phase low-pass (`--cutoff`, named e.g. batch+lp5; `--cutoff auto`: batch+lpauto).
+// Prints markdown tables
 // (docs/accuracy.md explains every column) and writes one CSV row per run.
 //
 //   heft_accuracy [--quick] [--out tables.md] [--csv runs.csv] [--work DIR] [--duration S]
@@ -64,6 +65,9 @@ struct Config {
   // Always so for the filtered RTLS configurations: TLS needs the true ratio of regressor to wrench
   // noise, and the filter scales both.
   bool preset_wrench_sigma = false;
+  // `--cutoff auto` (AutoCutoffFromLog): the cutoff from each log's wrench spectrum, the 2 s prefix's
+  // from the prefix's own (cutoff_hz is then unused).
+  bool auto_cutoff = false;
 };
 
 /// The cutoffs measured (Hz) and the one the stated rule picks (docs/accuracy.md, "Filtered
@@ -85,6 +89,10 @@ std::vector<Config> AllConfigs() {
                                      EstimationMethod::kKf}) {
       c.push_back({ToString(m) + lp, m, f, true, m == EstimationMethod::kRtls});
     }
+  }
+  for (const EstimationMethod m : {EstimationMethod::kBatch, EstimationMethod::kRls, EstimationMethod::kRtls,
+                                   EstimationMethod::kKf}) {
+    c.push_back({std::string(ToString(m)) + "+lpauto", m, 0.0, true, m == EstimationMethod::kRtls, true});
   }
   return c;
 }
@@ -333,10 +341,6 @@ struct Run {
   double size = 0.0;
   bool raw_consistent = false, reported_consistent = false, prefix_reported_consistent = false;
   int covered = 0, intervals = 0;  // 95 % intervals holding the truth, of those reported
-  // The same with the std inflated by 1/√Σh² where a filter ran and the covariance is not the block
-  // sandwich (RTLS, KF: their covariances take the filtered residuals as white); else as reported.
-  int covered_inflated = 0;
-  bool inflated = false;   // whether the inflation applied
   double t_converge = kInf;
   double seconds = 0.0;  // estimation wall time
   double cutoff_hz = 0.0;  // the filter's −3 dB point as heft reports it (0: no filter)
@@ -526,17 +530,25 @@ int main(int argc, char** argv) try {
             LogEstimationOptions eo;
             eo.method = method;
             if (frame == LogFrame::kJoint) eo.robot = model;
-            // White noise through the filter: σ·√(Σh²) (FilteredNoiseFactor); 1 without a filter.
-            const double noise_factor = config.cutoff_hz > 0.0 ? FilteredNoiseFactor(config.cutoff_hz, so.rate_hz) : 1.0;
-            if (config.cutoff_hz > 0.0) eo.cutoff_hz = config.cutoff_hz;
-            if (method == EstimationMethod::kRtls && frame == LogFrame::kSensor) {
-              // The regressor's noise as the log has it (the preset's motion noise), filtered if
-              // the configuration filters.
-              eo.sigma_specific_force = noise_factor * sensor.sigma_accel;
-              eo.sigma_angular_velocity = noise_factor * sensor.sigma_gyro;
-              eo.sigma_angular_acceleration = noise_factor * sensor.sigma_angular_accel;
-            }
-            if (config.preset_wrench_sigma) eo.channel_sigma = noise_factor * sensor.noise_sigma;
+            // The filter at `cutoff` (0: none) and the noise model that goes with it: white noise
+            // through the filter is σ·√(Σh²) (FilteredNoiseFactor); 1 without a filter.
+            const auto set_filter = [&](double cutoff) {
+              const double factor = cutoff > 0.0 ? FilteredNoiseFactor(cutoff, so.rate_hz) : 1.0;
+              if (cutoff > 0.0) eo.cutoff_hz = cutoff;
+              if (method == EstimationMethod::kRtls && frame == LogFrame::kSensor) {
+                // The regressor's noise as the log has it (the preset's motion noise), filtered if
+                // the configuration filters.
+                eo.sigma_specific_force = factor * sensor.sigma_accel;
+                eo.sigma_angular_velocity = factor * sensor.sigma_gyro;
+                eo.sigma_angular_acceleration = factor * sensor.sigma_angular_accel;
+              }
+              if (config.preset_wrench_sigma) eo.channel_sigma = factor * sensor.noise_sigma;
+            };
+            // --cutoff auto as heft estimate does it; the chosen cutoff is then given explicitly, so
+            // that RTLS gets the noise of that filter.
+            const auto cutoff_for = [&](const std::string& file) {
+              return config.auto_cutoff ? AutoCutoffFromLog(file, eo).cutoff_hz : config.cutoff_hz;
+            };
             if (method == EstimationMethod::kKf) {
               eo.process_noise.mass = kKfMass;
               eo.process_noise.first_moment = kKfMoment;
@@ -546,27 +558,26 @@ int main(int argc, char** argv) try {
             eo.trace_interval_s = 0.01;
             const auto t0 = std::chrono::steady_clock::now();
             try {
+              set_filter(cutoff_for(log));
               const EstimationResult full = EstimateFromLog(log, eo);
               r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
               r.full = Compare(full.consistent_phi, truth);
               r.raw_consistent = full.consistency.consistent();
               r.reported_consistent = full.consistent_phi.CheckConsistency().consistent();
               r.covered = CountCovered(full, truth, r.intervals);
-              int unused = 0;
-              const bool sandwich = full.uncertainty.source.rfind("block sandwich", 0) == 0;
-              r.inflated = !sandwich && noise_factor != 1.0;
-              r.covered_inflated = CountCovered(full, truth, unused, r.inflated ? 1.0 / noise_factor : 1.0);
               r.t_converge = ConvergenceTime(trace, truth);
               r.cutoff_hz = full.filter_cutoff_hz;
               r.filter_edge = full.samples_filter_edge;
               eo.trace_path.clear();
+              const double prefix_cutoff = cutoff_for(prefix);
+              set_filter(prefix_cutoff);
               const EstimationResult early = EstimateFromLog(prefix, eo);
               r.prefix = Compare(early.consistent_phi, truth);
               r.prefix_reported_consistent = early.consistent_phi.CheckConsistency().consistent();
               r.prefix_filter_edge = early.samples_filter_edge;
               r.prefix_samples = early.samples_used;
-              if (config.cutoff_hz > 0.0) {
-                const int L = MovingAverageLengthForCutoff(config.cutoff_hz, so.rate_hz);
+              if (prefix_cutoff > 0.0) {
+                const int L = MovingAverageLengthForCutoff(prefix_cutoff, so.rate_hz);
                 const std::string mirrored = path("prefix_mirrored.csv");
                 WriteMirroredPrefix(prefix, mirrored, 3 * (L - 1) / 2);
                 const EstimationResult m = EstimateFromLog(mirrored, eo);
@@ -618,7 +629,7 @@ int main(int argc, char** argv) try {
   std::ostringstream md;
   md << "Generated by `bash scripts/accuracy.sh" << (args.quick ? " --quick" : "") << "` (heft_accuracy): "
      << tools.size() << " tools, " << args.duration << " s at 1 kHz per run, UR5e, grasp 15 cm along the sensor z; "
-     << runs.size() << " estimation runs in " << Num(total_s, 3) << " s. Excitation: condition number "
+     << runs.size() << " estimation runs in " << Num(total_s, 4) << " s. Excitation: condition number "
      << Num(design.metrics.condition_number, 3) << " (random Fourier start " << Num(design.baseline_metrics.condition_number, 3)
      << "); fourier-2s: condition number " << Num(design_2s.metrics.condition_number, 3) << ", log det "
      << Num(design_2s.metrics.log_determinant, 4) << ". Stop-and-go: " << Num(Median(stop_and_go_moves), 3) << " moves started within the run (median; "
@@ -648,10 +659,14 @@ int main(int argc, char** argv) try {
     // The configurations the stated rule picks (kRuleCutoff; RTLS with known noise levels, batch without).
     const std::string lp_rule = "+lp" + std::to_string(static_cast<int>(kRuleCutoff));
     const std::vector<std::string> rule_configs{"rtls" + lp_rule, "batch" + lp_rule};
-    {
+    // The same rule with the cutoff each log's spectrum gives (--cutoff auto).
+    const std::vector<std::string> auto_configs{"rtls+lpauto", "batch+lpauto"};
+    for (const auto& [label, names] :
+         {std::pair{std::string("by the stated cutoff rule (") + Num(kRuleCutoff) + " Hz; ", rule_configs},
+          std::pair{std::string("by the automatic cutoff (--cutoff auto; "), auto_configs}}) {
       std::string line;
       for (const char* motion : {"stop-and-go", "stop-and-go-short"}) {
-        for (const std::string& name : rule_configs) {
+        for (const std::string& name : names) {
           const Group* g = find("sensor", motion, "nadeau-high", name);
           if (!g) continue;
           const double com = 100 * Median(Collect(*g, [](const Run& r) { return r.full.com_m / r.size; }));
@@ -662,8 +677,8 @@ int main(int argc, char** argv) try {
         }
       }
       if (!line.empty()) {
-        md << "   - by the stated cutoff rule (" << Num(kRuleCutoff) << " Hz; " << rule_configs[0]
-           << " with known noise levels, " << rule_configs[1] << " without), sensor frame: " << line << "\n";
+        md << "   - " << label << names[0] << " with known noise levels, " << names[1]
+           << " without), sensor frame: " << line << "\n";
       }
     }
     for (const LogFrame frame : args.frames) {
@@ -685,7 +700,7 @@ int main(int argc, char** argv) try {
           "COM < 1 mm, inertia < 5 %):\n";
     for (const char* motion : {"fourier", "fourier-2s"}) {
       std::string line;
-      for (const std::string& name : rule_configs) {
+      for (const std::string& name : {rule_configs[0], rule_configs[1], auto_configs[0], auto_configs[1]}) {
         const Group* g = find("sensor", motion, "nadeau-low", name);
         if (!g) continue;
         const double ma = 100 * Median(Collect(*g, [](const Run& r) { return r.prefix.mass; }));
@@ -694,7 +709,9 @@ int main(int argc, char** argv) try {
         line += std::string(line.empty() ? "" : "; ") + name + " " +
                 (ma < 0.5 && com < 1.0 && in < 5.0 ? "meets all three" : "does NOT (inertia " + Num(in) + " %)");
       }
-      if (!line.empty()) md << "   - " << motion << ", by the stated cutoff rule, sensor frame: " << line << "\n";
+      if (!line.empty()) {
+        md << "   - " << motion << ", by the stated cutoff rule and by --cutoff auto, sensor frame: " << line << "\n";
+      }
     }
     for (const LogFrame frame : args.frames) {
       for (const char* motion : {"fourier", "fourier-2s"}) {
@@ -711,7 +728,7 @@ int main(int argc, char** argv) try {
         md << "   - " << motion << ", " << FrameName(frame) << " frame, " << m << ": mass " << Num(ma) << " %, COM "
            << Num(com) << " mm, inertia " << Num(in) << " % — "
            << (ma < 0.5 && com < 1.0 && in < 5.0 ? "meets all three" : "does NOT meet all three");
-        if (c.cutoff_hz > 0.0) {
+        if (c.cutoff_hz > 0.0 || c.auto_cutoff) {
           md << " (" << Num(Median(used), 4) << " samples used, " << Num(Median(edge), 4)
              << " lost to the filter's edges; with the edges mirrored: mass "
              << Num(100 * Median(Collect(*g, [](const Run& r) { return r.mirrored.mass; }))) << " %, COM "
@@ -742,18 +759,15 @@ int main(int argc, char** argv) try {
                                                   : "Joint-space logs (exact q, dq, ddq; wrench noise only)")
        << ": accuracy after " << args.duration << " s, median / worst over the tools\n\n";
     md << "| motion | noise | method | mass % | COM mm | COM % size | inertia % | Riemannian | tr I bias % | "
-          "raw consistent | reported consistent | 95 % coverage | coverage, std ÷ √Σh² |\n";
+          "raw consistent | reported consistent | 95 % coverage | cutoff Hz (median; range) |\n";
     md << "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n";
     for (const Group& g : groups) {
       if (g.frame != fname) continue;
       const auto raw = Collect(g, [](const Run& r) { return r.raw_consistent ? 1.0 : 0.0; });
       const auto rep = Collect(g, [](const Run& r) { return r.reported_consistent ? 1.0 : 0.0; });
-      int covered = 0, intervals = 0, inflated = 0;
-      bool any_inflated = false;
-      for (const Run* r : g.runs) {
-        covered += r->covered, intervals += r->intervals, inflated += r->covered_inflated;
-        any_inflated = any_inflated || r->inflated;
-      }
+      int covered = 0, intervals = 0;
+      for (const Run* r : g.runs) covered += r->covered, intervals += r->intervals;
+      const auto cutoffs = Collect(g, [](const Run& r) { return r.cutoff_hz; });
       const double n = static_cast<double>(g.runs.size());
       md << "| " << g.motion << " | " << g.noise.substr(7) << " | " << g.method << " | "
          << MedWorst(Collect(g, [](const Run& r) { return r.full.mass; }), 100) << " | "
@@ -764,7 +778,9 @@ int main(int argc, char** argv) try {
          << Num(100 * Median(Collect(g, [](const Run& r) { return r.full.trace_bias; })), 3) << " | "
          << Num(100 * Sum(raw) / n, 3) << " % | " << Num(100 * Sum(rep) / n, 3) << " % | "
          << (intervals ? Num(100.0 * covered / intervals, 3) + " %" : std::string("–")) << " | "
-         << (intervals && any_inflated ? Num(100.0 * inflated / intervals, 3) + " %" : std::string("–")) << " |\n";
+         << (Worst(cutoffs) > 0.0 ? Num(Median(cutoffs), 3) + " (" + Num(Least(cutoffs), 3) + "–" + Num(Worst(cutoffs), 3) + ")"
+                                  : std::string("–"))
+         << " |\n";
     }
     md << "\n";
     md << "### " << (frame == LogFrame::kSensor ? "Sensor-frame logs" : "Joint-space logs")
@@ -802,7 +818,7 @@ int main(int argc, char** argv) try {
     out << "frame,motion,noise,method,tool,size_m,mass_rel,com_m,inertia_rel,riemann,trace_bias,raw_consistent,"
            "reported_consistent,covered,intervals,t_converge_s,mass_rel_2s,com_m_2s,inertia_rel_2s,seconds,cutoff_hz,"
            "filter_edge_samples,samples_2s,filter_edge_samples_2s,mass_rel_2s_mirrored,com_m_2s_mirrored,"
-           "inertia_rel_2s_mirrored,covered_std_inflated\n";
+           "inertia_rel_2s_mirrored\n";
     out.precision(9);
     for (const Run& r : runs) {
       out << r.frame << ',' << r.motion << ',' << r.noise << ',' << r.method << ',' << r.tool << ',' << r.size << ','
@@ -811,7 +827,7 @@ int main(int argc, char** argv) try {
           << r.intervals << ',' << r.t_converge << ',' << r.prefix.mass << ',' << r.prefix.com_m << ','
           << r.prefix.inertia << ',' << r.seconds << ',' << r.cutoff_hz << ',' << r.filter_edge << ','
           << r.prefix_samples << ',' << r.prefix_filter_edge << ',' << r.mirrored.mass << ',' << r.mirrored.com_m
-          << ',' << r.mirrored.inertia << ',' << r.covered_inflated << '\n';
+          << ',' << r.mirrored.inertia << '\n';
     }
     if (!out) throw std::runtime_error(args.csv + ": cannot write");
   }

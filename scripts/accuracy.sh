@@ -2,7 +2,7 @@
 # Regenerates the tables of docs/accuracy.md: builds heft_accuracy if needed (scripts/build.sh,
 # ./build), runs it (all 20 workshop tools x 3 noise levels x {optimised Fourier, stop-and-go} x
 # {sensor-frame, joint-space logs} x every method, and on sensor-frame logs every method behind the
-# zero-phase low-pass at 2, 5 and 10 Hz; 13-16 minutes on 2 cores) and replaces the text between
+# zero-phase low-pass at 2, 5 and 10 Hz and at --cutoff auto; about 18 minutes on 2 cores) and replaces the text between
 # the GENERATED markers of docs/accuracy.md with its output. The per-run numbers go to
 # build/accuracy_runs.csv.
 #   scripts/accuracy.sh            the full benchmark, docs/accuracy.md updated
