@@ -24,7 +24,7 @@ LIB_SRCS := io/csv_log.cpp io/netft.cpp io/state_archive.cpp io/export.cpp io/re
   estimation/recursive_total_least_squares.cpp estimation/parameter_kalman_filter.cpp \
   estimation/parameter_uncertainty.cpp estimation/excitation.cpp estimation/consistent_estimation.cpp estimation/change_detection.cpp estimation/identifiability.cpp \
   inertia/inertial_parameters.cpp inertia/converters.cpp model/regressor.cpp model/rigid_payload.cpp \
-  signal/zero_phase_filter.cpp sim/payload_source.cpp sim/workshop_tools_data.cpp
+  signal/spectrum.cpp signal/zero_phase_filter.cpp sim/payload_source.cpp sim/workshop_tools_data.cpp
 
 LIB_OBJS := $(addprefix $(OUT)/obj/,$(LIB_SRCS:.cpp=.o))
 
