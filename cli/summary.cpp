@@ -30,14 +30,14 @@ void PrintSummary(std::FILE* out, const EstimationResult& r, const std::optional
   if (r.filtered) {
     std::fprintf(out, "; zero-phase low-pass at %.2f Hz%s", r.filter_cutoff_hz,
                  r.derived_angular_acceleration ? ", angular acceleration derived from the gyro" : "");
-    if (r.auto_cutoff.used) {
+    if (r.auto_cutoff) {
       static const char* const kChannels[] = {"fx", "fy", "fz", "tx", "ty", "tz"};
-      if (r.auto_cutoff.set_by == "band") {
+      if (r.auto_cutoff->set_by == "band") {
         std::fprintf(out, ", set by --cutoff auto: the wrench's band (%s 10 dB above its noise up to %.2f Hz)",
-                     kChannels[std::clamp(r.auto_cutoff.channel, 0, 5)], r.auto_cutoff.band_hz);
+                     kChannels[std::clamp(r.auto_cutoff->channel, 0, 5)], r.auto_cutoff->band_hz);
       } else {
-        std::fprintf(out, ", set by --cutoff auto (the wrench's band %.2f Hz; limited: %s)", r.auto_cutoff.band_hz,
-                     r.auto_cutoff.set_by.c_str());
+        std::fprintf(out, ", set by --cutoff auto (the wrench's band %.2f Hz; limited: %s)", r.auto_cutoff->band_hz,
+                     r.auto_cutoff->set_by.c_str());
       }
     }
   }

@@ -200,15 +200,15 @@ std::string ResultToJson(const EstimationResult& r, int indent) {
                  {"cutoff_hz", r.filter_cutoff_hz},
                  {"length", r.filter_length},
                  {"restarts", r.filter_restarts}};
-  if (r.auto_cutoff.used) {
+  if (r.auto_cutoff) {
     static const char* const kChannels[] = {"fx", "fy", "fz", "tx", "ty", "tz"};
-    j["filter"]["auto"] = {{"band_hz", r.auto_cutoff.band_hz},
-                           {"channel", r.auto_cutoff.channel >= 0 && r.auto_cutoff.channel < 6
-                                           ? nlohmann::json(kChannels[r.auto_cutoff.channel])
+    j["filter"]["auto"] = {{"band_hz", r.auto_cutoff->band_hz},
+                           {"channel", r.auto_cutoff->channel >= 0 && r.auto_cutoff->channel < 6
+                                           ? nlohmann::json(kChannels[r.auto_cutoff->channel])
                                            : nlohmann::json(nullptr)},
-                           {"resolution_hz", r.auto_cutoff.resolution_hz},
-                           {"segments", r.auto_cutoff.segments},
-                           {"set_by", r.auto_cutoff.set_by}};
+                           {"resolution_hz", r.auto_cutoff->resolution_hz},
+                           {"segments", r.auto_cutoff->segments},
+                           {"set_by", r.auto_cutoff->set_by}};
   }
   if (!r.robot.empty()) {
     j["robot"] = {{"name", r.robot},

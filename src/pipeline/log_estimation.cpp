@@ -200,12 +200,7 @@ EstimationResult EstimateFromLog(const std::string& path, const LogEstimationOpt
   }
   const auto with_auto = [&](EstimationResult r) {
     if (automatic) {
-      r.auto_cutoff.used = true;
-      r.auto_cutoff.band_hz = automatic->band_hz;
-      r.auto_cutoff.channel = automatic->channel;
-      r.auto_cutoff.resolution_hz = automatic->resolution_hz;
-      r.auto_cutoff.segments = automatic->segments;
-      r.auto_cutoff.set_by = automatic->set_by;
+      r.auto_cutoff = automatic;
       if (automatic->set_by == "no band") {
         r.warnings.push_back("--cutoff auto: no wrench channel rises 10 dB above its noise floor; the cutoff is the "
                              "lowest whose filter edges keep 90 % of the log");

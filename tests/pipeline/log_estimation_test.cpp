@@ -828,11 +828,11 @@ TEST(LogEstimation, AutoCutoffSitsAtTheWrenchBandAndBeatsTheFixedFiveHertzAlongS
     const AutoCutoffChoice choice = AutoCutoffFromLog(log, o);
     const EstimationResult a = EstimateFromLog(log, o);
     EXPECT_TRUE(a.filtered);
-    EXPECT_TRUE(a.auto_cutoff.used);
-    EXPECT_EQ(a.auto_cutoff.set_by, "band") << tool;
-    EXPECT_EQ(a.auto_cutoff.segments, 3) << tool;  // 8 s segments, half-overlapping, in 20 s
-    EXPECT_NEAR(a.auto_cutoff.resolution_hz, 1000.0 / 8192, 1e-12);
-    EXPECT_DOUBLE_EQ(a.auto_cutoff.band_hz, choice.band_hz);
+    ASSERT_TRUE(a.auto_cutoff.has_value());
+    EXPECT_EQ(a.auto_cutoff->set_by, "band") << tool;
+    EXPECT_EQ(a.auto_cutoff->segments, 3) << tool;  // 8 s segments, half-overlapping, in 20 s
+    EXPECT_NEAR(a.auto_cutoff->resolution_hz, 1000.0 / 8192, 1e-12);
+    EXPECT_DOUBLE_EQ(a.auto_cutoff->band_hz, choice.band_hz);
     EXPECT_GT(a.filter_cutoff_hz, 0.3) << tool;
     EXPECT_LT(a.filter_cutoff_hz, 3.0) << tool;
     // The filter's length is the one for the band (odd lengths: its −3 dB point within a few %).
@@ -840,11 +840,11 @@ TEST(LogEstimation, AutoCutoffSitsAtTheWrenchBandAndBeatsTheFixedFiveHertzAlongS
     LogEstimationOptions f;
     f.cutoff_hz = 5.0;
     const EstimationResult b = EstimateFromLog(log, f);
-    EXPECT_FALSE(b.auto_cutoff.used);
+    EXPECT_FALSE(b.auto_cutoff.has_value());
     auto_errors.push_back(RelativeInertiaError(a.consistent_phi, truth));
     fixed_errors.push_back(RelativeInertiaError(b.consistent_phi, truth));
     std::printf("  %-14s auto %.2f Hz (%s): inertia %.1f %%; 5 Hz: %.1f %%\n", tool, a.filter_cutoff_hz,
-                a.auto_cutoff.channel >= 0 ? "band" : "none", 100 * auto_errors.back(), 100 * fixed_errors.back());
+                a.auto_cutoff->channel >= 0 ? "band" : "none", 100 * auto_errors.back(), 100 * fixed_errors.back());
   }
   std::sort(auto_errors.begin(), auto_errors.end());
   std::sort(fixed_errors.begin(), fixed_errors.end());
@@ -885,9 +885,9 @@ TEST(LogEstimation, AutoCutoffOnANoiseFreeLogFiltersLittleAndChangesNothing) {
   LogEstimationOptions o;
   o.auto_cutoff = true;
   const EstimationResult r = EstimateFromLog(log, o);
-  EXPECT_TRUE(r.auto_cutoff.used);
+  ASSERT_TRUE(r.auto_cutoff.has_value());
   EXPECT_GT(r.filter_cutoff_hz, 1.0);  // above the motion's own sines (0.1-1 Hz)
-  std::printf("  auto cutoff on the noise-free log: %.2f Hz (%s)\n", r.filter_cutoff_hz, r.auto_cutoff.set_by.c_str());
+  std::printf("  auto cutoff on the noise-free log: %.2f Hz (%s)\n", r.filter_cutoff_hz, r.auto_cutoff->set_by.c_str());
   EXPECT_LT((r.phi.vector() - test::ParametersOf(payload).vector()).cwiseAbs().maxCoeff(), 1e-6);
 }
 

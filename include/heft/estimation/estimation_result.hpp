@@ -16,6 +16,20 @@
 
 namespace heft {
 
+/// What `--cutoff auto` measured and chose (AutoCutoffFromLog in pipeline/log_estimation.hpp).
+struct AutoCutoffChoice {
+  double cutoff_hz = 0.0;     ///< the cutoff used
+  double band_hz = 0.0;       ///< the wrench's band: its highest frequency 10 dB above its noise floor
+  int channel = -1;           ///< the wrench channel (0..5: fx..tz) that set the band; −1: none
+  double resolution_hz = 0.0; ///< the spectrum's bin spacing
+  int segments = 0;           ///< Welch segments averaged
+  /// "band": cutoff = band; "edge": raised so that the filter's edges lose at most 10 % of the log;
+  /// "nyquist": lowered to a fifth of the rate; "no band": no channel rose above its floor (the
+  /// edge limit then sets the cutoff).
+  std::string set_by;
+};
+
+
 /// How the reported estimate was made physically consistent (consistent_estimation.hpp).
 struct ConsistencyProjection {
   bool projected = false;        ///< the estimator's φ was not consistent and was projected
@@ -81,16 +95,8 @@ struct EstimationResult {
   bool filtered = false;
   bool derived_angular_acceleration = false;
   double filter_cutoff_hz = 0.0;
-  /// `--cutoff auto`: the wrench's measured band and what set the cutoff (log_estimation.hpp's
-  /// AutoCutoffChoice: band_hz, channel 0..5 = fx..tz or −1, resolution_hz, segments, set_by).
-  struct AutoCutoff {
-    bool used = false;
-    double band_hz = 0.0;
-    int channel = -1;
-    double resolution_hz = 0.0;
-    int segments = 0;
-    std::string set_by;
-  } auto_cutoff;
+  /// `--cutoff auto`: the wrench's measured band and what set the cutoff; empty otherwise.
+  std::optional<AutoCutoffChoice> auto_cutoff;
   int filter_length = 1;
   std::size_t filter_restarts = 0;
   std::string robot;                  ///< the robot's name, for joint-space logs

@@ -81,19 +81,6 @@ struct LogEstimationOptions {
 
 inline constexpr double kDefaultDerivativeCutoffHz = 10.0;
 
-/// What `--cutoff auto` measured and chose (EstimationResult::auto_cutoff).
-struct AutoCutoffChoice {
-  double cutoff_hz = 0.0;     ///< the cutoff used
-  double band_hz = 0.0;       ///< the wrench's band: its highest frequency 10 dB above its noise floor
-  int channel = -1;           ///< the wrench channel (0..5: fx..tz) that set the band; −1: none
-  double resolution_hz = 0.0; ///< the spectrum's bin spacing
-  int segments = 0;           ///< Welch segments averaged
-  /// "band": cutoff = band; "edge": raised so that the filter's edges lose at most 10 % of the log;
-  /// "nyquist": lowered to a fifth of the rate; "no band": no channel rose above its floor (the
-  /// edge limit then sets the cutoff).
-  std::string set_by;
-};
-
 /// `--cutoff auto`: reads the log's wrench (constant memory), takes its power spectrum (Welch, 8 s
 /// segments where the log allows three, shorter otherwise: spectrum.hpp) and sets the cutoff at the
 /// highest frequency where any wrench channel stands 10 dB above its white-noise floor. Motion above
