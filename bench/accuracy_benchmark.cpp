@@ -92,6 +92,8 @@ std::vector<Config> AllConfigs() {
   }
   for (const EstimationMethod m : {EstimationMethod::kBatch, EstimationMethod::kRls, EstimationMethod::kRtls,
                                    EstimationMethod::kKf}) {
+    // Sensor frame only: heft estimate's default there (in joint space the filter is not exact and the
+    // default is none).
     c.push_back({std::string(ToString(m)) + "+lpauto", m, 0.0, true, m == EstimationMethod::kRtls, true});
   }
   return c;
@@ -751,7 +753,39 @@ int main(int argc, char** argv) try {
            << Num(100 * Median(Collect(*b, [](const Run& r) { return r.full.trace_bias; }))) << " %;";
       }
     }
-    md << "\n\n";
+    md << "\n";
+    // Must-hold 4: the share of the 95 % intervals holding the truth, per motion × noise group (all
+    // tools × 10 quantities of each), for every configuration; heft estimate's default first.
+    md << "4. 95 % intervals holding the truth (after the full run; per motion × noise group, tools × 10 "
+          "quantities each; target 90–98 %):\n";
+    for (const LogFrame frame : args.frames) {
+      for (const Config& c : configs) {
+        int in_range = 0, count = 0, covered_all = 0, intervals_all = 0;
+        double lo = 1.0, hi = 0.0;
+        for (const Group& g : groups) {
+          if (g.frame != FrameName(frame) || g.method != c.name) continue;
+          int covered = 0, intervals = 0;
+          for (const Run* r : g.runs) covered += r->covered, intervals += r->intervals;
+          if (intervals == 0) continue;
+          const double share = static_cast<double>(covered) / intervals;
+          lo = std::min(lo, share), hi = std::max(hi, share);
+          in_range += share >= 0.90 && share <= 0.98;
+          ++count;
+          covered_all += covered, intervals_all += intervals;
+        }
+        if (count == 0) continue;
+        md << "   - " << FrameName(frame) << " frame, " << c.name
+           << (c.method == EstimationMethod::kBatch &&
+                       (frame == LogFrame::kSensor ? c.auto_cutoff
+                                                   : !c.auto_cutoff && c.cutoff_hz == 0.0 && !c.preset_wrench_sigma)
+                   ? " (heft estimate's default)"
+                   : "")
+           << ": "
+           << Num(100.0 * lo, 3) << "–" << Num(100.0 * hi, 3) << " % (pooled " << Num(100.0 * covered_all / intervals_all, 3)
+           << " %), within 90–98 % in " << in_range << " of " << count << " groups\n";
+      }
+    }
+    md << "\n";
   }
   for (const LogFrame frame : args.frames) {
     const std::string fname = FrameName(frame);

@@ -35,21 +35,23 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
       ->capture_default_str();
   cmd->add_flag("--strict", args.strict, strict_help);
   cmd->add_option("--cutoff", args.cutoff,
-                  "Zero-phase low-pass cutoff (Hz) for wrench and regressor, or 'auto' (heft estimate): the highest "
-                  "frequency where the log's wrench stands 10 dB above its noise floor, from its spectrum; default: "
-                  "none if the log has dw*, 10 Hz when the angular acceleration is derived")
+                  "Zero-phase low-pass cutoff (Hz) for wrench and regressor, 'auto' or 'none'. auto (heft estimate): "
+                  "the highest frequency where the log's wrench stands 10 dB above its noise floor, from its "
+                  "spectrum. Default: heft estimate auto for a sensor-frame log with dw* (without --detect-changes), "
+                  "none for a joint-space log with dq and ddq (the filter is not exact through the kinematics); "
+                  "heft live none; 10 Hz wherever derivatives are derived")
       ->check(CLI::Validator(
           [](std::string& value) -> std::string {
-            if (value == "auto") return {};
+            if (value == "auto" || value == "none") return {};
             try {
               std::size_t used = 0;
               const double hz = std::stod(value, &used);
               if (used == value.size() && hz > 0.0 && std::isfinite(hz)) return {};
             } catch (const std::exception&) {
             }
-            return "must be a positive frequency in Hz or 'auto', got '" + value + "'";
+            return "must be a positive frequency in Hz, 'auto' or 'none', got '" + value + "'";
           },
-          "HZ|auto"));
+          "HZ|auto|none"));
   cmd->add_option("--noise-force", args.noise_force, "Prior force noise std (N): weights of force rows")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -75,7 +77,8 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
   cmd->add_flag("--detect-changes", args.detect_changes,
                 "Detect payload changes (grasp, release, shift, swap) with a CUSUM test on the residuals, list them "
                 "under 'changes', and estimate the payload after the last one. Needs logged derivatives (dw*, or "
-                "dq and ddq) and no --cutoff; a filtered log is refused");
+                "dq and ddq) and no filter: a --cutoff in Hz or auto is refused, and without --cutoff the log is "
+                "estimated unfiltered");
   cmd->add_option("--false-alarm-interval", args.false_alarm_interval,
                   "--detect-changes: mean time between false alarms (s) the threshold is set for")
       ->check(CLI::PositiveNumber)
@@ -94,12 +97,12 @@ LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args, const CL
   options.huber_threshold = args.huber;
   options.wrench_sign = args.wrench_sign;
   options.strict = args.strict;
-  if (cmd->count("--cutoff") > 0) {
-    if (args.cutoff == "auto") {
-      options.auto_cutoff = true;
-    } else {
-      options.cutoff_hz = std::stod(args.cutoff);
-    }
+  if (cmd->count("--cutoff") == 0) {
+    options.auto_cutoff_by_default = true;  // heft estimate's default; EstimationSession (heft live) ignores it
+  } else if (args.cutoff == "auto") {
+    options.auto_cutoff = true;
+  } else if (args.cutoff != "none") {
+    options.cutoff_hz = std::stod(args.cutoff);
   }
   options.channel_sigma << args.noise_force, args.noise_force, args.noise_force, args.noise_torque, args.noise_torque,
       args.noise_torque;

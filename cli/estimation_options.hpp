@@ -19,7 +19,7 @@ struct EstimationArgs {
   double huber = 0.0;
   double wrench_sign = 1.0;
   bool strict = false;
-  std::string cutoff;  ///< "--cutoff": a frequency in Hz or "auto"
+  std::string cutoff;  ///< "--cutoff": a frequency in Hz, "auto" or "none"
   double noise_force = DefaultChannelSigma()[0];
   double noise_torque = DefaultChannelSigma()[3];
   double noise_accel = 0.0;

@@ -32,11 +32,13 @@ void PrintSummary(std::FILE* out, const EstimationResult& r, const std::optional
                  r.derived_angular_acceleration ? ", angular acceleration derived from the gyro" : "");
     if (r.auto_cutoff) {
       static const char* const kChannels[] = {"fx", "fy", "fz", "tx", "ty", "tz"};
+      const char* const how = r.auto_cutoff->by_default ? "automatically (the default; --cutoff none: no filter)"
+                                                        : "by --cutoff auto";
       if (r.auto_cutoff->set_by == "band") {
-        std::fprintf(out, ", set by --cutoff auto: the wrench's band (%s 10 dB above its noise up to %.2f Hz)",
+        std::fprintf(out, ", set %s: the wrench's band (%s 10 dB above its noise up to %.2f Hz)", how,
                      kChannels[std::clamp(r.auto_cutoff->channel, 0, 5)], r.auto_cutoff->band_hz);
       } else {
-        std::fprintf(out, ", set by --cutoff auto (the wrench's band %.2f Hz; limited: %s)", r.auto_cutoff->band_hz,
+        std::fprintf(out, ", set %s (the wrench's band %.2f Hz; limited: %s)", how, r.auto_cutoff->band_hz,
                      r.auto_cutoff->set_by.c_str());
       }
     }

@@ -83,20 +83,22 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
     logs. The other options are the CLI's (docs/cli.md): --forgetting, --wrench-sign, --strict,
     --cutoff, the RTLS noise sigmas, the KF process noise, --detect-changes, --trace.
     ``cutoff_hz="auto"`` is ``--cutoff auto`` (the cutoff from the log's wrench spectrum, read from
-    the file first): with a path only.
+    the file or the arrays first). ``cutoff_hz=None`` (the default) is heft estimate's default:
+    "auto" for a sensor-frame log with ``dw`` when ``detect_changes`` is off; no filter for a
+    joint-space log with ``dq`` and ``ddq``. ``cutoff_hz="none"`` is ``--cutoff none``.
     """
+    is_path = isinstance(log, (str, _os.PathLike))
     auto_cutoff = isinstance(cutoff_hz, str) and cutoff_hz == "auto"
-    if auto_cutoff and not isinstance(log, (str, _os.PathLike)):
-        raise ValueError("estimate: cutoff_hz='auto' needs a log path (the wrench's spectrum is measured by "
-                         "reading the file before the estimate); give arrays a cutoff in Hz")
+    no_filter = isinstance(cutoff_hz, str) and cutoff_hz == "none"
     options = _heft._make_options(
         method, bool(bias), _robot_model(robot), float(forgetting), float(wrench_sign), bool(strict),
-        None if cutoff_hz is None or auto_cutoff else float(cutoff_hz),
+        None if cutoff_hz is None or auto_cutoff or no_filter else float(cutoff_hz),
         None if channel_sigma is None else _np.asarray(channel_sigma, dtype=_np.float64),
         float(sigma_specific_force), float(sigma_angular_velocity), float(sigma_angular_acceleration),
         float(q_mass), float(q_first_moment), float(q_inertia), float(q_force_bias), float(q_torque_bias),
-        bool(detect_changes), "" if trace is None else _os.fspath(trace), float(trace_interval), auto_cutoff)
-    if isinstance(log, (str, _os.PathLike)):
+        bool(detect_changes), "" if trace is None else _os.fspath(trace), float(trace_interval), auto_cutoff,
+        cutoff_hz is None)
+    if is_path:
         if arrays:
             raise TypeError("estimate: give a path or arrays, not both (got %s)" % ", ".join(sorted(arrays)))
         text = _heft._estimate_path(_os.fspath(log), options)

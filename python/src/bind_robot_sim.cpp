@@ -75,7 +75,7 @@ LogEstimationOptions MakeOptions(const std::string& method, bool bias, const std
                                  double sigma_angular_velocity, double sigma_angular_acceleration, double q_mass,
                                  double q_first_moment, double q_inertia, double q_force_bias, double q_torque_bias,
                                  bool detect_changes, const std::string& trace, double trace_interval,
-                                 bool auto_cutoff) {
+                                 bool auto_cutoff, bool auto_cutoff_by_default) {
   LogEstimationOptions o;
   o.method = ParseEstimationMethod(method);
   o.bias = bias;
@@ -85,6 +85,7 @@ LogEstimationOptions MakeOptions(const std::string& method, bool bias, const std
   o.strict = strict;
   o.cutoff_hz = cutoff_hz;
   o.auto_cutoff = auto_cutoff;
+  o.auto_cutoff_by_default = auto_cutoff_by_default;
   if (channel_sigma) o.channel_sigma = Vec6(VectorData(*channel_sigma, 6, "channel_sigma"));
   o.sigma_specific_force = sigma_specific_force;
   o.sigma_angular_velocity = sigma_angular_velocity;
@@ -164,7 +165,7 @@ std::string EstimateArrays(const std::optional<Array>& t, const std::optional<Ar
                            const std::optional<Array>& specific_force, const std::optional<Array>& a,
                            const std::optional<Array>& g, const std::optional<Array>& w, const std::optional<Array>& dw,
                            const std::optional<Array>& q, const std::optional<Array>& dq, const std::optional<Array>& ddq,
-                           const LogEstimationOptions& options) {
+                           const LogEstimationOptions& given) {
   if (!t || !wrench) throw std::invalid_argument("estimate: arrays 't' and 'wrench' are required");
   if (t->ndim() != 1 || t->shape(0) == 0) throw std::invalid_argument("estimate: array 't' must be 1-D and not empty");
   ArrayLog log;
@@ -180,11 +181,11 @@ std::string EstimateArrays(const std::optional<Array>& t, const std::optional<Ar
     if (specific_force || a || g || w || dw) {
       throw std::invalid_argument("estimate: give either joint arrays (q, dq, ddq) or sensor-frame motion, not both");
     }
-    if (!options.robot) throw std::invalid_argument("estimate: joint-space arrays (q) need robot=");
+    if (!given.robot) throw std::invalid_argument("estimate: joint-space arrays (q) need robot=");
     log.joints = q->ndim() == 2 ? static_cast<int>(q->shape(1)) : 0;
-    if (log.joints != options.robot->dof()) {
-      throw std::invalid_argument("estimate: array 'q' must have shape (n, " + std::to_string(options.robot->dof()) +
-                                  ") for robot '" + options.robot->name + "'");
+    if (log.joints != given.robot->dof()) {
+      throw std::invalid_argument("estimate: array 'q' must have shape (n, " + std::to_string(given.robot->dof()) +
+                                  ") for robot '" + given.robot->name + "'");
     }
     log.q = Column(q, log.n, log.joints, "q");
     log.dq = Column(dq, log.n, log.joints, "dq");
@@ -208,9 +209,20 @@ std::string EstimateArrays(const std::optional<Array>& t, const std::optional<Ar
   log.layout.has_joint_velocities = log.dq != nullptr;
   log.layout.has_joint_accelerations = log.ddq != nullptr;
 
+  // cutoff_hz="auto" and the default: the wrench's spectrum from the arrays, as EstimateFromLog from a file.
+  py::ssize_t next_row = 0;
+  const ResolvedCutoff resolved = ResolveCutoff(given, log.layout, "arrays", [&](LogSample& sample) {
+    if (next_row >= log.n) return false;
+    log.Fill(next_row++, sample);
+    return true;
+  });
+  const LogEstimationOptions& options = resolved.options;
   constexpr double kWholeLog = -std::numeric_limits<double>::infinity();
   EstimationResult first = ArrayPass(log, options, kWholeLog, options.detect_changes);
-  if (!options.detect_changes || first.change_detection.changes.empty()) return ResultToJson(first);
+  if (!options.detect_changes || first.change_detection.changes.empty()) {
+    resolved.AddTo(first);
+    return ResultToJson(first);
+  }
   ChangeDetectionReport report = std::move(first.change_detection);
   LogEstimationOptions second_options = options;
   second_options.trace_path.clear();
@@ -588,7 +600,7 @@ void InitRobotSimIo(py::module_& m) {
         py::arg("sigma_specific_force"), py::arg("sigma_angular_velocity"), py::arg("sigma_angular_acceleration"),
         py::arg("q_mass"), py::arg("q_first_moment"), py::arg("q_inertia"), py::arg("q_force_bias"),
         py::arg("q_torque_bias"), py::arg("detect_changes"), py::arg("trace"), py::arg("trace_interval"),
-        py::arg("auto_cutoff") = false);
+        py::arg("auto_cutoff") = false, py::arg("auto_cutoff_by_default") = false);
 }
 
 }  // namespace heft::python

@@ -81,14 +81,22 @@ def test_python_equals_cli(heft_cli, logs, tmp_path, log, cli_args, kwargs):
 
 
 def test_auto_cutoff_equals_cli(heft_cli, logs, tmp_path):
-    """cutoff_hz="auto" is --cutoff auto: the same result as the CLI's; arrays are refused (no file to
-    measure the spectrum from first)."""
+    """cutoff_hz="auto" is --cutoff auto, None heft estimate's default (auto where the log has its
+    derivatives), "none" --cutoff none: the same results as the CLI's, from a path and from arrays."""
     path = logs["sensor"]["path"]
+    arrays = heft.read_log(path)
     expected = cli_estimate(heft_cli, path, tmp_path, ["--cutoff", "auto"])
-    assert "auto" in expected["filter"]
+    assert "auto" in expected["filter"] and not expected["filter"]["auto"]["by_default"]
     assert_same(heft.estimate(path, cutoff_hz="auto"), expected, "path")
-    with pytest.raises(ValueError, match="needs a log path"):
-        heft.estimate(heft.read_log(path), cutoff_hz="auto")
+    assert_same(heft.estimate(arrays, cutoff_hz="auto"), expected, "arrays")
+    default = cli_estimate(heft_cli, path, tmp_path, [])
+    assert default["filter"]["applied"] and default["filter"]["auto"]["by_default"]
+    assert_same(heft.estimate(path), default, "path")
+    assert_same(heft.estimate(arrays), default, "arrays")
+    unfiltered = cli_estimate(heft_cli, path, tmp_path, ["--cutoff", "none"])
+    assert not unfiltered["filter"]["applied"] and "auto" not in unfiltered["filter"]
+    assert_same(heft.estimate(path, cutoff_hz="none"), unfiltered, "path")
+    assert_same(heft.estimate(arrays, cutoff_hz="none"), unfiltered, "arrays")
 
 
 def test_keyword_arrays_and_a_g_columns(logs):

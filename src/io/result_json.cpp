@@ -208,7 +208,8 @@ std::string ResultToJson(const EstimationResult& r, int indent) {
                                            : nlohmann::json(nullptr)},
                            {"resolution_hz", r.auto_cutoff->resolution_hz},
                            {"segments", r.auto_cutoff->segments},
-                           {"set_by", r.auto_cutoff->set_by}};
+                           {"set_by", r.auto_cutoff->set_by},
+                           {"by_default", r.auto_cutoff->by_default}};
   }
   if (!r.robot.empty()) {
     j["robot"] = {{"name", r.robot},

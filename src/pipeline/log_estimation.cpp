@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <string>
 #include <stdexcept>
 
@@ -111,26 +112,31 @@ EstimationResult EstimatePass(const std::string& path, const LogEstimationOption
 
 }  // namespace
 
-AutoCutoffChoice AutoCutoffFromLog(const std::string& path, const LogEstimationOptions& options) {
-  LogReaderOptions reader_options;
-  reader_options.strict = options.strict;
-  if (options.robot) reader_options.joint_count = options.robot->dof();
-  LogReader reader(path, reader_options);
+namespace {
+
+// AutoCutoffFromLog's work over any source of samples; one too short for a spectrum gives no
+// choice and says why in `why`.
+std::optional<AutoCutoffChoice> TryAutoCutoff(const std::string& source, const SampleSource& next, std::string& why) {
+  const std::string& path = source;
   // The rate from the median step of the first rows (EstimationSession measures it the same way
   // over the whole log; the spectrum needs it before its segments are sized).
   constexpr std::size_t kRateRows = 257;
   std::vector<LogSample> head;
   LogSample sample;
-  while (head.size() < kRateRows && reader.Next(sample)) head.push_back(sample);
+  while (head.size() < kRateRows && next(sample)) head.push_back(sample);
   if (head.size() < 32) {
-    throw std::runtime_error(path + ": --cutoff auto needs at least 32 usable rows to measure the wrench's spectrum, the log has " +
-                             std::to_string(head.size()));
+    why = path + ": --cutoff auto needs at least 32 usable rows to measure the wrench's spectrum, the log has " +
+          std::to_string(head.size());
+    return std::nullopt;
   }
   std::vector<double> steps;
   for (std::size_t i = 1; i < head.size(); ++i) {
     if (head[i].t > head[i - 1].t) steps.push_back(head[i].t - head[i - 1].t);
   }
-  if (steps.empty()) throw std::runtime_error(path + ": --cutoff auto: the first rows' times do not increase");
+  if (steps.empty()) {
+    why = path + ": --cutoff auto: the first rows' times do not increase";
+    return std::nullopt;
+  }
   std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
   const double rate = 1.0 / steps[steps.size() / 2];
   // Segments of 8 s (0.125 Hz bins) where the log holds three of them, else shorter: one spectrum
@@ -145,7 +151,7 @@ AutoCutoffChoice AutoCutoffFromLog(const std::string& path, const LogEstimationO
     ++rows;
   };
   for (const LogSample& s : head) push(s);
-  while (reader.Next(sample)) push(sample);
+  while (next(sample)) push(sample);
   const WelchSpectrum* chosen = nullptr;
   for (const WelchSpectrum& w : spectra) {
     if (w.segments() >= 3) {
@@ -161,7 +167,10 @@ AutoCutoffChoice AutoCutoffFromLog(const std::string& path, const LogEstimationO
       }
     }
   }
-  if (chosen == nullptr) throw std::runtime_error(path + ": --cutoff auto: the log is too short for a spectrum");
+  if (chosen == nullptr) {
+    why = path + ": --cutoff auto: the log is too short for a spectrum";
+    return std::nullopt;
+  }
   const SignalBand band = FindSignalBand(*chosen, 10.0);
   AutoCutoffChoice choice;
   choice.band_hz = band.band_hz;
@@ -189,23 +198,80 @@ AutoCutoffChoice AutoCutoffFromLog(const std::string& path, const LogEstimationO
   return choice;
 }
 
+LogReader OpenLog(const std::string& path, const LogEstimationOptions& options) {
+  LogReaderOptions reader_options;
+  reader_options.strict = options.strict;
+  if (options.robot) reader_options.joint_count = options.robot->dof();
+  return LogReader(path, reader_options);
+}
+
+}  // namespace
+
+AutoCutoffChoice AutoCutoffFromLog(const std::string& path, const LogEstimationOptions& options) {
+  LogReader reader = OpenLog(path, options);
+  std::string why;
+  std::optional<AutoCutoffChoice> choice =
+      TryAutoCutoff(path, [&reader](LogSample& s) { return reader.Next(s); }, why);
+  if (!choice) throw std::runtime_error(why);
+  return *choice;
+}
+
+ResolvedCutoff ResolveCutoff(const LogEstimationOptions& given, const StreamLayout& layout, const std::string& source,
+                             const SampleSource& samples) {
+  ResolvedCutoff resolved;
+  resolved.options = given;
+  LogEstimationOptions& options = resolved.options;
+  // Sensor-frame logs with dw* only: there the regressor is linear in the logged signals and the
+  // filter runs over the regressor itself, so it biases nothing; a joint-space log's regressor is
+  // built from the filtered joint state, which the nonlinear kinematics make inexact (17 % inertia
+  // error at a 2.4 Hz cutoff on a 10 s hammer log, against 1 % unfiltered), and its motion is
+  // usually the encoders' and exact enough not to need it.
+  const bool carries_derivatives = layout.joint_count == 0 && layout.has_angular_acceleration;
+  std::optional<AutoCutoffChoice>& automatic = resolved.choice;
+  if (options.auto_cutoff) {
+    std::string why;
+    automatic = TryAutoCutoff(source, samples, why);
+    if (!automatic) throw std::runtime_error(why);
+  } else if (options.auto_cutoff_by_default && !options.cutoff_hz && !options.detect_changes && carries_derivatives) {
+    std::string why;
+    automatic = TryAutoCutoff(source, samples, why);
+    if (automatic) {
+      automatic->by_default = true;
+    } else {
+      resolved.warnings.push_back(why + "; estimated unfiltered (with noise in the logged motion the estimate is then "
+                                        "biased beyond its std)");
+    }
+  }
+  if (automatic) {
+    options.cutoff_hz = automatic->cutoff_hz;
+    if (automatic->set_by == "no band") {
+      resolved.warnings.push_back(std::string(automatic->by_default ? "the automatic cutoff" : "--cutoff auto") +
+                                  ": no wrench channel rises 10 dB above its noise floor; the cutoff is the lowest "
+                                  "whose filter edges keep 90 % of the log");
+    }
+  }
+  options.auto_cutoff = false;
+  options.auto_cutoff_by_default = false;
+  return resolved;
+}
+
+void ResolvedCutoff::AddTo(EstimationResult& result) const {
+  result.auto_cutoff = choice;
+  result.warnings.insert(result.warnings.end(), warnings.begin(), warnings.end());
+}
+
 EstimationResult EstimateFromLog(const std::string& path, const LogEstimationOptions& given) {
   ValidateLogEstimationOptions(given);
-  LogEstimationOptions options = given;
-  std::optional<AutoCutoffChoice> automatic;
-  if (options.auto_cutoff) {
-    automatic = AutoCutoffFromLog(path, options);
-    options.cutoff_hz = automatic->cutoff_hz;
-    options.auto_cutoff = false;
+  ResolvedCutoff resolved;
+  if (given.auto_cutoff || given.auto_cutoff_by_default) {
+    LogReader reader = OpenLog(path, given);
+    resolved = ResolveCutoff(given, StreamLayout::Of(reader), path, [&reader](LogSample& s) { return reader.Next(s); });
+  } else {
+    resolved.options = given;
   }
+  const LogEstimationOptions& options = resolved.options;
   const auto with_auto = [&](EstimationResult r) {
-    if (automatic) {
-      r.auto_cutoff = automatic;
-      if (automatic->set_by == "no band") {
-        r.warnings.push_back("--cutoff auto: no wrench channel rises 10 dB above its noise floor; the cutoff is the "
-                             "lowest whose filter edges keep 90 % of the log");
-      }
-    }
+    resolved.AddTo(r);
     return r;
   };
   constexpr double kWholeLog = -std::numeric_limits<double>::infinity();

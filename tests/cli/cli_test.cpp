@@ -116,6 +116,41 @@ TEST(Cli, CutoffAutoReportsTheBandItFoundAndOnlyEstimateTakesIt) {
   EXPECT_NE(live.out.find("--cutoff auto needs the whole log"), std::string::npos) << live.out;
 }
 
+TEST(Cli, EstimateFiltersAtTheAutomaticCutoffByDefaultAndNoneTurnsItOff) {
+  // A log with dw*: without --cutoff heft estimate low-passes at the automatic cutoff (filter.auto
+  // with by_default), --cutoff none estimates unfiltered, --detect-changes keeps the log unfiltered.
+  const std::string log = Tmp("default_auto.csv");
+  {
+    heft::RigidPayload payload{0.9, heft::Vec3(0.01, 0.02, 0.06), heft::Vec3(2e-3, 3e-3, 2.5e-3).asDiagonal()};
+    heft::SyntheticLogOptions o;
+    o.duration_s = 6.0;
+    heft::WriteSyntheticLog(log, payload, o);
+  }
+  const auto estimate = [&](const std::string& args, const std::string& name) {
+    const std::string out = Tmp(name);
+    const CliRun r = Heft("estimate " + log + " " + args + " -o " + out);
+    EXPECT_EQ(r.code, 0) << r.out;
+    std::ifstream f(out);
+    return std::pair{r.out, nlohmann::json::parse(f)};
+  };
+  const auto [text, by_default] = estimate("", "default_auto.json");
+  EXPECT_TRUE(by_default["filter"]["applied"].get<bool>());
+  ASSERT_TRUE(by_default["filter"].contains("auto")) << by_default["filter"].dump();
+  EXPECT_TRUE(by_default["filter"]["auto"]["by_default"].get<bool>());
+  EXPECT_NE(text.find("set automatically (the default; --cutoff none: no filter)"), std::string::npos) << text;
+  const auto [asked_text, asked] = estimate("--cutoff auto", "asked_auto.json");
+  EXPECT_FALSE(asked["filter"]["auto"]["by_default"].get<bool>());
+  EXPECT_EQ(asked["phi"], by_default["phi"]);
+  const auto [none_text, none] = estimate("--cutoff none", "none.json");
+  EXPECT_FALSE(none["filter"]["applied"].get<bool>());
+  EXPECT_FALSE(none["filter"].contains("auto"));
+  EXPECT_NE(none["phi"], by_default["phi"]);
+  const auto [detect_text, detect] = estimate("--detect-changes", "detect.json");
+  EXPECT_FALSE(detect["filter"]["applied"].get<bool>());
+  if (detect["changes"].empty()) EXPECT_EQ(detect["phi"], none["phi"]);
+  EXPECT_EQ(Heft("estimate " + log + " --cutoff nothing").code, 2);
+}
+
 TEST(Cli, MissingColumnIsNamed) {
   const std::string p = Tmp("missing.csv");
   Write(p, "t,fx,fy,tx,ty,tz,sx,sy,sz,wx,wy,wz\n0,1,2,3,4,5,6,7,8,9,10,11\n");

@@ -116,7 +116,8 @@ void Freeze(Log& log, double t0, double t1, bool zero) {
 
 // heft estimate on a log whose sensor froze for 1 s, and on one that read all zeros for 1 s: the
 // result JSON warns (stuck reading, all-zero count) and the estimate is finite; heft live fed the
-// same frozen log through a pipe reports the same warnings and estimate in its final line.
+// same frozen log through a pipe reports the same warnings and estimate in its final line (as
+// heft estimate --cutoff none: heft live has no automatic cutoff).
 TEST(FaultsCli, FrozenAndZeroSensorAreWarnedByEstimateAndLive) {
   const heft::RigidPayload truth = Hammer();
   Log frozen = SyntheticLog(truth, 7), zeros = frozen;
@@ -124,7 +125,7 @@ TEST(FaultsCli, FrozenAndZeroSensorAreWarnedByEstimateAndLive) {
   Freeze(zeros, 4.0, 5.0, true);
   const std::string frozen_path = Write(frozen, "faults_frozen.csv"), zeros_path = Write(zeros, "faults_zeros.csv");
   const std::string est = Path("faults_frozen.json");
-  const CliRun run = Heft("estimate " + frozen_path + " -o " + est);
+  const CliRun run = Heft("estimate " + frozen_path + " --cutoff none -o " + est);
   ASSERT_EQ(run.code, 0) << run.out;
   EXPECT_NE(run.out.find("warning: sensor reading stuck"), std::string::npos) << run.out;  // the summary
   const Json r = Json::parse(ReadFile(est));
@@ -172,8 +173,8 @@ TEST(FaultsCli, RepeatedAndBackwardTimestampsAreNamed) {
   }
   const std::string clean_path = Write(clean, "faults_clean.csv"), path = Write(repeated, "faults_repeated.csv");
   const std::string ce = Path("faults_clean.json"), re = Path("faults_repeated.json");
-  ASSERT_EQ(Heft("estimate " + clean_path + " -q -o " + ce).code, 0);
-  ASSERT_EQ(Heft("estimate " + path + " -q -o " + re).code, 0);
+  ASSERT_EQ(Heft("estimate " + clean_path + " --cutoff none -q -o " + ce).code, 0);
+  ASSERT_EQ(Heft("estimate " + path + " --cutoff none -q -o " + re).code, 0);
   const Json c = Json::parse(ReadFile(ce)), r = Json::parse(ReadFile(re));
   EXPECT_EQ(r["mass"], c["mass"]);
   EXPECT_EQ(r["com"], c["com"]);

@@ -51,7 +51,7 @@ TEST(LiveCli, FinalEstimateEqualsHeftEstimateForEveryMethod) {
     SCOPED_TRACE(method);
     const std::string est = Tmp("live_same_" + method + ".json"), fin = Tmp("live_same_final_" + method + ".json");
     const std::string extra = method == "kf" ? " --process-noise 1e-4,1e-5,1e-6" : method == "rtls" ? " --noise-accel 0.02" : "";
-    ASSERT_EQ(Heft("estimate " + log + " --bias --method " + method + extra + " -q -o " + est).code, 0);
+    ASSERT_EQ(Heft("estimate " + log + " --cutoff none --bias --method " + method + extra + " -q -o " + est).code, 0);
     const std::string out = Tmp("live_same_" + method + ".jsonl");
     const CliRun r = Heft("live --bias --method " + method + extra + " --final " + fin + " -o " + out + " < " + log);
     ASSERT_EQ(r.code, 0) << r.out;
@@ -79,7 +79,7 @@ TEST(LiveCli, MalformedLinesAreSkippedCountedAndNamed) {
   const std::string log = Tmp("live_bad.csv");
   std::ofstream(log) << text;
   const std::string est = Tmp("live_bad_est.json"), out = Tmp("live_bad.jsonl");
-  ASSERT_EQ(Heft("estimate " + log + " -q -o " + est).code, 0);
+  ASSERT_EQ(Heft("estimate " + log + " --cutoff none -q -o " + est).code, 0);
   const CliRun r = Heft("live -o " + out + " < " + log);
   ASSERT_EQ(r.code, 0) << r.out;
   const Json final_line = ReadLines(out).back();
@@ -156,7 +156,7 @@ TEST(LiveCli, KeepsUpWithA7kHzStreamFor60sWithFlatMemory) {
   EXPECT_EQ(reports.back()["live"]["output_lines_dropped"], 0);
   // The final estimate equals heft estimate's on the same log.
   const std::string est = Tmp("live_7k_est.json");
-  ASSERT_EQ(Heft("estimate " + log + " --method rls --bias -q -o " + est).code, 0);
+  ASSERT_EQ(Heft("estimate " + log + " --cutoff none --method rls --bias -q -o " + est).code, 0);
   ExpectSameEstimate(Json::parse(ReadFile(est)), Json::parse(ReadFile(fin)));
 }
 
@@ -296,7 +296,7 @@ TEST(LiveCli, UdpDatagramsOfCsvLines) {
   EXPECT_EQ(final_line["live"]["udp"]["datagrams"], (lines.size() - 1 + 9) / 10);
   EXPECT_EQ(final_line["live"]["udp"]["overflowed"], 0);
   const std::string est = Tmp("live_udp_est.json");
-  ASSERT_EQ(Heft("estimate " + log + " -q -o " + est).code, 0);
+  ASSERT_EQ(Heft("estimate " + log + " --cutoff none -q -o " + est).code, 0);
   ExpectSameEstimate(Json::parse(ReadFile(est)), final_line);
 }
 

@@ -891,5 +891,67 @@ TEST(LogEstimation, AutoCutoffOnANoiseFreeLogFiltersLittleAndChangesNothing) {
   EXPECT_LT((r.phi.vector() - test::ParametersOf(payload).vector()).cwiseAbs().maxCoeff(), 1e-6);
 }
 
+TEST(LogEstimation, AutoCutoffByDefaultWhereTheLogCarriesItsDerivatives) {
+  // heft estimate's default (auto_cutoff_by_default): the automatic cutoff for a log with dw*, the
+  // same estimate as asking for it; nothing where the detector or a cutoff in Hz rules it out; the
+  // derivation's 10 Hz where α must be derived; unfiltered with a warning where the log is too short.
+  std::mt19937_64 rng(73);
+  const RigidPayload payload = test::RandomPayload(rng);
+  SyntheticLogOptions so;  // noisy, with dw*
+  so.duration_s = 10.0;
+  const std::string log = PerTestPath("default_auto.csv");
+  WriteSyntheticLog(log, payload, so);
+  LogEstimationOptions asked;
+  asked.auto_cutoff = true;
+  const EstimationResult a = EstimateFromLog(log, asked);
+  LogEstimationOptions by_default;
+  by_default.auto_cutoff_by_default = true;
+  const EstimationResult d = EstimateFromLog(log, by_default);
+  ASSERT_TRUE(a.auto_cutoff && d.auto_cutoff);
+  EXPECT_FALSE(a.auto_cutoff->by_default);
+  EXPECT_TRUE(d.auto_cutoff->by_default);
+  EXPECT_TRUE(d.filtered);
+  EXPECT_EQ(d.filter_cutoff_hz, a.filter_cutoff_hz);
+  EXPECT_EQ(d.phi.vector(), a.phi.vector());
+  // The library's default options: no filter.
+  const EstimationResult none = EstimateFromLog(log, LogEstimationOptions{});
+  EXPECT_FALSE(none.filtered);
+  EXPECT_FALSE(none.auto_cutoff.has_value());
+  // A cutoff in Hz wins; the change detector keeps the log unfiltered.
+  LogEstimationOptions fixed = by_default;
+  fixed.cutoff_hz = 5.0;
+  const EstimationResult f = EstimateFromLog(log, fixed);
+  EXPECT_TRUE(f.filtered);
+  EXPECT_FALSE(f.auto_cutoff.has_value());
+  EXPECT_NEAR(f.filter_cutoff_hz, 5.0, 0.3);
+  LogEstimationOptions detect = by_default;
+  detect.detect_changes = true;
+  const EstimationResult c = EstimateFromLog(log, detect);
+  EXPECT_FALSE(c.filtered);
+  EXPECT_FALSE(c.auto_cutoff.has_value());
+  // An IMU-style log (no dw*): α derived through the default 10 Hz filter, as without the flag.
+  SyntheticLogOptions imu = so;
+  imu.imu_style = true;
+  const std::string imu_log = PerTestPath("default_auto_imu.csv");
+  WriteSyntheticLog(imu_log, payload, imu);
+  const EstimationResult i = EstimateFromLog(imu_log, by_default);
+  EXPECT_TRUE(i.filtered);
+  EXPECT_FALSE(i.auto_cutoff.has_value());
+  EXPECT_EQ(i.filter_cutoff_hz, EstimateFromLog(imu_log, LogEstimationOptions{}).filter_cutoff_hz);
+  // Too short for a spectrum: estimated unfiltered, and said so.
+  SyntheticLogOptions tiny = so;
+  tiny.duration_s = 0.05;
+  tiny.rate_hz = 500.0;  // 26 rows
+  const std::string short_log = PerTestPath("default_auto_short.csv");
+  WriteSyntheticLog(short_log, payload, tiny);
+  const EstimationResult t = EstimateFromLog(short_log, by_default);
+  EXPECT_FALSE(t.filtered);
+  EXPECT_FALSE(t.auto_cutoff.has_value());
+  bool warned = false;
+  for (const std::string& w : t.warnings) warned = warned || w.find("estimated unfiltered") != std::string::npos;
+  EXPECT_TRUE(warned);
+  EXPECT_EQ(t.phi.vector(), EstimateFromLog(short_log, LogEstimationOptions{}).phi.vector());
+}
+
 }  // namespace
 }  // namespace heft

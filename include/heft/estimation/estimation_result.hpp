@@ -27,6 +27,8 @@ struct AutoCutoffChoice {
   /// "nyquist": lowered to a fifth of the rate; "no band": no channel rose above its floor (the
   /// edge limit then sets the cutoff).
   std::string set_by;
+  /// Chosen because no cutoff was given (LogEstimationOptions::auto_cutoff_by_default), not asked for.
+  bool by_default = false;
 };
 
 

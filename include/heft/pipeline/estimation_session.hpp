@@ -12,6 +12,8 @@
 /// would.
 
 #include <cstddef>
+#include <optional>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <string>
@@ -37,6 +39,26 @@ struct StreamLayout {
   /// The layout of the log `reader` has opened.
   static StreamLayout Of(const LogReader& reader) noexcept;
 };
+
+/// Fills the next sample of a log or stream from its start; false at its end.
+using SampleSource = std::function<bool(LogSample&)>;
+
+/// What LogEstimationOptions::auto_cutoff and auto_cutoff_by_default came to for one log.
+struct ResolvedCutoff {
+  LogEstimationOptions options;            ///< with cutoff_hz set where a cutoff was chosen, both flags cleared
+  std::optional<AutoCutoffChoice> choice;  ///< the automatic cutoff, if one was chosen
+  std::vector<std::string> warnings;       ///< for the result (no band; too short, estimated unfiltered)
+  void AddTo(EstimationResult& result) const;  ///< choice and warnings into the result
+};
+
+/// Resolves the automatic cutoff before a pass over the whole log: reads `samples` once (the
+/// wrench's spectrum, AutoCutoffFromLog's rule) when auto_cutoff is set, or when
+/// auto_cutoff_by_default is and the layout is a sensor-frame one with dw*, without detect_changes
+/// or a cutoff in Hz; otherwise reads nothing. `source` names the log in messages. EstimateFromLog
+/// does this for files; the Python binding for arrays. @throws std::runtime_error with auto_cutoff
+/// for a log too short for a spectrum (auto_cutoff_by_default: a warning, and no filter, instead).
+ResolvedCutoff ResolveCutoff(const LogEstimationOptions& options, const StreamLayout& layout,
+                             const std::string& source, const SampleSource& samples);
 
 /// What the reader in front of the session counted; it goes into the result.
 struct StreamCounts {

@@ -51,6 +51,16 @@ struct LogEstimationOptions {
   /// the file before the estimate; cutoff_hz must then be unset. EstimateFromLog only (a stream has
   /// no spectrum before it starts).
   bool auto_cutoff = false;
+  /// What an unset cutoff_hz with auto_cutoff false means for a sensor-frame log that carries its
+  /// angular acceleration (dw*). false (the library's default): no filter. true (`heft estimate`
+  /// without --cutoff): the automatic cutoff as auto_cutoff, except that a log too short for a
+  /// spectrum is estimated unfiltered with a warning instead of refused. Joint-space logs are not
+  /// filtered by it (their regressor comes from the filtered joint state through nonlinear
+  /// kinematics, so a filter there is not exact: joint_conditioner.hpp), logs whose derivatives must
+  /// be derived keep kDefaultDerivativeCutoffHz, and detect_changes keeps the log unfiltered (the
+  /// detector needs it so), whatever this says. EstimateFromLog and ResolveCutoff only;
+  /// EstimationSession ignores it.
+  bool auto_cutoff_by_default = false;
   Vec6 channel_sigma = DefaultChannelSigma();
   SampleLimits limits;
   /// The robot, for joint-space logs (q1 … qN): the sensor's motion then comes from its kinematics.
