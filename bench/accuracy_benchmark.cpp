@@ -760,7 +760,7 @@ int main(int argc, char** argv) try {
           "quantities each; target 90–98 %):\n";
     for (const LogFrame frame : args.frames) {
       for (const Config& c : configs) {
-        int in_range = 0, count = 0, covered_all = 0, intervals_all = 0;
+        int in_range = 0, near_range = 0, count = 0, covered_all = 0, intervals_all = 0;
         double lo = 1.0, hi = 0.0;
         for (const Group& g : groups) {
           if (g.frame != FrameName(frame) || g.method != c.name) continue;
@@ -770,6 +770,13 @@ int main(int argc, char** argv) try {
           const double share = static_cast<double>(covered) / intervals;
           lo = std::min(lo, share), hi = std::max(hi, share);
           in_range += share >= 0.90 && share <= 0.98;
+          // Outside, but by less than the group's sampling error: the 95 % Wilson interval of its share
+          // overlaps 90–98 %. (The 10 quantities of a tool are correlated, so the interval from
+          // `intervals` independent draws is if anything too narrow: the test is strict.)
+          const double n = intervals, z = 1.96;
+          const double centre = (share + z * z / (2 * n)) / (1 + z * z / n);
+          const double half = z * std::sqrt(share * (1 - share) / n + z * z / (4 * n * n)) / (1 + z * z / n);
+          near_range += !(share >= 0.90 && share <= 0.98) && centre - half <= 0.98 && centre + half >= 0.90;
           ++count;
           covered_all += covered, intervals_all += intervals;
         }
@@ -782,7 +789,11 @@ int main(int argc, char** argv) try {
                    : "")
            << ": "
            << Num(100.0 * lo, 3) << "–" << Num(100.0 * hi, 3) << " % (pooled " << Num(100.0 * covered_all / intervals_all, 3)
-           << " %), within 90–98 % in " << in_range << " of " << count << " groups\n";
+           << " %), within 90–98 % in " << in_range << " of " << count << " groups";
+        if (near_range > 0) {
+          md << ", outside by less than its sampling error (95 % Wilson interval overlapping 90–98 %) in " << near_range;
+        }
+        md << "\n";
       }
     }
     md << "\n";
