@@ -37,9 +37,9 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
   cmd->add_option("--cutoff", args.cutoff,
                   "Zero-phase low-pass cutoff (Hz) for wrench and regressor, 'auto' or 'none'. auto (heft estimate): "
                   "the highest frequency where the log's wrench stands 10 dB above its noise floor, from its "
-                  "spectrum. Default: heft estimate auto for a sensor-frame log with dw* (without --detect-changes), "
-                  "none for a joint-space log with dq and ddq (the filter is not exact through the kinematics); "
-                  "heft live none; 10 Hz wherever derivatives are derived")
+                  "spectrum. Default: heft estimate auto for a sensor-frame log with dw* (with --detect-changes: for "
+                  "the estimate, not the detector), none for a joint-space log with dq and ddq (the filter is not "
+                  "exact through the kinematics); heft live none; 10 Hz wherever derivatives are derived")
       ->check(CLI::Validator(
           [](std::string& value) -> std::string {
             if (value == "auto" || value == "none") return {};
@@ -77,8 +77,9 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
   cmd->add_flag("--detect-changes", args.detect_changes,
                 "Detect payload changes (grasp, release, shift, swap) with a CUSUM test on the residuals, list them "
                 "under 'changes', and estimate the payload after the last one. Needs logged derivatives (dw*, or "
-                "dq and ddq) and no filter: a --cutoff in Hz or auto is refused, and without --cutoff the log is "
-                "estimated unfiltered");
+                "dq and ddq); the detector runs unfiltered, so a --cutoff in Hz is refused, while the estimate "
+                "after the last change is made behind the automatic cutoff where that applies (--cutoff auto, or "
+                "the default for a sensor-frame log with dw*)");
   cmd->add_option("--false-alarm-interval", args.false_alarm_interval,
                   "--detect-changes: mean time between false alarms (s) the threshold is set for")
       ->check(CLI::PositiveNumber)

@@ -145,14 +145,18 @@ const double* Column(const std::optional<Array>& a, py::ssize_t n, py::ssize_t w
 }
 
 /// One pass of the session over the arrays (as EstimateFromLog's pass over a file).
-EstimationResult ArrayPass(const ArrayLog& log, const LogEstimationOptions& options, double t_from, bool detect) {
+EstimationResult ArrayPass(const ArrayLog& log, const LogEstimationOptions& options, double t_from, bool detect,
+                           bool skip_before) {
   LogEstimationOptions pass_options = options;
   pass_options.detect_changes = detect;
   EstimationSession session(pass_options, log.layout, "arrays", t_from);
   LogSample sample;
   for (py::ssize_t k = 0; k < log.n; ++k) {
     log.Fill(k, sample);
-    session.Push(sample);
+    if (!(skip_before && sample.t < t_from)) session.Push(sample);
+  }
+  if (session.samples_pushed() == 0) {
+    throw std::runtime_error("arrays: no sample after the last detected change (t = " + std::to_string(t_from) + " s)");
   }
   session.CloseTrace();
   StreamCounts counts;
@@ -209,36 +213,20 @@ std::string EstimateArrays(const std::optional<Array>& t, const std::optional<Ar
   log.layout.has_joint_velocities = log.dq != nullptr;
   log.layout.has_joint_accelerations = log.ddq != nullptr;
 
-  // cutoff_hz="auto" and the default: the wrench's spectrum from the arrays, as EstimateFromLog from a file.
-  py::ssize_t next_row = 0;
-  const ResolvedCutoff resolved = ResolveCutoff(given, log.layout, "arrays", [&](LogSample& sample) {
-    if (next_row >= log.n) return false;
-    log.Fill(next_row++, sample);
-    return true;
-  });
-  const LogEstimationOptions& options = resolved.options;
-  constexpr double kWholeLog = -std::numeric_limits<double>::infinity();
-  EstimationResult first = ArrayPass(log, options, kWholeLog, options.detect_changes);
-  if (!options.detect_changes || first.change_detection.changes.empty()) {
-    resolved.AddTo(first);
-    return ResultToJson(first);
-  }
-  ChangeDetectionReport report = std::move(first.change_detection);
-  LogEstimationOptions second_options = options;
-  second_options.trace_path.clear();
-  EstimationResult result = ArrayPass(log, second_options, report.changes.back().t, false);
-  report.estimate_from_t = report.changes.back().t;
-  if (report.changes_detected > report.changes.size()) {
-    result.warnings.push_back(std::to_string(report.changes_detected) + " changes detected, only the first " +
-                              std::to_string(report.changes.size()) +
-                              " listed; the estimate starts at the last listed one, not at the last change");
-  }
-  if (report.changes.back().change == "pending") {
-    result.warnings.push_back("the last change (t = " + std::to_string(report.changes.back().t) +
-                              " s) is not classified: the restarted estimate had not converged by the end of the log");
-  }
-  result.change_detection = std::move(report);
-  return ResultToJson(result);
+  // The same passes as EstimateFromLog over a file: the automatic cutoff's spectrum, the estimate,
+  // and the estimate after the last detected change.
+  const SampleSourceFactory open = [&log]() -> SampleSource {
+    auto row = std::make_shared<py::ssize_t>(0);
+    return [&log, row](LogSample& sample) {
+      if (*row >= log.n) return false;
+      log.Fill((*row)++, sample);
+      return true;
+    };
+  };
+  const EstimationPass pass = [&log](const LogEstimationOptions& o, double t_from, bool detect, bool skip_before) {
+    return ArrayPass(log, o, t_from, detect, skip_before);
+  };
+  return ResultToJson(EstimateWithPasses(given, log.layout, "arrays", open, pass));
 }
 
 /// A log file as numpy arrays (each column block one array, built without a second copy).

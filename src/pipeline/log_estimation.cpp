@@ -4,9 +4,11 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <stdexcept>
+#include <vector>
 
 #include "heft/io/csv_log.hpp"
 #include "heft/pipeline/estimation_session.hpp"
@@ -35,9 +37,6 @@ void ValidateLogEstimationOptions(const LogEstimationOptions& options) {
   }
   if (options.auto_cutoff && options.cutoff_hz) {
     throw std::invalid_argument("--cutoff auto and a cutoff in Hz exclude each other");
-  }
-  if (options.auto_cutoff && options.detect_changes) {
-    throw std::invalid_argument("--cutoff auto filters the log, and --detect-changes needs it unfiltered");
   }
   if (!(options.trace_interval_s >= 0.0)) throw std::invalid_argument("trace interval must be >= 0");
   if (!(options.huber_threshold >= 0.0) || !std::isfinite(options.huber_threshold)) {
@@ -68,7 +67,7 @@ namespace {
 /// before t_from are not estimated from (used without a filter, where each sample is conditioned on
 /// its own, so the cut is exact).
 EstimationResult EstimatePass(const std::string& path, const LogEstimationOptions& options, double t_from,
-                              bool detect) {
+                              bool detect, bool skip_before) {
   LogReaderOptions reader_options;
   reader_options.strict = options.strict;
   if (options.robot) reader_options.joint_count = options.robot->dof();
@@ -85,12 +84,17 @@ EstimationResult EstimatePass(const std::string& path, const LogEstimationOption
     const std::size_t every = std::max<std::size_t>(1, options.progress_rows);
     std::size_t rows = 0;
     while (reader.Next(sample)) {
-      session.Push(sample);
+      if (!(skip_before && sample.t < t_from)) session.Push(sample);
       if (++rows % every == 0) options.progress(reader.bytes_read(), file_bytes);
     }
     options.progress(reader.bytes_read(), file_bytes);
   } else {
-    while (reader.Next(sample)) session.Push(sample);
+    while (reader.Next(sample)) {
+      if (!(skip_before && sample.t < t_from)) session.Push(sample);
+    }
+  }
+  if (session.samples_pushed() == 0 && skip_before && reader.rows_read() > 0) {
+    throw std::runtime_error(path + ": no sample after the last detected change (t = " + std::to_string(t_from) + " s)");
   }
   if (session.samples_pushed() == 0) {
     std::string msg = path + ": no usable data rows";
@@ -198,17 +202,17 @@ std::optional<AutoCutoffChoice> TryAutoCutoff(const std::string& source, const S
   return choice;
 }
 
-LogReader OpenLog(const std::string& path, const LogEstimationOptions& options) {
+LogReaderOptions ReaderOptionsFor(const LogEstimationOptions& options) {
   LogReaderOptions reader_options;
   reader_options.strict = options.strict;
   if (options.robot) reader_options.joint_count = options.robot->dof();
-  return LogReader(path, reader_options);
+  return reader_options;
 }
 
 }  // namespace
 
 AutoCutoffChoice AutoCutoffFromLog(const std::string& path, const LogEstimationOptions& options) {
-  LogReader reader = OpenLog(path, options);
+  LogReader reader(path, ReaderOptionsFor(options));
   std::string why;
   std::optional<AutoCutoffChoice> choice =
       TryAutoCutoff(path, [&reader](LogSample& s) { return reader.Next(s); }, why);
@@ -260,42 +264,96 @@ void ResolvedCutoff::AddTo(EstimationResult& result) const {
   result.warnings.insert(result.warnings.end(), warnings.begin(), warnings.end());
 }
 
+EstimationResult EstimateWithPasses(const LogEstimationOptions& given, const StreamLayout& layout,
+                                    const std::string& source, const SampleSourceFactory& open,
+                                    const EstimationPass& pass) {
+  ValidateLogEstimationOptions(given);
+  constexpr double kWholeLog = -std::numeric_limits<double>::infinity();
+  if (!given.detect_changes) {
+    ResolvedCutoff resolved;
+    if (given.auto_cutoff || given.auto_cutoff_by_default) {
+      resolved = ResolveCutoff(given, layout, source, open());
+    } else {
+      resolved.options = given;
+    }
+    EstimationResult result = pass(resolved.options, kWholeLog, false, false);
+    resolved.AddTo(result);
+    return result;
+  }
+  // With the change detector: the first pass, unfiltered (the detector needs it so), finds the
+  // changes; the estimate must describe the payload after the last one. Behind the automatic cutoff
+  // (asked for, or heft estimate's default for a sensor-frame log with dw*) a second pass filters
+  // only the samples from that change on (the filter starts there, so nothing of the payload before
+  // it leaks in); unfiltered, a second pass feeds the estimator only those samples (each sample is
+  // conditioned on its own, so the cut is exact) — or, without a change, the first pass is the estimate.
+  LogEstimationOptions unfiltered = given;
+  unfiltered.auto_cutoff = false;
+  unfiltered.auto_cutoff_by_default = false;
+  EstimationResult first = pass(unfiltered, kWholeLog, true, false);
+  ChangeDetectionReport report = std::move(first.change_detection);
+  const double t_from = report.changes.empty() ? kWholeLog : report.changes.back().t;
+  const bool sensor_frame_with_dw = layout.joint_count == 0 && layout.has_angular_acceleration;
+  const bool filter_after = !given.cutoff_hz && (given.auto_cutoff || (given.auto_cutoff_by_default && sensor_frame_with_dw));
+  std::optional<EstimationResult> result;
+  std::vector<std::string> cutoff_warnings;
+  if (filter_after) {
+    LogEstimationOptions after_options = given;
+    after_options.detect_changes = false;
+    SampleSource all = open();
+    const SampleSource after = [&all, t_from](LogSample& s) {
+      while (all(s)) {
+        if (s.t >= t_from) return true;
+      }
+      return false;
+    };
+    const ResolvedCutoff resolved =
+        ResolveCutoff(after_options, layout, report.changes.empty() ? source : source + " after the last change", after);
+    if (resolved.choice) {
+      LogEstimationOptions second = resolved.options;
+      second.trace_path.clear();  // the trace is the first pass's
+      result = pass(second, t_from, false, true);
+      resolved.AddTo(*result);
+    } else {
+      cutoff_warnings = resolved.warnings;
+    }
+  }
+  if (!result) {
+    if (report.changes.empty()) {
+      result = std::move(first);
+    } else {
+      LogEstimationOptions second = unfiltered;
+      second.trace_path.clear();
+      result = pass(second, t_from, false, false);
+    }
+    result->warnings.insert(result->warnings.end(), cutoff_warnings.begin(), cutoff_warnings.end());
+  }
+  if (!report.changes.empty()) {
+    report.estimate_from_t = t_from;
+    if (report.changes_detected > report.changes.size()) {
+      result->warnings.push_back(std::to_string(report.changes_detected) + " changes detected, only the first " +
+                                 std::to_string(report.changes.size()) +
+                                 " listed; the estimate starts at the last listed one, not at the last change");
+    }
+    if (report.changes.back().change == "pending") {
+      result->warnings.push_back("the last change (t = " + std::to_string(report.changes.back().t) +
+                                 " s) is not classified: the restarted estimate had not converged by the end of the log");
+    }
+  }
+  result->change_detection = std::move(report);
+  return std::move(*result);
+}
+
 EstimationResult EstimateFromLog(const std::string& path, const LogEstimationOptions& given) {
   ValidateLogEstimationOptions(given);
-  ResolvedCutoff resolved;
-  if (given.auto_cutoff || given.auto_cutoff_by_default) {
-    LogReader reader = OpenLog(path, given);
-    resolved = ResolveCutoff(given, StreamLayout::Of(reader), path, [&reader](LogSample& s) { return reader.Next(s); });
-  } else {
-    resolved.options = given;
-  }
-  const LogEstimationOptions& options = resolved.options;
-  const auto with_auto = [&](EstimationResult r) {
-    resolved.AddTo(r);
-    return r;
+  const StreamLayout layout = StreamLayout::Of(LogReader(path, ReaderOptionsFor(given)));
+  const SampleSourceFactory open = [&path, &given]() -> SampleSource {
+    auto reader = std::make_shared<LogReader>(path, ReaderOptionsFor(given));
+    return [reader](LogSample& s) { return reader->Next(s); };
   };
-  constexpr double kWholeLog = -std::numeric_limits<double>::infinity();
-  EstimationResult first = EstimatePass(path, options, kWholeLog, options.detect_changes);
-  if (!options.detect_changes || first.change_detection.changes.empty()) return with_auto(std::move(first));
-  // The estimate must describe the payload after the last change: a second pass over the file that
-  // feeds the estimator only the samples from the change's time on (the conditioner does not filter,
-  // so each sample is conditioned on its own and the cut is exact).
-  ChangeDetectionReport report = std::move(first.change_detection);
-  LogEstimationOptions second_options = options;
-  second_options.trace_path.clear();  // the trace is the first pass's
-  EstimationResult result = EstimatePass(path, second_options, report.changes.back().t, false);
-  report.estimate_from_t = report.changes.back().t;
-  if (report.changes_detected > report.changes.size()) {
-    result.warnings.push_back(std::to_string(report.changes_detected) + " changes detected, only the first " +
-                              std::to_string(report.changes.size()) +
-                              " listed; the estimate starts at the last listed one, not at the last change");
-  }
-  if (report.changes.back().change == "pending") {
-    result.warnings.push_back("the last change (t = " + std::to_string(report.changes.back().t) +
-                              " s) is not classified: the restarted estimate had not converged by the end of the log");
-  }
-  result.change_detection = std::move(report);
-  return result;
+  const EstimationPass pass = [&path](const LogEstimationOptions& options, double t_from, bool detect, bool skip_before) {
+    return EstimatePass(path, options, t_from, detect, skip_before);
+  };
+  return EstimateWithPasses(given, layout, path, open, pass);
 }
 
 }  // namespace heft

@@ -118,7 +118,7 @@ TEST(Cli, CutoffAutoReportsTheBandItFoundAndOnlyEstimateTakesIt) {
 
 TEST(Cli, EstimateFiltersAtTheAutomaticCutoffByDefaultAndNoneTurnsItOff) {
   // A log with dw*: without --cutoff heft estimate low-passes at the automatic cutoff (filter.auto
-  // with by_default), --cutoff none estimates unfiltered, --detect-changes keeps the log unfiltered.
+  // with by_default), --cutoff none estimates unfiltered, with --detect-changes likewise.
   const std::string log = Tmp("default_auto.csv");
   {
     heft::RigidPayload payload{0.9, heft::Vec3(0.01, 0.02, 0.06), heft::Vec3(2e-3, 3e-3, 2.5e-3).asDiagonal()};
@@ -145,9 +145,14 @@ TEST(Cli, EstimateFiltersAtTheAutomaticCutoffByDefaultAndNoneTurnsItOff) {
   EXPECT_FALSE(none["filter"]["applied"].get<bool>());
   EXPECT_FALSE(none["filter"].contains("auto"));
   EXPECT_NE(none["phi"], by_default["phi"]);
+  // The detector runs unfiltered; the estimate is made behind the same automatic cutoff.
   const auto [detect_text, detect] = estimate("--detect-changes", "detect.json");
-  EXPECT_FALSE(detect["filter"]["applied"].get<bool>());
-  if (detect["changes"].empty()) EXPECT_EQ(detect["phi"], none["phi"]);
+  EXPECT_TRUE(detect["filter"]["applied"].get<bool>());
+  ASSERT_TRUE(detect["changes"].is_array());
+  if (detect["changes"].empty()) EXPECT_EQ(detect["phi"], by_default["phi"]);
+  const auto [detect_none_text, detect_none] = estimate("--detect-changes --cutoff none", "detect_none.json");
+  EXPECT_FALSE(detect_none["filter"]["applied"].get<bool>());
+  if (detect_none["changes"].empty()) EXPECT_EQ(detect_none["phi"], none["phi"]);
   EXPECT_EQ(Heft("estimate " + log + " --cutoff nothing").code, 2);
 }
 

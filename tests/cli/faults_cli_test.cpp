@@ -209,9 +209,10 @@ TEST(FaultsCli, RepeatedAndBackwardTimestampsAreNamed) {
 }
 
 // The hammer released at t = 5 s: heft estimate --detect-changes lists the release with the mass
-// before it and estimates the empty sensor after it; heft live --detect-changes lists the same
-// release and, restarting its estimators at the change from the detector's buffer, gives the same
-// estimate of the empty sensor after it.
+// before it and estimates the empty sensor after it (by default behind the automatic cutoff, the
+// log having dw*); heft live --detect-changes lists the same release and, restarting its
+// estimators at the change from the detector's buffer, gives the same estimate of the empty sensor
+// after it as heft estimate --detect-changes --cutoff none (a stream has no automatic cutoff).
 TEST(FaultsCli, ReleaseMidMotionWithAndWithoutDetectChanges) {
   const heft::RigidPayload truth = Hammer();
   Log log = SyntheticLog(truth, 7);
@@ -221,7 +222,20 @@ TEST(FaultsCli, ReleaseMidMotionWithAndWithoutDetectChanges) {
   const std::string blend_json = Path("faults_release_blend.json"), json = Path("faults_release.json");
   ASSERT_EQ(Heft("estimate " + path + " -q -o " + blend_json).code, 0);
   ASSERT_EQ(Heft("estimate " + path + " --detect-changes -q -o " + json).code, 0);
-  const Json blend = Json::parse(ReadFile(blend_json)), r = Json::parse(ReadFile(json));
+  const std::string none_json = Path("faults_release_none.json");
+  ASSERT_EQ(Heft("estimate " + path + " --detect-changes --cutoff none -q -o " + none_json).code, 0);
+  const Json blend = Json::parse(ReadFile(blend_json)), filtered = Json::parse(ReadFile(json)),
+             r = Json::parse(ReadFile(none_json));
+  // By default the estimate after the change is made behind the automatic cutoff (the log has dw*),
+  // its filter starting at the change; the detector's changes are the unfiltered run's.
+  ExpectFiniteEstimate(filtered);
+  EXPECT_TRUE(filtered["filter"]["applied"].get<bool>()) << filtered["filter"].dump();
+  EXPECT_TRUE(filtered["filter"]["auto"]["by_default"].get<bool>()) << filtered["filter"].dump();
+  EXPECT_FALSE(r["filter"]["applied"].get<bool>());
+  EXPECT_EQ(filtered["changes"], r["changes"]);
+  EXPECT_EQ(filtered["change_detection"]["estimate_from_t"], r["change_detection"]["estimate_from_t"]);
+  EXPECT_LT(filtered["samples_used"].get<int>(), r["samples_used"].get<int>());  // the filter's edges
+  EXPECT_LT(std::abs(filtered["mass"].get<double>()), 0.005);
   ExpectFiniteEstimate(blend);
   ExpectFiniteEstimate(r);
   std::printf("release: without detection mass %.4f kg; with: changes %s, mass after %.5f kg\n",

@@ -867,9 +867,6 @@ TEST(LogEstimation, AutoCutoffRefusesWhatItCannotDo) {
   LogEstimationOptions both = o;
   both.cutoff_hz = 5.0;
   EXPECT_THROW(ValidateLogEstimationOptions(both), std::invalid_argument);
-  LogEstimationOptions detect = o;
-  detect.detect_changes = true;
-  EXPECT_THROW(ValidateLogEstimationOptions(detect), std::invalid_argument);
   // A stream has no spectrum before its first sample.
   EXPECT_THROW(EstimationSession(o, StreamLayout{}, "stream"), std::invalid_argument);
 }
@@ -924,11 +921,16 @@ TEST(LogEstimation, AutoCutoffByDefaultWhereTheLogCarriesItsDerivatives) {
   EXPECT_TRUE(f.filtered);
   EXPECT_FALSE(f.auto_cutoff.has_value());
   EXPECT_NEAR(f.filter_cutoff_hz, 5.0, 0.3);
+  // With the change detector (which runs unfiltered), the estimate behind the same cutoff: without
+  // a change, the same estimate.
   LogEstimationOptions detect = by_default;
   detect.detect_changes = true;
   const EstimationResult c = EstimateFromLog(log, detect);
-  EXPECT_FALSE(c.filtered);
-  EXPECT_FALSE(c.auto_cutoff.has_value());
+  ASSERT_TRUE(c.change_detection.enabled);
+  ASSERT_TRUE(c.change_detection.changes.empty());
+  EXPECT_TRUE(c.filtered);
+  ASSERT_TRUE(c.auto_cutoff.has_value());
+  EXPECT_EQ(c.phi.vector(), d.phi.vector());
   // An IMU-style log (no dw*): α derived through the default 10 Hz filter, as without the flag.
   SyntheticLogOptions imu = so;
   imu.imu_style = true;

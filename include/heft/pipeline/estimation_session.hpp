@@ -60,6 +60,23 @@ struct ResolvedCutoff {
 ResolvedCutoff ResolveCutoff(const LogEstimationOptions& options, const StreamLayout& layout,
                              const std::string& source, const SampleSource& samples);
 
+/// Opens a log's samples from its start again (for a pass that only reads, such as the spectrum).
+using SampleSourceFactory = std::function<SampleSource()>;
+/// One pass of an EstimationSession over a whole log: estimates from the samples with t ≥ t_from,
+/// runs the change detector if `detect`; `skip_before`: samples before t_from are not pushed at all
+/// (a filtered pass then starts its filter at t_from), else they are pushed and not estimated from.
+using EstimationPass =
+    std::function<EstimationResult(const LogEstimationOptions& options, double t_from, bool detect, bool skip_before)>;
+
+/// EstimateFromLog over any log that can be read more than once (a file; the Python binding's
+/// arrays): the automatic cutoff (ResolveCutoff), the pass, and with detect_changes the pass that
+/// estimates the payload after the last change — behind the automatic cutoff when one applies
+/// (auto_cutoff, or auto_cutoff_by_default on a sensor-frame log with dw*), with the filter starting
+/// at that change; unfiltered otherwise. @throws as EstimateFromLog.
+EstimationResult EstimateWithPasses(const LogEstimationOptions& options, const StreamLayout& layout,
+                                    const std::string& source, const SampleSourceFactory& open,
+                                    const EstimationPass& pass);
+
 /// What the reader in front of the session counted; it goes into the result.
 struct StreamCounts {
   std::size_t rows_read = 0;

@@ -48,18 +48,19 @@ struct LogEstimationOptions {
   /// kDefaultDerivativeCutoffHz when α must be derived from the gyro.
   std::optional<double> cutoff_hz;
   /// `--cutoff auto`: set the cutoff from the log's own spectrum (AutoCutoffFromLog), in a pass over
-  /// the file before the estimate; cutoff_hz must then be unset. EstimateFromLog only (a stream has
-  /// no spectrum before it starts).
+  /// the file before the estimate; cutoff_hz must then be unset. With detect_changes: for the
+  /// estimate after the last change, from the spectrum of the samples from that change on (the
+  /// detector runs unfiltered). EstimateFromLog only (a stream has no spectrum before it starts).
   bool auto_cutoff = false;
   /// What an unset cutoff_hz with auto_cutoff false means for a sensor-frame log that carries its
   /// angular acceleration (dw*). false (the library's default): no filter. true (`heft estimate`
   /// without --cutoff): the automatic cutoff as auto_cutoff, except that a log too short for a
   /// spectrum is estimated unfiltered with a warning instead of refused. Joint-space logs are not
   /// filtered by it (their regressor comes from the filtered joint state through nonlinear
-  /// kinematics, so a filter there is not exact: joint_conditioner.hpp), logs whose derivatives must
-  /// be derived keep kDefaultDerivativeCutoffHz, and detect_changes keeps the log unfiltered (the
-  /// detector needs it so), whatever this says. EstimateFromLog and ResolveCutoff only;
-  /// EstimationSession ignores it.
+  /// kinematics, so a filter there is not exact: joint_conditioner.hpp), and logs whose derivatives
+  /// must be derived keep kDefaultDerivativeCutoffHz. With detect_changes the detector still runs
+  /// unfiltered and the estimate after the last change is made behind the automatic cutoff.
+  /// EstimateFromLog, EstimateWithPasses and ResolveCutoff only; EstimationSession ignores it.
   bool auto_cutoff_by_default = false;
   Vec6 channel_sigma = DefaultChannelSigma();
   SampleLimits limits;
@@ -67,9 +68,11 @@ struct LogEstimationOptions {
   std::optional<RobotModel> robot;
   /// Run the change detector (change_detection.hpp) beside the estimator. When it finds a change,
   /// the log is read a second time and the estimator fed only the samples from the last change's
-  /// time on, so the estimate describes the payload after the last change. Needs a log that carries
-  /// its motion derivatives (dw*, or dq and ddq) and no --cutoff: on filtered logs the residuals are
-  /// correlated and the detector false-alarms, so EstimateFromLog refuses them (std::invalid_argument).
+  /// time on, so the estimate describes the payload after the last change (behind the automatic
+  /// cutoff, with its filter starting at the change, when auto_cutoff or auto_cutoff_by_default
+  /// applies). The detector needs a log that carries its motion derivatives (dw*, or dq and ddq)
+  /// and no cutoff_hz: on filtered logs the residuals are correlated and the detector false-alarms,
+  /// so EstimateFromLog refuses them (std::invalid_argument).
   bool detect_changes = false;
   /// With detect_changes, in an EstimationSession (`heft live`): at each detected change every
   /// estimator restarts and is fed the detector's buffered samples from the change on, so the
