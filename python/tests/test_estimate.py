@@ -59,6 +59,7 @@ CASES = [
      dict(robot="ur5e", channel_sigma=[0.05, 0.05, 0.05, 0.0025, 0.0025, 0.0025])),
     ("sensor", [], dict()),
     ("sensor", ["--bias"], dict(bias=True)),
+    ("sensor", ["--detect-changes"], dict(detect_changes=True)),
     ("sensor", ["--method", "rtls", "--noise-accel", "0.025", "--noise-gyro", "0.005", "--noise-angular-accel", "0.25"],
      dict(method="rtls", sigma_specific_force=0.025, sigma_angular_velocity=0.005, sigma_angular_acceleration=0.25)),
     ("imu", [], dict()),
