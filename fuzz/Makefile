@@ -7,7 +7,7 @@ ROOT := $(abspath ..)
 OUT ?= $(ROOT)/build-fuzz
 CXX := clang++-14
 SAN := -fsanitize=address,undefined -fno-sanitize-recover=all
-CXXFLAGS := -std=c++20 -g -O1 -fno-omit-frame-pointer $(SAN) -I$(ROOT)/include -I$(ROOT)/src \
+CXXFLAGS := -std=c++20 -gline-tables-only -O1 -fno-omit-frame-pointer $(SAN) -I$(ROOT)/include -I$(ROOT)/src \
   -I/usr/include/eigen3 -I$(ROOT)/fuzz
 LIBS := -lyaml-cpp -lurdfdom_model -lconsole_bridge -lnlopt -lpthread
 
