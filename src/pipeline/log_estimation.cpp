@@ -121,7 +121,6 @@ namespace {
 // AutoCutoffFromLog's work over any source of samples; one too short for a spectrum gives no
 // choice and says why in `why`.
 std::optional<AutoCutoffChoice> TryAutoCutoff(const std::string& source, const SampleSource& next, std::string& why) {
-  const std::string& path = source;
   // The rate from the median step of the first rows (EstimationSession measures it the same way
   // over the whole log; the spectrum needs it before its segments are sized).
   constexpr std::size_t kRateRows = 257;
@@ -129,7 +128,7 @@ std::optional<AutoCutoffChoice> TryAutoCutoff(const std::string& source, const S
   LogSample sample;
   while (head.size() < kRateRows && next(sample)) head.push_back(sample);
   if (head.size() < 32) {
-    why = path + ": --cutoff auto needs at least 32 usable rows to measure the wrench's spectrum, the log has " +
+    why = source + ": --cutoff auto needs at least 32 usable rows to measure the wrench's spectrum, the log has " +
           std::to_string(head.size());
     return std::nullopt;
   }
@@ -138,7 +137,7 @@ std::optional<AutoCutoffChoice> TryAutoCutoff(const std::string& source, const S
     if (head[i].t > head[i - 1].t) steps.push_back(head[i].t - head[i - 1].t);
   }
   if (steps.empty()) {
-    why = path + ": --cutoff auto: the first rows' times do not increase";
+    why = source + ": --cutoff auto: the first rows' times do not increase";
     return std::nullopt;
   }
   std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
@@ -172,7 +171,7 @@ std::optional<AutoCutoffChoice> TryAutoCutoff(const std::string& source, const S
     }
   }
   if (chosen == nullptr) {
-    why = path + ": --cutoff auto: the log is too short for a spectrum";
+    why = source + ": --cutoff auto: the log is too short for a spectrum";
     return std::nullopt;
   }
   const SignalBand band = FindSignalBand(*chosen, 10.0);
@@ -202,6 +201,15 @@ std::optional<AutoCutoffChoice> TryAutoCutoff(const std::string& source, const S
   return choice;
 }
 
+// Where auto_cutoff_by_default applies: sensor-frame logs with dw* only. There the regressor is
+// linear in the logged signals and the filter runs over the regressor itself, so it biases nothing;
+// a joint-space log's regressor is built from the filtered joint state, which the nonlinear
+// kinematics make inexact (17 % inertia error at a 2.4 Hz cutoff on a 10 s hammer log, against 1 %
+// unfiltered), and its motion is usually the encoders' and exact enough not to need it.
+bool AutoCutoffByDefaultApplies(const StreamLayout& layout) noexcept {
+  return layout.joint_count == 0 && layout.has_angular_acceleration;
+}
+
 LogReaderOptions ReaderOptionsFor(const LogEstimationOptions& options) {
   LogReaderOptions reader_options;
   reader_options.strict = options.strict;
@@ -225,18 +233,13 @@ ResolvedCutoff ResolveCutoff(const LogEstimationOptions& given, const StreamLayo
   ResolvedCutoff resolved;
   resolved.options = given;
   LogEstimationOptions& options = resolved.options;
-  // Sensor-frame logs with dw* only: there the regressor is linear in the logged signals and the
-  // filter runs over the regressor itself, so it biases nothing; a joint-space log's regressor is
-  // built from the filtered joint state, which the nonlinear kinematics make inexact (17 % inertia
-  // error at a 2.4 Hz cutoff on a 10 s hammer log, against 1 % unfiltered), and its motion is
-  // usually the encoders' and exact enough not to need it.
-  const bool carries_derivatives = layout.joint_count == 0 && layout.has_angular_acceleration;
   std::optional<AutoCutoffChoice>& automatic = resolved.choice;
   if (options.auto_cutoff) {
     std::string why;
     automatic = TryAutoCutoff(source, samples, why);
     if (!automatic) throw std::runtime_error(why);
-  } else if (options.auto_cutoff_by_default && !options.cutoff_hz && !options.detect_changes && carries_derivatives) {
+  } else if (options.auto_cutoff_by_default && !options.cutoff_hz && !options.detect_changes &&
+             AutoCutoffByDefaultApplies(layout)) {
     std::string why;
     automatic = TryAutoCutoff(source, samples, why);
     if (automatic) {
@@ -292,8 +295,8 @@ EstimationResult EstimateWithPasses(const LogEstimationOptions& given, const Str
   EstimationResult first = pass(unfiltered, kWholeLog, true, false);
   ChangeDetectionReport report = std::move(first.change_detection);
   const double t_from = report.changes.empty() ? kWholeLog : report.changes.back().t;
-  const bool sensor_frame_with_dw = layout.joint_count == 0 && layout.has_angular_acceleration;
-  const bool filter_after = !given.cutoff_hz && (given.auto_cutoff || (given.auto_cutoff_by_default && sensor_frame_with_dw));
+  const bool filter_after =
+      !given.cutoff_hz && (given.auto_cutoff || (given.auto_cutoff_by_default && AutoCutoffByDefaultApplies(layout)));
   std::optional<EstimationResult> result;
   std::vector<std::string> cutoff_warnings;
   if (filter_after) {

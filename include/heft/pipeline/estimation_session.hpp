@@ -12,10 +12,10 @@
 /// would.
 
 #include <cstddef>
-#include <optional>
 #include <functional>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
