@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -18,6 +19,9 @@ void Require(bool ok, const std::string& field, double value, const std::string&
     throw std::invalid_argument("ChangeDetector: option '" + field + "' " + what + ", got " + std::to_string(value));
   }
 }
+
+constexpr std::uint64_t kSignalWarmup = 50;  // second differences before clipping starts
+constexpr double kSignalClip = 4.0;          // clip at this many standard deviations
 
 bool PositiveFinite(double v) { return v > 0.0 && std::isfinite(v); }
 bool NonNegativeFinite(double v) { return v >= 0.0 && std::isfinite(v); }
@@ -53,10 +57,39 @@ const ChangeDetectorOptions& Validated(const ChangeDetectorOptions& o) {
           "must be finite and >= 0");
   Require(NonNegativeFinite(o.shift_mass_tolerance), "shift_mass_tolerance", o.shift_mass_tolerance,
           "must be finite and >= 0");
+  Require(o.noise_model == ResidualNoiseModel::kFromResiduals ||
+              o.noise_model == ResidualNoiseModel::kFromSecondDifferences,
+          "noise_model", static_cast<double>(static_cast<int>(o.noise_model)), "must be a known ResidualNoiseModel");
+  Require(NonNegativeFinite(o.estimate_cutoff_hz) && o.estimate_cutoff_hz < 0.5 * o.sample_rate_hz,
+          "estimate_cutoff_hz", o.estimate_cutoff_hz, "must be finite, >= 0 and below half sample_rate_hz");
   return o;
 }
 
 }  // namespace
+
+template <int N>
+Mat6 WrenchMotionJacobian(const ParamVector<N>& theta) noexcept {
+  // Y·θ = [m·s + α×(m·c) + ω×(ω×(m·c)); I_o·α + ω×(I_o·ω) + (m·c)×s] (regressor.hpp).
+  Mat3 mcx;
+  mcx << 0.0, -theta[kMcz], theta[kMcy], theta[kMcz], 0.0, -theta[kMcx], -theta[kMcy], theta[kMcx], 0.0;
+  Mat6 G;
+  G.topLeftCorner<3, 3>() = theta[kMass] * Mat3::Identity();
+  G.topRightCorner<3, 3>() = -mcx;
+  G.bottomLeftCorner<3, 3>() = mcx;
+  G.bottomRightCorner<3, 3>() << theta[kIxx], theta[kIxy], theta[kIxz], theta[kIxy], theta[kIyy], theta[kIyz],
+      theta[kIxz], theta[kIyz], theta[kIzz];
+  return G;
+}
+
+template <int N>
+Vec6 RegressorMotion(const RegressorMatrix<N>& Y) noexcept {
+  Vec6 m;
+  m.head<3>() = Y.template block<3, 1>(0, kMass);
+  m[3] = 0.5 * (Y(2, kMcy) - Y(1, kMcz));
+  m[4] = 0.5 * (Y(0, kMcz) - Y(2, kMcx));
+  m[5] = 0.5 * (Y(1, kMcx) - Y(0, kMcy));
+  return m;
+}
 
 template <int N>
 ChangeDetector<N>::ChangeDetector(const ChangeDetectorOptions& o)
@@ -73,6 +106,18 @@ ChangeDetector<N>::ChangeDetector(const ChangeDetectorOptions& o)
   const double memory = o.noise_memory_s * o.sample_rate_hz;
   noise_beta_ = memory > 1.0 ? 1.0 / memory : (o.noise_memory_s > 0.0 ? 1.0 : 0.0);
   noise_floor_ = (o.noise_floor * o.channel_sigma).cwiseAbs2().asDiagonal();
+  if (o.estimate_cutoff_hz > 0.0) {
+    // n identical first-order sections have their -3 dB point at fc_section * sqrt(2^(1/n) - 1).
+    const double section_hz = o.estimate_cutoff_hz / std::sqrt(std::pow(2.0, 1.0 / kFilterStages) - 1.0);
+    filter_beta_ = 1.0 - std::exp(-2.0 * std::numbers::pi * section_hz / o.sample_rate_hz);
+    // The filtered samples lag the raw ones by the sections' group delay, (1 − β)/β samples each at
+    // low frequency: the converging phase is lengthened by it, so that it holds min_convergence_s
+    // of information as without the filter.
+    min_convergence_samples_ += static_cast<std::size_t>(std::llround(kFilterStages * (1.0 - filter_beta_) / filter_beta_));
+  }
+  signal_memory_ = std::max<std::uint64_t>(
+      1, Samples(o.noise_memory_s > 0.0 ? std::max(o.noise_memory_s, o.calibration_s) : o.calibration_s,
+                 o.sample_rate_hz));
   rls_sigma_ = o.channel_sigma;
   buffer_.resize(o.buffer_samples);
   events_.reserve(o.max_events);
@@ -86,6 +131,58 @@ RecursiveLeastSquaresOptions ChangeDetector<N>::RlsOptions(const Vec6& sigma) co
   r.channel_sigma = sigma;
   r.limits = options_.limits;
   return r;
+}
+
+template <int N>
+void ChangeDetector<N>::FilterStep(const EstimateFilter& now, const RegressorMatrix<N>& Y, const Vec6& F,
+                                   EstimateFilter& next) const noexcept {
+  // Each section is an exponential average normalised by the weight of the inputs it has seen
+  // (o ← o + (x − o)/w, w ← (1 − β)·w + 1): from the first input on a weighted mean of the samples,
+  // so Y·θ = F holds for its output exactly, and the first samples after a (re)start are not
+  // counted many times over (as starting the average at the first input would).
+  const double keep = 1.0 - filter_beta_;
+  const RegressorMatrix<N>* Yin = &Y;
+  const Vec6* Fin = &F;
+  for (int s = 0; s < kFilterStages; ++s) {
+    next.weight[s] = keep * now.weight[s] + 1.0;
+    const double gain = 1.0 / next.weight[s];
+    if (gain == 1.0) {  // the first input, or no filter (β = 1): the input itself, exactly
+      next.Y[s] = *Yin;
+      next.F[s] = *Fin;
+    } else {
+      next.Y[s] = now.Y[s] + gain * (*Yin - now.Y[s]);
+      next.F[s] = now.F[s] + gain * (*Fin - now.F[s]);
+    }
+    Yin = &next.Y[s];
+    Fin = &next.F[s];
+  }
+}
+
+template <int N>
+Mat6 ChangeDetector<N>::ModelCovariance(const ParamVector<N>& theta) const noexcept {
+  // r = n_F − G·n_m (the regressor's noise enters as −δY·θ = −G·n_m): A = [1, −G].
+  Eigen::Matrix<double, 6, 12> A;
+  A.leftCols<6>().setIdentity();
+  A.rightCols<6>() = -WrenchMotionJacobian<N>(theta);
+  return A * signal_noise_ * A.transpose();
+}
+
+template <int N>
+Mat6 ChangeDetector<N>::Scaled(const Mat6& model) const noexcept {
+  const Vec6 root = scale_.cwiseSqrt();
+  return root.asDiagonal() * model * root.asDiagonal();
+}
+
+template <int N>
+Mat6 ChangeDetector<N>::ResidualCovariance(const ParamVector<N>& theta) const noexcept {
+  if (options_.noise_model == ResidualNoiseModel::kFromResiduals) return noise_;
+  return Scaled(ModelCovariance(theta));
+}
+
+template <int N>
+Mat6 ChangeDetector<N>::noise_covariance() const noexcept {
+  if (options_.noise_model == ResidualNoiseModel::kFromResiduals) return noise_;
+  return Scaled(signal_noise_.template topLeftCorner<6, 6>());
 }
 
 template <int N>
@@ -147,18 +244,25 @@ std::uint64_t ChangeDetector<N>::ChangePoint(std::uint64_t from_index, double& t
 template <int N>
 void ChangeDetector<N>::Restart(std::uint64_t from_index) noexcept {
   Vec6 sigma;
-  for (int c = 0; c < 6; ++c) sigma[c] = std::sqrt(noise_(c, c) + noise_floor_(c, c));
+  const Mat6 noise = ResidualCovariance(rls_.theta());
+  for (int c = 0; c < 6; ++c) sigma[c] = std::sqrt(noise(c, c) + noise_floor_(c, c));
   if (!sigma.allFinite() || !(sigma.minCoeff() > 0.0)) sigma = options_.channel_sigma;
   rls_ = RecursiveLeastSquares<N>(RlsOptions(sigma));
   rls_sigma_ = sigma;
   p_scale_ = 1.0;
+  filter_ = EstimateFilter{};
   const std::size_t cap = buffer_.size();
   const std::size_t first = (buffer_head_ + cap - buffer_count_) % cap;
   std::size_t replayed = 0;
+  EstimateFilter next;
   for (std::size_t i = 0; i < buffer_count_; ++i) {
     const Buffered& b = buffer_[(first + i) % cap];
     if (b.index < from_index) continue;
-    if (rls_.Update(b.Y, b.F) == UpdateStatus::kOk) ++replayed;
+    FilterStep(filter_, b.Y, b.F, next);
+    if (rls_.Update(next.Y[kFilterStages - 1], next.F[kFilterStages - 1]) == UpdateStatus::kOk) {
+      filter_ = next;
+      ++replayed;
+    }
   }
   phase_ = DetectorPhase::kConverging;
   phase_samples_ = replayed;
@@ -210,10 +314,15 @@ ChangeDetectorStep ChangeDetector<N>::Update(double t, const RegressorMatrix<N>&
   Mat6 YPYt;
   if (!PredictionCovariance(Y, YPYt)) return reject(UpdateStatus::kNumericalFailure);
 
+  const bool from_differences = options_.noise_model == ResidualNoiseModel::kFromSecondDifferences;
+  // The residual's covariance for the estimate as it is now (with kFromResiduals the learned one),
+  // and r_c² against the unscaled model's variance of channel c, whose mean is the scale D.
+  const Mat6 model = from_differences ? ModelCovariance(theta) : Mat6::Zero();
+  const Mat6 R = from_differences ? Scaled(model) : noise_;
+  const Vec6 scale_term = r.cwiseAbs2().cwiseQuotient(model.diagonal() + noise_floor_.diagonal());
   double z = 0.0, g_new = 0.0;
   if (phase_ == DetectorPhase::kMonitoring) {
-    const Mat6 S = noise_ + noise_floor_ + p_scale_ * YPYt;
-    const Eigen::LLT<Mat6> llt(S);
+    const Eigen::LLT<Mat6> llt(R + noise_floor_ + p_scale_ * YPYt);
     if (llt.info() != Eigen::Success) return reject(UpdateStatus::kNumericalFailure);
     Vec6 w = r;
     llt.matrixL().solveInPlace(w);
@@ -222,12 +331,42 @@ ChangeDetectorStep ChangeDetector<N>::Update(double t, const RegressorMatrix<N>&
     g_new = std::max(0.0, g_ + llr_gain_ * z - llr_offset_);
   }
   const bool alarm = phase_ == DetectorPhase::kMonitoring && g_new > h_;
+  EstimateFilter next_filter;
   if (!alarm) {
-    const UpdateStatus s = rls_.Update(Y, F);
+    FilterStep(filter_, Y, F, next_filter);
+    const UpdateStatus s = rls_.Update(next_filter.Y[kFilterStages - 1], next_filter.F[kFilterStages - 1]);
     if (s != UpdateStatus::kOk) return reject(s);
   }
 
   // The sample is accepted: commit.
+  if (!alarm) filter_ = next_filter;
+  if (from_differences) {
+    Signal u;
+    u << F, RegressorMotion<N>(Y);
+    if (signal_seen_ == 2) {
+      Signal d = u - 2.0 * signal_prev_[0] + signal_prev_[1];
+      // White noise of covariance Σ_u gives second differences of covariance 6·Σ_u; a signal
+      // sampled fast against its bandwidth adds next to nothing. Jumps (a grasp, an impact, a step
+      // of the commanded acceleration) are not noise: once the estimate has some samples, each
+      // channel is clipped at kSignalClip of its standard deviations (for Gaussian noise that
+      // removes about 1e-4 of the variance). A running mean, then exponential.
+      if (signal_noise_terms_ >= kSignalWarmup) {
+        for (int c = 0; c < 12; ++c) {
+          const double limit = kSignalClip * std::sqrt(6.0 * signal_noise_(c, c));
+          d[c] = std::clamp(d[c], -limit, limit);
+        }
+      }
+      const bool frozen = options_.noise_memory_s == 0.0 && signal_noise_terms_ >= signal_memory_;
+      if (!frozen) {
+        ++signal_noise_terms_;
+        const double beta = 1.0 / static_cast<double>(std::min(signal_noise_terms_, signal_memory_));
+        signal_noise_ += beta * (d * d.transpose() / 6.0 - signal_noise_);
+      }
+    }
+    signal_prev_[1] = signal_prev_[0];
+    signal_prev_[0] = u;
+    signal_seen_ = std::min(signal_seen_ + 1, 2);
+  }
   ++samples_used_;
   const std::uint64_t index = next_index_++;
   {
@@ -254,6 +393,7 @@ ChangeDetectorStep ChangeDetector<N>::Update(double t, const RegressorMatrix<N>&
         if (!noise_known_ || options_.recalibrate_after_change) {
           phase_ = DetectorPhase::kCalibrating;
           noise_sum_.setZero();
+          scale_sum_.setZero();
         } else {
           phase_ = DetectorPhase::kMonitoring;
         }
@@ -262,13 +402,16 @@ ChangeDetectorStep ChangeDetector<N>::Update(double t, const RegressorMatrix<N>&
     }
     case DetectorPhase::kCalibrating: {
       noise_sum_.noalias() += r * r.transpose();
+      if (from_differences) scale_sum_ += scale_term;
       ++phase_samples_;
       if (phase_samples_ >= calibration_samples_) {
         noise_ = noise_sum_ / static_cast<double>(phase_samples_);
+        if (from_differences) scale_ = scale_sum_ / static_cast<double>(phase_samples_);
         noise_known_ = true;
+        const Mat6 noise = ResidualCovariance(theta);
         p_scale_ = 0.0;
         for (int c = 0; c < 6; ++c) {
-          p_scale_ = std::max(p_scale_, (noise_(c, c) + noise_floor_(c, c)) / (rls_sigma_[c] * rls_sigma_[c]));
+          p_scale_ = std::max(p_scale_, (noise(c, c) + noise_floor_(c, c)) / (rls_sigma_[c] * rls_sigma_[c]));
         }
         phase_ = DetectorPhase::kMonitoring;
         phase_samples_ = 0;
@@ -283,11 +426,13 @@ ChangeDetectorStep ChangeDetector<N>::Update(double t, const RegressorMatrix<N>&
         run_start_index_ = index;
         run_start_theta_ = theta;
         run_start_noise_ = noise_;
+        run_start_scale_ = scale_;
         run_start_sigma_mass_ = MassSigma();
       }
       if (alarm) {
         ++changes_detected_;
         noise_ = run_start_noise_;
+        scale_ = run_start_scale_;
         double t_change = run_start_t_;
         const std::uint64_t change_index = ChangePoint(run_start_index_, t_change);
         if (events_.size() < options_.max_events) {
@@ -308,7 +453,10 @@ ChangeDetectorStep ChangeDetector<N>::Update(double t, const RegressorMatrix<N>&
       }
       g_ = g_new;
       g_max_ = std::max(g_max_, g_);
-      if (noise_beta_ > 0.0) noise_ = (1.0 - noise_beta_) * noise_ + noise_beta_ * (r * r.transpose());
+      if (noise_beta_ > 0.0) {
+        noise_ += noise_beta_ * (r * r.transpose() - noise_);
+        if (from_differences) scale_ += noise_beta_ * (scale_term - scale_);
+      }
       break;
     }
   }
@@ -317,5 +465,9 @@ ChangeDetectorStep ChangeDetector<N>::Update(double t, const RegressorMatrix<N>&
 
 template class ChangeDetector<kNumInertialParams>;
 template class ChangeDetector<kNumBiasedParams>;
+template Mat6 WrenchMotionJacobian<kNumInertialParams>(const ParamVector<kNumInertialParams>&) noexcept;
+template Mat6 WrenchMotionJacobian<kNumBiasedParams>(const ParamVector<kNumBiasedParams>&) noexcept;
+template Vec6 RegressorMotion<kNumInertialParams>(const RegressorMatrix<kNumInertialParams>&) noexcept;
+template Vec6 RegressorMotion<kNumBiasedParams>(const RegressorMatrix<kNumBiasedParams>&) noexcept;
 
 }  // namespace heft

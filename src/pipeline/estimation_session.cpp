@@ -261,6 +261,17 @@ class CoreImpl final : public EstimationSession::Core {
       o.channel_sigma = options.channel_sigma;
       o.sample_rate_hz = base.sample_rate_hz > 0 ? base.sample_rate_hz : 1000.0;
       o.limits = options.limits;
+      if (o.estimate_cutoff_hz >= 0.5 * o.sample_rate_hz) {
+        const auto FormatNumber = [](double v) {
+          char buf[32];
+          std::snprintf(buf, sizeof buf, "%g", v);
+          return std::string(buf);
+        };
+        throw std::invalid_argument("change detection: the cutoff of the detector's estimate, " +
+                                    FormatNumber(o.estimate_cutoff_hz) + " Hz (estimate_cutoff_hz, --detector-cutoff), " +
+                                    "must be below half the log's sample rate of " + FormatNumber(o.sample_rate_hz) +
+                                    " Hz; choose a lower one or none");
+      }
       detector_ = std::make_unique<ChangeDetector<N>>(o);
     }
     if (options.method == EstimationMethod::kRls) {
@@ -861,7 +872,14 @@ std::string EstimationSession::Fingerprint() const {
   vec6("channel_sigma", options_.channel_sigma);
   number("t_from", t_from_);
   f += options_.detect_changes ? " detect=1" : " detect=0";
-  if (options_.detect_changes) number("false_alarm_interval", options_.change_detector.false_alarm_interval_s);
+  if (options_.detect_changes) {
+    number("false_alarm_interval", options_.change_detector.false_alarm_interval_s);
+    // The detector's state holds its estimate's low-pass and the second differences of its noise
+    // model since these options: detect=1 checkpoints written before them are refused.
+    number("detector_cutoff", options_.change_detector.estimate_cutoff_hz);
+    f += options_.change_detector.noise_model == ResidualNoiseModel::kFromResiduals ? " detector_noise=residuals"
+                                                                                     : " detector_noise=differences";
+  }
   f += " joints=" + std::to_string(layout_.joint_count);
   f += layout_.has_angular_acceleration ? " dw=1" : " dw=0";
   f += layout_.has_joint_velocities ? " dq=1" : " dq=0";

@@ -17,6 +17,7 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <random>
 #include <string>
 #include <vector>
@@ -97,18 +98,44 @@ struct ScenarioResult {
   std::size_t rejected = 0;
 };
 
+/// How the detector sees the sensor's motion.
+enum class Motion {
+  kExact,  ///< as a joint-space log with logged q, q̇, q̈ gives it
+  kNoisy,  ///< as a sensor-frame log gives it: the preset's accelerometer and α noise added
+};
+
+/// The motion a sensor-frame log would carry: `motion` with the preset's white noise on the
+/// specific force and the angular acceleration (heft simulate --frame sensor does the same).
+class MotionNoise {
+ public:
+  MotionNoise(const FtSensorSpec& spec, std::uint64_t seed) : spec_(spec), rng_(seed) {}
+  SensorMotion operator()(const SensorMotion& motion) {
+    SensorMotion m = motion;
+    for (int i = 0; i < 3; ++i) m.specific_force_S[i] += spec_.sigma_accel * normal_(rng_);
+    for (int i = 0; i < 3; ++i) m.alpha_WS_S[i] += spec_.sigma_angular_accel * normal_(rng_);
+    return m;
+  }
+
+ private:
+  FtSensorSpec spec_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
 ScenarioResult RunScenario(const std::vector<Segment>& segments, double duration, const std::string& sensor,
-                           std::uint64_t seed, const ChangeDetectorOptions& options = {}) {
+                           std::uint64_t seed, const ChangeDetectorOptions& options = {},
+                           Motion seen = Motion::kExact) {
   ScenarioResult out{ChangeDetector<kNumInertialParams>(options), {}, 0};
   std::size_t next = 1;
   Regressor10 Y;
+  MotionNoise noise(FtSensorPreset(sensor), seed + 2000);
   SimulateSegments(segments, duration, FtSensorPreset(sensor), seed,
                    [&](double t, const SensorMotion& motion, const Vec6& reading) {
                      if (next < segments.size() && t >= segments[next].t_start - 1e-9) {
                        out.theta_at_segment_end.push_back(out.detector.theta());
                        ++next;
                      }
-                     RigidRegressor(motion, Y);
+                     RigidRegressor(seen == Motion::kNoisy ? noise(motion) : motion, Y);
                      if (out.detector.Update(t, Y, reading).status != UpdateStatus::kOk) ++out.rejected;
                    });
   out.theta_at_segment_end.push_back(out.detector.theta());
@@ -171,10 +198,15 @@ TEST(ChangeDetection, ThresholdFromTheFalseAlarmRateHoldsByMonteCarlo) {
   const Vector10d phi = test::ParametersOf(payload).vector();
   Vec6 sigma;
   sigma << 0.05, 0.05, 0.05, 0.0025, 0.0025, 0.0025;
+  // Motions drawn independently per sample have no bandwidth, so this runs the detector with the
+  // noise learned from the residuals and its estimate unfiltered (the defaults need a motion
+  // sampled fast against its bandwidth; the next test checks them).
   ChangeDetectorOptions o;
   o.false_alarm_interval_s = 1.0;
   o.calibration_s = 10.0;  // the noise to ~1.4 %: the bound is about the test, not the learning
   o.recalibrate_after_change = false;
+  o.noise_model = ResidualNoiseModel::kFromResiduals;
+  o.estimate_cutoff_hz = 0.0;
   ChangeDetector<kNumInertialParams> detector(o);
   EXPECT_NEAR(detector.threshold(), std::log(1000.0), 1e-12);
   std::normal_distribution<double> normal(0.0, 1.0);
@@ -199,6 +231,112 @@ TEST(ChangeDetection, ThresholdFromTheFalseAlarmRateHoldsByMonteCarlo) {
   // The learned noise is the simulated one.
   for (int c = 0; c < 6; ++c) {
     EXPECT_NEAR(std::sqrt(detector.noise_covariance()(c, c)) / sigma[c], 1.0, 0.05) << "channel " << c;
+  }
+}
+
+/// A smooth synthetic motion of the sensor: each component of s, ω and α a sum of two sines of
+/// 0.1–1.5 Hz with random phases, of an arm's magnitudes (s about g plus 6 m/s², ω 1 rad/s, α
+/// 3 rad/s²). Not one rigid body's motion (α is not ω̇), which the regressor does not need.
+class SmoothSyntheticMotion {
+ public:
+  explicit SmoothSyntheticMotion(std::mt19937_64& rng) {
+    std::uniform_real_distribution<double> frequency(0.1, 1.5), phase(0.0, 2.0 * std::numbers::pi);
+    for (int c = 0; c < 9; ++c) {
+      for (int j = 0; j < 2; ++j) {
+        omega_[c][j] = 2.0 * std::numbers::pi * frequency(rng);
+        phase_[c][j] = phase(rng);
+      }
+    }
+  }
+  SensorMotion operator()(double t) const {
+    const double amplitude[3] = {6.0, 1.0, 3.0};
+    double v[9];
+    for (int c = 0; c < 9; ++c) {
+      v[c] = 0.5 * amplitude[c / 3] * (std::sin(omega_[c][0] * t + phase_[c][0]) + std::sin(omega_[c][1] * t + phase_[c][1]));
+    }
+    SensorMotion m;
+    m.specific_force_S = Vec3(v[0], v[1], v[2] + 9.81);
+    m.w_WS_S = Vec3(v[3], v[4], v[5]);
+    m.alpha_WS_S = Vec3(v[6], v[7], v[8]);
+    return m;
+  }
+
+ private:
+  double omega_[9][2];
+  double phase_[9][2];
+};
+
+TEST(ChangeDetection, WrenchMotionJacobianAndRegressorMotionAgreeWithTheRegressor) {
+  // Y·θ is linear in s and α at fixed ω: Y(s + δs, ω, α + δα)·θ − Y(s, ω, α)·θ = G(θ)·[δs; δα]
+  // exactly, and the regressor carries s and α recoverably.
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int trial = 0; trial < 20; ++trial) {
+    const SensorMotion m = test::RandomMotion(rng);
+    Vec6 delta;
+    for (int i = 0; i < 6; ++i) delta[i] = normal(rng);
+    SensorMotion moved = m;
+    moved.specific_force_S += delta.head<3>();
+    moved.alpha_WS_S += delta.tail<3>();
+    const Vector10d theta = test::ParametersOf(test::GripperClassPayload(rng)).vector();
+    const Vec6 change = RigidRegressor(moved) * theta - RigidRegressor(m) * theta;
+    const Vec6 predicted = WrenchMotionJacobian<kNumInertialParams>(theta) * delta;
+    EXPECT_LT((change - predicted).norm(), 1e-12 * (1.0 + change.norm())) << "trial " << trial;
+    Vector16d theta16;
+    theta16 << theta, normal(rng), normal(rng), normal(rng), normal(rng), normal(rng), normal(rng);
+    const Vec6 change16 = BiasedRegressor(moved) * theta16 - BiasedRegressor(m) * theta16;
+    EXPECT_LT((change16 - WrenchMotionJacobian<kNumBiasedParams>(theta16) * delta).norm(), 1e-12 * (1.0 + change16.norm()));
+    Vec6 carried;
+    carried << m.specific_force_S, m.alpha_WS_S;
+    EXPECT_LT((RegressorMotion<kNumInertialParams>(RigidRegressor(m)) - carried).norm(), 1e-12 * carried.norm());
+    EXPECT_LT((RegressorMotion<kNumBiasedParams>(BiasedRegressor(m)) - carried).norm(), 1e-12 * carried.norm());
+  }
+}
+
+TEST(ChangeDetection, ThresholdHoldsByMonteCarloWithANoisyRegressorAndTheDefaults) {
+  // The defaults: the residual's covariance modelled from the second differences of wrench, s and
+  // α, and the detector's estimate behind its low-pass. A smooth motion whose logged s and α carry
+  // white noise (nadeau-low's 0.025 m/s² and 0.25 rad/s², as a sensor-frame log), a fixed payload,
+  // nadeau-low's wrench noise. Lorden's bound with h = ln(1 s · 1 kHz): at least 1000 samples between
+  // false alarms on average. (This stationary motion does not show what the defaults remove: the
+  // former detector's false alarms came as the estimate converged along a changing excitation; the
+  // ten-minute arm simulation below shows them.)
+  std::mt19937_64 rng(6);
+  const SmoothSyntheticMotion motion(rng);
+  const RigidPayload payload = test::GripperClassPayload(rng);
+  const Vector10d phi = test::ParametersOf(payload).vector();
+  const FtSensorSpec spec = FtSensorPreset("nadeau-low");
+  ChangeDetectorOptions o;
+  o.false_alarm_interval_s = 1.0;
+  o.calibration_s = 10.0;  // as above: the bound is about the test, not the learning
+  o.recalibrate_after_change = false;
+  ChangeDetector<kNumInertialParams> detector(o);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  MotionNoise motion_noise(spec, 7);
+  Regressor10 Y;
+  std::size_t monitored = 0;
+  const std::size_t total = 1000000;
+  for (std::size_t k = 0; k < total; ++k) {
+    const double t = 1e-3 * static_cast<double>(k);
+    const SensorMotion truth = motion(t);
+    Vec6 F = RigidRegressor(truth) * phi;
+    for (int c = 0; c < 6; ++c) F[c] += spec.noise_sigma[c] * normal(rng);
+    RigidRegressor(motion_noise(truth), Y);
+    if (detector.phase() == DetectorPhase::kMonitoring) ++monitored;
+    ASSERT_EQ(detector.Update(t, Y, F).status, UpdateStatus::kOk);
+  }
+  const double alarms = static_cast<double>(detector.changes_detected());
+  const double arl = static_cast<double>(monitored) / std::max(alarms, 1.0);
+  std::printf("  defaults: %zu monitored samples, %.0f false alarms: mean run length %.0f samples (bound e^h = 1000)\n",
+              monitored, alarms, arl);
+  ASSERT_GT(alarms, 30.0);
+  EXPECT_GE(arl, 1000.0);
+  EXPECT_LT(arl, 10000.0);
+  // The measured noise of wrench, s and α is the simulated one.
+  const auto& U = detector.signal_noise_covariance();
+  for (int c = 0; c < 12; ++c) {
+    const double sigma = c < 6 ? spec.noise_sigma[c] : (c < 9 ? spec.sigma_accel : spec.sigma_angular_accel);
+    EXPECT_NEAR(std::sqrt(U(c, c)) / sigma, 1.0, 0.05) << "signal " << c;
   }
 }
 
@@ -231,6 +369,52 @@ TEST(ChangeDetection, NoFalseAlarmInTenMinutesOfOnePayload) {
   EXPECT_EQ(r.detector.changes_detected(), 0u);
   EXPECT_EQ(r.detector.phase(), DetectorPhase::kMonitoring);
   ExpectEstimateMatches(r.theta_at_segment_end.back(), hammer, "after 600 s");
+}
+
+// The same scenarios as a sensor-frame log gives them: the regressor built from the motion with
+// the preset's accelerometer and α noise. Unfiltered and with the noise learned from the residuals
+// the detector false-alarmed here (its own estimate's errors-in-variables bias, and the residual's
+// variance growing as the estimate's inertia converges); the last test shows that on the same data.
+TEST(ChangeDetection, GraspShiftsAndReleaseWithNoisyMotionAtNadeauLow) {
+  const std::vector<Segment> segments = HammerScenario();
+  const ScenarioResult r = RunScenario(segments, 23.0, "nadeau-low", 24, {}, Motion::kNoisy);
+  EXPECT_EQ(r.rejected, 0u);
+  ExpectDetected(r.detector, kHammerTruth, 0.3, "nadeau-low, noisy motion");
+  ASSERT_EQ(r.theta_at_segment_end.size(), segments.size());
+  for (std::size_t i = 0; i < segments.size(); ++i) {
+    ExpectEstimateMatches(r.theta_at_segment_end[i], segments[i].payload, "segment " + std::to_string(i));
+  }
+}
+
+TEST(ChangeDetection, GraspShiftsAndReleaseWithNoisyMotionAtNadeauHigh) {
+  const ScenarioResult r = RunScenario(HammerScenario(), 23.0, "nadeau-high", 25, {}, Motion::kNoisy);
+  ExpectDetected(r.detector, kHammerTruth, 0.3, "nadeau-high, noisy motion");
+}
+
+TEST(ChangeDetection, NoFalseAlarmInTenMinutesOfOnePayloadWithNoisyMotionAtNadeauHigh) {
+  const RigidPayload hammer = Tool("Hammer", kGrasp);
+  ChangeDetectorOptions former;
+  former.noise_model = ResidualNoiseModel::kFromResiduals;
+  former.estimate_cutoff_hz = 0.0;
+  ChangeDetector<kNumInertialParams> detector, before(former);
+  MotionNoise noise(FtSensorPreset("nadeau-high"), 2026);
+  Regressor10 Y;
+  SimulateSegments({{0.0, hammer}}, 600.0, FtSensorPreset("nadeau-high"), 26,
+                   [&](double t, const SensorMotion& motion, const Vec6& reading) {
+                     RigidRegressor(noise(motion), Y);
+                     ASSERT_EQ(detector.Update(t, Y, reading).status, UpdateStatus::kOk);
+                     ASSERT_EQ(before.Update(t, Y, reading).status, UpdateStatus::kOk);
+                   });
+  std::printf("  600 s: %zu alarms; largest CUSUM statistic %.2f of threshold %.2f; noise from residuals and "
+              "unfiltered: %zu alarms\n",
+              detector.changes_detected(), detector.max_statistic(), detector.threshold(), before.changes_detected());
+  EXPECT_EQ(detector.samples_used(), 600001u);
+  EXPECT_EQ(detector.changes_detected(), 0u);
+  EXPECT_EQ(detector.phase(), DetectorPhase::kMonitoring);
+  EXPECT_GT(before.changes_detected(), 0u);
+  const InertialParameters estimate(detector.theta());
+  EXPECT_LT(std::abs(estimate.mass() - hammer.mass) / hammer.mass, 0.005);
+  EXPECT_LT((estimate.com() - hammer.p_SoCm_S).norm(), 1e-3);
 }
 
 TEST(ChangeDetection, EveryWorkshopToolGraspedShiftedAndReleasedAtNadeauLow) {
@@ -376,8 +560,12 @@ TEST(ChangeDetection, GraspInASplicedJointSpaceLogThroughTheLogPipeline) {
 TEST(ChangeDetection, RejectedSamplesLeaveTheDetectorUnchanged) {
   // Twin detectors on the same samples; one also gets bad samples, in every phase and inside a
   // CUSUM run. Afterwards both agree bit for bit.
+  // The defaults (noise model from second differences, low-passed estimate) on a smooth motion
+  // with noisy s and α.
   std::mt19937_64 rng(8);
   const RigidPayload a = test::GripperClassPayload(rng), b = test::GripperClassPayload(rng);
+  const SmoothSyntheticMotion smooth(rng);
+  MotionNoise motion_noise(FtSensorPreset("nadeau-low"), 9);
   ChangeDetector<kNumInertialParams> clean, dirty;
   std::normal_distribution<double> normal(0.0, 1.0);
   Regressor10 Y;
@@ -386,8 +574,8 @@ TEST(ChangeDetection, RejectedSamplesLeaveTheDetectorUnchanged) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t k = 0; k < 6000; ++k) {
     const double t = 1e-3 * static_cast<double>(k);
-    const SensorMotion motion = test::RandomMotion(rng);
-    RigidRegressor(motion, Y);
+    const SensorMotion motion = smooth(t);
+    RigidRegressor(motion_noise(motion), Y);
     Vec6 F = PayloadWrench(k < 4000 ? a : b, motion);
     for (int c = 0; c < 3; ++c) F[c] += 0.05 * normal(rng);
     for (int c = 3; c < 6; ++c) F[c] += 0.0025 * normal(rng);
@@ -422,6 +610,8 @@ TEST(ChangeDetection, RejectedSamplesLeaveTheDetectorUnchanged) {
   EXPECT_EQ(dirty.theta(), clean.theta());
   EXPECT_EQ(dirty.statistic(), clean.statistic());
   EXPECT_EQ(dirty.noise_covariance(), clean.noise_covariance());
+  EXPECT_EQ(dirty.signal_noise_covariance(), clean.signal_noise_covariance());
+  EXPECT_EQ(dirty.noise_scale(), clean.noise_scale());
   ASSERT_EQ(clean.events().size(), 1u);  // the swap at sample 4000
   ASSERT_EQ(dirty.events().size(), 1u);
   EXPECT_EQ(dirty.events()[0].t, clean.events()[0].t);
@@ -455,6 +645,17 @@ TEST(ChangeDetection, BadOptionsAreRefusedByName) {
   o = {};
   o.sample_rate_hz = std::numeric_limits<double>::infinity();
   EXPECT_NE(message(o).find("sample_rate_hz"), std::string::npos) << message(o);
+  o = {};
+  o.estimate_cutoff_hz = 500.0;  // half the rate
+  EXPECT_NE(message(o).find("estimate_cutoff_hz"), std::string::npos) << message(o);
+  o.estimate_cutoff_hz = -1.0;
+  EXPECT_NE(message(o).find("estimate_cutoff_hz"), std::string::npos) << message(o);
+  o = {};
+  o.noise_model = static_cast<ResidualNoiseModel>(7);
+  EXPECT_NE(message(o).find("noise_model"), std::string::npos) << message(o);
+  o = {};
+  o.estimate_cutoff_hz = 0.0;  // no filter is allowed
+  EXPECT_EQ(message(o), "no exception");
   EXPECT_EQ(message(ChangeDetectorOptions{}), "no exception");
 }
 

@@ -704,8 +704,9 @@ TEST(LogEstimationChangeDetection, GraspIsListedAndTheEstimateIsOfThePayloadAfte
     ASSERT_EQ(r.change_detection.changes.size(), 1u) << label;
     EXPECT_EQ(r.change_detection.changes_detected, 1u);
     const DetectedChange& c = r.change_detection.changes[0];
-    std::printf("  %s: change at %.4f s (alarm %.4f s), %s, mass %.4f -> %.4f kg\n", label.c_str(), c.t, c.t_alarm,
-                c.change.c_str(), c.mass_before, c.mass_after);
+    std::printf("  %s: change at %.4f s (alarm %.4f s), %s, mass %.4f -> %.4f kg, COM after %.2f mm off\n",
+                label.c_str(), c.t, c.t_alarm, c.change.c_str(), c.mass_before, c.mass_after,
+                c.com_after ? 1e3 * (*c.com_after - Pliers().p_SoCm_S).norm() : -1.0);
     EXPECT_EQ(c.change, "grasp");
     EXPECT_LT(std::abs(c.t - kSpliceT), 0.3);
     EXPECT_GE(c.t_alarm, kSpliceT - 1e-9);
