@@ -1,10 +1,45 @@
 #include "estimation_options.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <exception>
 #include <string>
+#include <vector>
 
 namespace heft::cli {
+
+namespace {
+
+/// A positive frequency in Hz, or one of `words`; the message lists them.
+CLI::Validator FrequencyOr(const std::vector<std::string>& words) {
+  std::string listed, shape = "HZ";  // listed: ", 'auto' or 'none'" or " or 'none'"
+  for (std::size_t i = 0; i < words.size(); ++i) {
+    listed += (i + 1 == words.size() ? " or '" : ", '") + words[i] + "'";
+    shape += "|" + words[i];
+  }
+  return CLI::Validator(
+      [words, listed](std::string& value) -> std::string {
+        for (const std::string& w : words) {
+          if (value == w) return {};
+        }
+        try {
+          std::size_t used = 0;
+          const double hz = std::stod(value, &used);
+          if (used == value.size() && hz > 0.0 && std::isfinite(hz)) return {};
+        } catch (const std::exception&) {
+        }
+        return "must be a positive frequency in Hz" + listed + ", got '" + value + "'";
+      },
+      shape);
+}
+
+std::string FormatHz(double hz) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g Hz", hz);
+  return buf;
+}
+
+}  // namespace
 
 void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string& strict_help) {
   cmd->add_option("--method", args.method,
@@ -40,18 +75,7 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
                   "spectrum. Default: heft estimate auto for a sensor-frame log with dw* (with --detect-changes: for "
                   "the estimate, not the detector), none for a joint-space log with dq and ddq (the filter is not "
                   "exact through the kinematics); heft live none; 10 Hz wherever derivatives are derived")
-      ->check(CLI::Validator(
-          [](std::string& value) -> std::string {
-            if (value == "auto" || value == "none") return {};
-            try {
-              std::size_t used = 0;
-              const double hz = std::stod(value, &used);
-              if (used == value.size() && hz > 0.0 && std::isfinite(hz)) return {};
-            } catch (const std::exception&) {
-            }
-            return "must be a positive frequency in Hz, 'auto' or 'none', got '" + value + "'";
-          },
-          "HZ|auto|none"));
+      ->check(FrequencyOr({"auto", "none"}));
   cmd->add_option("--noise-force", args.noise_force, "Prior force noise std (N): weights of force rows")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
@@ -84,6 +108,13 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
                   "--detect-changes: mean time between false alarms (s) the threshold is set for")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
+  cmd->add_option("--detector-cutoff", args.detector_cutoff,
+                  "--detect-changes: cutoff (Hz) of the causal low-pass in front of the detector's own estimate, "
+                  "or 'none'. The filter runs over wrench and regressor alike (exact for any log) and removes the "
+                  "bias a noisy regressor (a sensor-frame log's s and dw) gives that estimate; the test itself "
+                  "runs on the unfiltered residuals. Below half the log's rate. Default: " +
+                      FormatHz(ChangeDetectorOptions{}.estimate_cutoff_hz))
+      ->check(FrequencyOr({"none"}));
   AddRobotOptions(cmd, args.robot,
                   "Robot for joint-space logs: a preset (ur5e, panda), a heft YAML model (.yaml/.yml) or a URDF "
                   "(.urdf); see docs/robot_models.md");
@@ -120,6 +151,11 @@ LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args, const CL
   }
   options.detect_changes = args.detect_changes;
   options.change_detector.false_alarm_interval_s = args.false_alarm_interval;
+  if (args.detector_cutoff == "none") {
+    options.change_detector.estimate_cutoff_hz = 0.0;
+  } else if (!args.detector_cutoff.empty()) {
+    options.change_detector.estimate_cutoff_hz = std::stod(args.detector_cutoff);
+  }
   if (!args.robot.robot.empty()) options.robot = LoadRobot(args.robot);
   return options;
 }

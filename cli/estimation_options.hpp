@@ -28,6 +28,7 @@ struct EstimationArgs {
   std::vector<double> process_noise;
   bool detect_changes = false;
   double false_alarm_interval = ChangeDetectorOptions{}.false_alarm_interval_s;
+  std::string detector_cutoff;  ///< "--detector-cutoff": a frequency in Hz or "none"; empty: the default
   RobotArgs robot;
 };
 

@@ -334,4 +334,38 @@ TEST(Cli, DetectChangesListsASwapAndEstimatesThePayloadAfterIt) {
   EXPECT_EQ(Heft("estimate " + positions + " --robot ur5e").code, 0);
 }
 
+TEST(Cli, DetectChangesOnANoisySensorFrameLogOfOnePayloadFindsNone) {
+  // A sensor-frame log at nadeau-high carries the accelerometer's and the angular acceleration's
+  // noise in its regressor. The detector models that noise and low-passes its own estimate
+  // (--detector-cutoff, 10 Hz by default): no change in 60 s of the hammer, stop-and-go and Fourier.
+  for (const std::string trajectory : {"stop-and-go", "fourier"}) {
+    const std::string log = Tmp("cd_noisy_" + trajectory + ".csv"), out = Tmp("cd_noisy_" + trajectory + ".json");
+    CliRun r = Heft("simulate --robot ur5e --payload hammer --grasp 0,0,0.15 --frame sensor --sensor nadeau-high "
+                    "--trajectory " + trajectory + " --duration 60 --seed 2 -q -o " + log);
+    ASSERT_EQ(r.code, 0) << r.out;
+    r = Heft("estimate " + log + " --detect-changes -o " + out);
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("changes                none"), std::string::npos) << r.out;
+    nlohmann::json j = nlohmann::json::parse(std::ifstream(out));
+    EXPECT_TRUE(j["changes"].empty()) << trajectory << ": " << j["changes"].dump();
+    std::printf("  %s: largest CUSUM statistic %.2f of %.2f\n", trajectory.c_str(),
+                j["change_detection"]["max_statistic"].get<double>(), j["change_detection"]["threshold"].get<double>());
+    // The option reaches the detector: without its filter the same log gives another statistic.
+    r = Heft("estimate " + log + " --detect-changes --detector-cutoff none -o " + out);
+    ASSERT_EQ(r.code, 0) << r.out;
+    const nlohmann::json none = nlohmann::json::parse(std::ifstream(out));
+    std::printf("  %s, --detector-cutoff none: %zu changes\n", trajectory.c_str(), none["changes"].size());
+    EXPECT_NE(none["change_detection"]["max_statistic"], j["change_detection"]["max_statistic"]);
+  }
+  const std::string log = Tmp("cd_noisy_fourier.csv");
+  // Bad values: a usage error, and a cutoff the log's rate cannot carry, named.
+  CliRun r = Heft("estimate " + log + " --detect-changes --detector-cutoff -3");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("--detector-cutoff"), std::string::npos) << r.out;
+  r = Heft("estimate " + log + " --detect-changes --detector-cutoff 600");
+  EXPECT_EQ(r.code, 1) << r.out;
+  EXPECT_NE(r.out.find("--detector-cutoff"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("half the log's sample rate of 1000 Hz"), std::string::npos) << r.out;
+}
+
 }  // namespace
