@@ -1,4 +1,4 @@
-// ns per sample of the estimators' Update (batch, RLS, RTLS, Kalman filter), for 10 and 16
+// ns per sample of the estimators' Update (batch, RLS, RTLS, Kalman filter, change detector), for 10 and 16
 // parameters. The references in the same run: one 6×N by N×6 product (the cheapest thing an
 // update must at least do), and the full (N+1)×(N+1) generalised eigendecomposition that RTLS's
 // per-sample inverse iteration replaces.
@@ -6,9 +6,11 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <random>
 #include <vector>
 
 #include "heft/estimation/batch_least_squares.hpp"
+#include "heft/estimation/change_detection.hpp"
 #include "heft/estimation/parameter_kalman_filter.hpp"
 #include "heft/estimation/recursive_least_squares.hpp"
 #include "heft/estimation/recursive_total_least_squares.hpp"
@@ -102,6 +104,35 @@ void BM_KalmanUpdate(benchmark::State& state) {
 }
 BENCHMARK(BM_KalmanUpdate<10>)->Arg(1)->Arg(0);
 BENCHMARK(BM_KalmanUpdate<16>)->Arg(1)->Arg(0);
+
+// The change detector (its RLS, the CUSUM, and with the defaults (1) the low-pass in front of its
+// estimate and the noise model from second differences; 0: the former detector, noise learned
+// from the residuals and no filter) on noisy samples of one payload.
+template <int N>
+void BM_ChangeDetectorUpdate(benchmark::State& state) {
+  const Data<N> d;
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<heft::Vec6> F = d.F;
+  for (heft::Vec6& f : F) {
+    for (int c = 0; c < 6; ++c) f[c] += (c < 3 ? 0.05 : 0.0025) * normal(rng);
+  }
+  heft::ChangeDetectorOptions o;
+  if (state.range(0) == 0) {
+    o.noise_model = heft::ResidualNoiseModel::kFromResiduals;
+    o.estimate_cutoff_hz = 0.0;
+  }
+  heft::ChangeDetector<N> e(o);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto i = k & 1023;
+    benchmark::DoNotOptimize(e.Update(1e-3 * static_cast<double>(k++), d.Y[i], F[i]));
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["alarms"] = static_cast<double>(e.changes_detected());
+}
+BENCHMARK(BM_ChangeDetectorUpdate<10>)->Arg(0)->Arg(1);
+BENCHMARK(BM_ChangeDetectorUpdate<16>)->Arg(0)->Arg(1);
 
 template <int N>
 void BM_ReferenceGeneralisedEigendecomposition(benchmark::State& state) {
