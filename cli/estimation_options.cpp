@@ -101,7 +101,7 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
   cmd->add_flag("--detect-changes", args.detect_changes,
                 "Detect payload changes (grasp, release, shift, swap) with a CUSUM test on the residuals, list them "
                 "under 'changes', and estimate the payload after the last one. Needs logged derivatives (dw*, or "
-                "dq and ddq); the detector runs unfiltered, so a --cutoff in Hz is refused, while the estimate "
+                "dq and ddq); the detector tests the unfiltered residuals (its own estimate sits behind --detector-cutoff), so a --cutoff in Hz is refused, while the estimate "
                 "after the last change is made behind the automatic cutoff where that applies (--cutoff auto, or "
                 "the default for a sensor-frame log with dw*)");
   cmd->add_option("--false-alarm-interval", args.false_alarm_interval,

@@ -85,7 +85,7 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
     ``cutoff_hz="auto"`` is ``--cutoff auto`` (the cutoff from the log's wrench spectrum, read from
     the file or the arrays first). ``cutoff_hz=None`` (the default) is heft estimate's default:
     "auto" for a sensor-frame log with ``dw`` (with ``detect_changes``, for the estimate after the
-    last change; the detector runs unfiltered); no filter for a joint-space log with ``dq`` and ``ddq``. ``cutoff_hz="none"`` is ``--cutoff none``.
+    last change; the detector tests the unfiltered residuals); no filter for a joint-space log with ``dq`` and ``ddq``. ``cutoff_hz="none"`` is ``--cutoff none``.
     """
     is_path = isinstance(log, (str, _os.PathLike))
     auto_cutoff = isinstance(cutoff_hz, str) and cutoff_hz == "auto"

@@ -50,7 +50,7 @@ struct LogEstimationOptions {
   /// `--cutoff auto`: set the cutoff from the log's own spectrum (AutoCutoffFromLog), in a pass over
   /// the file before the estimate; cutoff_hz must then be unset. With detect_changes: for the
   /// estimate after the last change, from the spectrum of the samples from that change on (the
-  /// detector runs unfiltered). EstimateFromLog only (a stream has no spectrum before it starts).
+  /// detector tests the unfiltered residuals). EstimateFromLog only (a stream has no spectrum before it starts).
   bool auto_cutoff = false;
   /// What an unset cutoff_hz with auto_cutoff false means for a sensor-frame log that carries its
   /// angular acceleration (dw*). false (the library's default): no filter. true (`heft estimate`
