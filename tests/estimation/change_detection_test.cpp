@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -417,15 +419,22 @@ TEST(ChangeDetection, NoFalseAlarmInTenMinutesOfOnePayloadWithNoisyMotionAtNadea
   EXPECT_LT((estimate.com() - hammer.p_SoCm_S).norm(), 1e-3);
 }
 
-TEST(ChangeDetection, EveryWorkshopToolGraspedShiftedAndReleasedAtNadeauLow) {
-  // All 20 tools, from the heaviest (0.72 kg) to the ruler (9 g): grasp at 3 s, a 2 cm sideways
-  // shift at 6 s, release at 9 s. What is detectable follows from the design, not from this data:
-  // the CUSUM's increment has a positive mean once the change's mean whitened residual energy
-  // λ̄ = mean |Y·Δφ|²_Σ⁻¹ (Σ the sensor's true noise) exceeds 6·(κ·ln κ/(κ − 1) − 1) = 2.3 (κ = 2);
-  // at λ̄ ≥ 4 the expected delay is h/(λ̄/4 − 0.58) ≤ 50 samples. λ̄ is computed here from the true
-  // payloads over the 0.3 s after each change; every change with λ̄ ≥ 4 must be detected within
-  // 0.3 s and classified right. Smaller ones are reported.
-  const Vec6 sigma = FtSensorPreset("nadeau-low").noise_sigma;
+/// All 20 tools, from the heaviest (0.72 kg) to the ruler (9 g): grasp at 3 s, a 2 cm sideways
+/// shift at 6 s, release at 9 s, the motion as the detector sees it `seen`. What is detectable
+/// follows from the design, not from this data: the CUSUM's increment has a positive mean once the
+/// change's mean whitened residual energy λ̄ = mean |Y·Δφ|²_R⁻¹ exceeds 6·(κ·ln κ/(κ − 1) − 1) = 2.3
+/// (κ = 2); at λ̄ ≥ 4 the expected delay is h/(λ̄/4 − 0.58) ≤ 50 samples. R is the residual's true
+/// covariance: the sensor's noise, plus with noisy motion the regressor's part G(φ)·Σ_m·G(φ)ᵀ for
+/// the payload before the change. λ̄ is computed here from the true payloads over the 0.3 s after
+/// each change; every change with λ̄ ≥ 4 must be detected within 0.3 s and classified right.
+/// Smaller ones are reported.
+void EveryToolGraspedShiftedAndReleased(Motion seen) {
+  const FtSensorSpec spec = FtSensorPreset("nadeau-low");
+  Mat6 motion_noise = Mat6::Zero();
+  if (seen == Motion::kNoisy) {
+    motion_noise.diagonal() << Vec3::Constant(spec.sigma_accel * spec.sigma_accel),
+        Vec3::Constant(spec.sigma_angular_accel * spec.sigma_angular_accel);
+  }
   const std::vector<double> times = {3.0, 6.0, 9.0};
   const std::vector<PayloadChange> kinds = {PayloadChange::kGrasp, PayloadChange::kShift, PayloadChange::kRelease};
   int required = 0, met = 0;
@@ -436,20 +445,27 @@ TEST(ChangeDetection, EveryWorkshopToolGraspedShiftedAndReleasedAtNadeauLow) {
     const std::vector<Segment> segments = {{0.0, RigidPayload{}}, {3.0, held}, {6.0, shifted}, {9.0, RigidPayload{}}};
     std::vector<Vector10d> phi;
     for (const Segment& s : segments) phi.push_back(test::ParametersOf(s.payload).vector());
+    Eigen::LLT<Mat6> whiten[3];
+    for (int c = 0; c < 3; ++c) {
+      const Mat6 G = WrenchMotionJacobian<kNumInertialParams>(phi[c]);
+      whiten[c].compute(Mat6(spec.noise_sigma.cwiseAbs2().asDiagonal()) + G * motion_noise * G.transpose());
+    }
     double lambda[3] = {0, 0, 0};
     ChangeDetector<kNumInertialParams> detector;
+    MotionNoise noise(spec, 131);
     Regressor10 Y;
-    SimulateSegments(segments, 10.0, FtSensorPreset("nadeau-low"), 31,
-                     [&](double t, const SensorMotion& motion, const Vec6& reading) {
-                       RigidRegressor(motion, Y);
-                       for (int c = 0; c < 3; ++c) {
-                         if (t >= times[c] - 1e-9 && t < times[c] + 0.3 - 1e-9) {
-                           const Vec6 mean = Y * (phi[c + 1] - phi[c]);
-                           lambda[c] += mean.cwiseQuotient(sigma).squaredNorm() / 300.0;
-                         }
-                       }
-                       ASSERT_EQ(detector.Update(t, Y, reading).status, UpdateStatus::kOk);
-                     });
+    SimulateSegments(segments, 10.0, spec, 31, [&](double t, const SensorMotion& motion, const Vec6& reading) {
+      RigidRegressor(motion, Y);
+      for (int c = 0; c < 3; ++c) {
+        if (t >= times[c] - 1e-9 && t < times[c] + 0.3 - 1e-9) {
+          Vec6 mean = Y * (phi[c + 1] - phi[c]);
+          whiten[c].matrixL().solveInPlace(mean);
+          lambda[c] += mean.squaredNorm() / 300.0;
+        }
+      }
+      if (seen == Motion::kNoisy) RigidRegressor(noise(motion), Y);
+      ASSERT_EQ(detector.Update(t, Y, reading).status, UpdateStatus::kOk);
+    });
     std::printf("  %-18s %6.1f g:", tool.name.c_str(), 1e3 * tool.mass);
     for (int c = 0; c < 3; ++c) {
       const ChangeEvent<kNumInertialParams>* found = nullptr;
@@ -478,6 +494,14 @@ TEST(ChangeDetection, EveryWorkshopToolGraspedShiftedAndReleasedAtNadeauLow) {
   }
   std::printf("  %d of %d changes with lambda >= 4 detected and classified; slowest %.1f ms\n", met, required,
               1e3 * worst_delay);
+}
+
+TEST(ChangeDetection, EveryWorkshopToolGraspedShiftedAndReleasedAtNadeauLow) {
+  EveryToolGraspedShiftedAndReleased(Motion::kExact);
+}
+
+TEST(ChangeDetection, EveryWorkshopToolGraspedShiftedAndReleasedWithNoisyMotionAtNadeauLow) {
+  EveryToolGraspedShiftedAndReleased(Motion::kNoisy);
 }
 
 TEST(ChangeDetection, SixteenParametersWithASensorOffsetClassifyTheGraspByMass) {
