@@ -53,9 +53,9 @@ Measured RunMeasured(const std::string& args) {
   const std::string out_path = Path("run.out");
   std::string limit;
 #if !defined(__SANITIZE_ADDRESS__)
-  limit = "ulimit -v 2000000; ";
+  if (!HeftIsSanitized()) limit = "ulimit -v 2000000; ";
 #endif
-  const std::string script = limit + "exec " + std::string(HEFT_CLI_PATH) + " " + args;
+  const std::string script = limit + "exec " + HeftPath() + " " + args;
   const auto start = std::chrono::steady_clock::now();
   const pid_t pid = ::fork();
   if (pid == 0) {

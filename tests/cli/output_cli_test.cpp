@@ -86,12 +86,13 @@ Ran RunHeft(const std::vector<std::string>& args, const Child& c = {}) {
       const rlimit limit{static_cast<rlim_t>(c.fsize_limit), static_cast<rlim_t>(c.fsize_limit)};
       ::setrlimit(RLIMIT_FSIZE, &limit);
     }
-    std::vector<std::string> all = {HEFT_CLI_PATH};
+    const std::string heft = HeftPath();
+    std::vector<std::string> all = {heft};
     all.insert(all.end(), args.begin(), args.end());
     std::vector<char*> argv;
     for (std::string& a : all) argv.push_back(a.data());
     argv.push_back(nullptr);
-    ::execv(HEFT_CLI_PATH, argv.data());
+    ::execv(heft.c_str(), argv.data());
     ::_exit(127);
   }
   if (dead[1] >= 0) ::close(dead[1]);
@@ -436,13 +437,14 @@ TEST(OutputCli, ConcurrentRunsWritingOneOutputAllSucceed) {
   constexpr int kRuns = 60;
   std::vector<pid_t> pids;
   const std::string err = dir + "/err";
+  const std::string heft = HeftPath();
   for (int i = 0; i < kRuns; ++i) {
     const pid_t pid = ::fork();
     if (pid == 0) {
       const int e = ::open((err + std::to_string(i)).c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       ::dup2(e, STDERR_FILENO);
       ::dup2(e, STDOUT_FILENO);
-      ::execl(HEFT_CLI_PATH, HEFT_CLI_PATH, "export", in.result.c_str(), "--to", "yaml", "-o", out.c_str(),
+      ::execl(heft.c_str(), heft.c_str(), "export", in.result.c_str(), "--to", "yaml", "-o", out.c_str(),
               static_cast<char*>(nullptr));
       ::_exit(127);
     }
