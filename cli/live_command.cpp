@@ -3,8 +3,11 @@
 // joint states from standard input; JSON lines go out.
 #include <arpa/inet.h>
 #include <fcntl.h>
+#include <pthread.h>
+#include <signal.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <csignal>
 #include <cstdio>
 #include <deque>
@@ -38,7 +41,10 @@ volatile std::sig_atomic_t g_stop = 0;
 extern "C" void OnStopSignal(int) { g_stop = 1; }
 
 /// SIGINT / SIGTERM end the run cleanly (final checkpoint and estimate); installed without
-/// SA_RESTART so that a blocked read returns.
+/// SA_RESTART so that a blocked read returns, and unblocked (a parent may have started heft with
+/// them blocked: a stop signal would then never arrive; one already pending arrives here). Every
+/// read of the input looks at the flag also before it blocks (LogReaderOptions::stop), so a signal
+/// at any moment ends the run within one poll slice.
 void InstallStopHandlers() {
   struct sigaction sa {};
   sa.sa_handler = OnStopSignal;
@@ -47,6 +53,11 @@ void InstallStopHandlers() {
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
   std::signal(SIGPIPE, SIG_IGN);  // a vanished reader of our output is an error on write, not a kill
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_UNBLOCK, &stop_signals, nullptr);
 }
 
 struct LiveArgs {
@@ -66,10 +77,13 @@ struct LiveArgs {
   bool resume = false;
   std::string output;
   std::string final_result;
-  std::size_t queue_bytes = 16u << 20;
+  std::size_t output_queue_kib = 16384;  // the output lines' queue (AsyncLineWriter)
 };
 
 constexpr const char* kLiveStateTag = "heft-live/1";
+/// The diagnostic code heft live adds when input was lost before the estimator (docs/diagnostics.md,
+/// "input_dropped"); only heft live raises it.
+inline constexpr std::string_view kDiagnosticInputDropped = "input_dropped";
 
 /// --udp [ADDRESS:]PORT: an IPv4 address (default 0.0.0.0, every interface) and a port 0..65535
 /// (0: any free one). False, with `error` naming the option and the value, when it is not that.
@@ -127,6 +141,20 @@ class LiveRun {
   /// What the run reads, never to be written: standard input and the checkpoint.
   std::vector<std::string> FinalInputs() const { return {"-", args_.checkpoint}; }
   Json LiveJson() const;
+  /// The session's result with what heft live adds: the input_dropped diagnostic.
+  EstimationResult Result() const;
+  /// Input samples lost before the estimator because a queue in front of it was full: lines of
+  /// UDP datagrams dropped whole (the pipe from the receiver full), wrenches pushed out of the
+  /// synchroniser's queue.
+  std::uint64_t InputSamplesDropped() const;
+  /// Whether any input was lost so: the samples above, UDP datagrams the kernel dropped (the
+  /// socket's buffer full while the receiver waited for room in the pipe), joint states (--netft).
+  bool InputDropped() const;
+  /// Says on standard error, once each, that output lines or input samples are being dropped.
+  void WarnOfDrops();
+  /// Whether anything the run should have written is missing: output lines dropped from the
+  /// queue, and with --compensate the contact lines of dropped input. Says so on standard error.
+  bool LostOutput() const;
   int Finish(const LogReader* reader);
   int StoppedBeforeAnySample();
 
@@ -134,6 +162,9 @@ class LiveRun {
   const CLI::App* cmd_;
   LogEstimationOptions options_;
   int CloseOutput(int code);
+  std::uint64_t output_dropped_ = 0;  // the writer's count, kept when it is closed
+  std::atomic<std::size_t> joints_dropped_{0};  // --netft: joint states the reader thread's full queue dropped
+  bool warned_output_drop_ = false, warned_input_drop_ = false;
 
   std::unique_ptr<EstimationSession> session_;
   std::unique_ptr<OutputFile> out_file_;  // outlives out_, whose thread writes to it
@@ -195,7 +226,8 @@ Json LiveRun::LiveJson() const {
   j["input_backlog_bytes"] = PendingInputBytes(input_fd_);
   j["cpu_per_sample_us"] = cpu_per_sample_us_;
   j["rss_kib"] = ResidentKib();
-  j["output_lines_dropped"] = out_ ? out_->dropped() : 0;
+  j["output_lines_dropped"] = out_ ? out_->dropped() : output_dropped_;
+  j["samples_dropped"] = InputSamplesDropped();
   j["reports"] = reports_;
   j["report_failures"] = report_failures_;
   if (!last_report_error_.empty()) j["last_report_error"] = last_report_error_;
@@ -205,7 +237,13 @@ Json LiveRun::LiveJson() const {
     const std::string err = checkpoints_->last_error();
     if (!err.empty()) j["checkpoint_error"] = err;
   }
-  if (udp_) j["udp"] = {{"port", udp_->port()}, {"datagrams", udp_->datagrams()}, {"overflowed", udp_->overflowed()}};
+  if (udp_) {
+    j["udp"] = {{"port", udp_->port()},
+                {"datagrams", udp_->datagrams()},
+                {"overflowed", udp_->overflowed()},
+                {"overflowed_lines", udp_->overflowed_lines()},
+                {"socket_dropped", udp_->socket_dropped()}};
+  }
   if (netft_) {
     const NetFtStatistics& s = netft_->statistics();
     j["netft_rate_hz"] = rdt_clock_ ? rdt_clock_->rate_hz() : 0.0;
@@ -227,7 +265,7 @@ Json LiveRun::LiveJson() const {
                  {"joints_duplicate", k.joints_duplicate},   {"joint_lines_malformed", joint_lines_bad_},
                  {"wrenches_emitted", k.wrenches_emitted},   {"wrenches_stale", k.wrenches_stale},
                  {"wrenches_gap", k.wrenches_gap},           {"wrenches_out_of_order", k.wrenches_out_of_order},
-                 {"wrenches_overflow", k.wrenches_overflow}};
+                 {"wrenches_overflow", k.wrenches_overflow}, {"joints_dropped", joints_dropped_.load()}};
   }
   return j;
 }
@@ -246,7 +284,7 @@ void LiveRun::Report(const char* type, double t) {
   std::size_t changes_omitted = 0;
   Json j;
   try {
-    EstimationResult r = session_->Result(Counts(reader_));
+    EstimationResult r = Result();
     if (std::string(type) == "final") fail_on_fired_ = FailOnFires(args_.estimation, r.diagnostics);
     std::vector<DetectedChange>& changes = r.change_detection.changes;
     if (std::string(type) != "final" && changes.size() > kChangesPerLine) {
@@ -336,6 +374,7 @@ void LiveRun::Open(const StreamLayout& layout, const std::string& source) {
 
 void LiveRun::Process(const LogSample& s) {
   if (out_->failed()) g_stop = 1;  // the output is lost: end the run (final checkpoint, exit 1)
+  if (!warned_output_drop_ || !warned_input_drop_) WarnOfDrops();
   if (s.t <= resume_after_t_) {
     ++rows_replayed_;  // already in the checkpoint's state
     return;
@@ -374,6 +413,87 @@ void LiveRun::Process(const LogSample& s) {
   }
 }
 
+std::uint64_t LiveRun::InputSamplesDropped() const {
+  std::uint64_t n = 0;
+  if (udp_) n += udp_->overflowed_lines();
+  if (sync_) n += sync_->counters().wrenches_overflow;
+  return n;
+}
+
+bool LiveRun::InputDropped() const {
+  return InputSamplesDropped() > 0 || joints_dropped_.load() > 0 || (udp_ && udp_->socket_dropped() > 0);
+}
+
+EstimationResult LiveRun::Result() const {
+  EstimationResult r = session_->Result(Counts(reader_));
+  if (!InputDropped()) return r;
+  const std::size_t joints = joints_dropped_.load();
+  std::string what;
+  const auto add = [&](const std::string& part) { what += (what.empty() ? "" : "; ") + part; };
+  if (udp_ && udp_->socket_dropped() > 0) {
+    add(std::to_string(udp_->socket_dropped()) +
+        " UDP datagram(s) dropped by the kernel: the socket's receive buffer was full (their lines are not known)");
+  }
+  if (udp_ && udp_->overflowed() > 0) {
+    add(std::to_string(udp_->overflowed_lines()) + " line(s) in " + std::to_string(udp_->overflowed()) +
+        " UDP datagram(s) dropped whole: the pipe from the receiver was full");
+  }
+  if (sync_ && sync_->counters().wrenches_overflow > 0) {
+    add(std::to_string(sync_->counters().wrenches_overflow) +
+        " wrench(es) pushed out of the synchroniser's queue while they waited for joint states");
+  }
+  if (joints > 0) add(std::to_string(joints) + " joint state(s) dropped: the joint reader's queue was full");
+  Diagnostic d;
+  d.code = std::string(kDiagnosticInputDropped);
+  d.severity = DiagnosticSeverity::kWarning;
+  d.message = "input lost before the estimator, which fell behind the stream (" + what +
+              "): the estimate is from the samples that reached it" +
+              (args_.compensate ? ", and the contact lines of the lost samples are missing" : "");
+  d.remedy = "give heft live more CPU (a core of its own; a lighter --method, a larger --report-every, no "
+             "--detect-changes) or feed the stream slower; lag_s and input_backlog_bytes on each line show it "
+             "falling behind, live.samples_dropped counts the loss";
+  r.diagnostics.push_back(std::move(d));
+  return r;
+}
+
+void LiveRun::WarnOfDrops() {
+  if (!warned_output_drop_ && out_ && out_->dropped() > 0) {
+    warned_output_drop_ = true;
+    std::fprintf(stderr,
+                 "heft live: error: output lines are being dropped: the output cannot keep up and its queue "
+                 "(--output-queue %zu KiB) is full; the run goes on and will exit 1\n",
+                 args_.output_queue_kib);
+  }
+  if (!warned_input_drop_ && InputDropped()) {
+    warned_input_drop_ = true;
+    std::fprintf(stderr, "heft live: %s: input samples are being dropped: the estimator is behind the stream%s\n",
+                 args_.compensate ? "error" : "warning",
+                 args_.compensate ? " (their contact lines are missing); the run goes on and will exit 1"
+                                  : " (counted: live.samples_dropped, diagnostic input_dropped)");
+  }
+}
+
+bool LiveRun::LostOutput() const {
+  bool lost = false;
+  if (output_dropped_ > 0) {
+    std::fprintf(stderr,
+                 "heft live: error: %llu output line(s) dropped: the output could not keep up and its queue "
+                 "(--output-queue %zu KiB) was full; the lines written are incomplete\n",
+                 static_cast<unsigned long long>(output_dropped_), args_.output_queue_kib);
+    lost = true;
+  }
+  if (args_.compensate && InputDropped()) {
+    std::fprintf(stderr,
+                 "heft live: error: --compensate: input was lost before the estimator (it fell behind the stream: "
+                 "live.samples_dropped %llu, udp.socket_dropped %llu datagrams, sync.joints_dropped %zu): the "
+                 "contact lines of the lost samples are missing\n",
+                 static_cast<unsigned long long>(InputSamplesDropped()),
+                 static_cast<unsigned long long>(udp_ ? udp_->socket_dropped() : 0), joints_dropped_.load());
+    lost = true;
+  }
+  return lost;
+}
+
 int LiveRun::StoppedBeforeAnySample() {
   // Stopping is not an error (exit 0, as after any SIGINT / SIGTERM), but a reader of the lines
   // must learn that nothing was estimated: the final line says so.
@@ -389,6 +509,7 @@ int LiveRun::StoppedBeforeAnySample() {
 
 int LiveRun::CloseOutput(int code) {
   out_->Flush();
+  output_dropped_ = out_->dropped();
   out_.reset();  // its thread stopped: the OutputFile is ours again
   try {
     out_file_->Commit();
@@ -411,13 +532,14 @@ int LiveRun::Finish(const LogReader* reader) {
   int code = kExitOk;
   if (!args_.final_result.empty()) {
     try {
-      WriteResultJson(args_.final_result, session_->Result(Counts(reader)), FinalInputs());
+      WriteResultJson(args_.final_result, Result(), FinalInputs());
     } catch (const std::exception& e) {
       std::fprintf(stderr, "heft live: error: %s\n", e.what());
       code = kExitFailure;
     }
   }
   code = CloseOutput(code);
+  if (LostOutput()) code = kExitFailure;
   if (checkpoints_ && !checkpoints_->last_error().empty()) {
     std::fprintf(stderr, "heft live: checkpoint: %s\n", checkpoints_->last_error().c_str());
     return kExitFailure;
@@ -446,13 +568,20 @@ int LiveRun::Run() {
   oo.inputs = FinalInputs();
   if (!args_.final_result.empty()) RefuseInputAsOutput(args_.final_result, oo.inputs);
   out_file_ = std::make_unique<OutputFile>(args_.output.empty() ? "-" : args_.output, std::move(oo));
-  out_ = std::make_unique<AsyncLineWriter>(*out_file_, args_.queue_bytes);
+  out_ = std::make_unique<AsyncLineWriter>(*out_file_, args_.output_queue_kib * 1024);
 
   if (!args_.netft.empty()) {
     if (!options_.robot) throw std::invalid_argument("--netft needs --robot: the joint states on standard input give the motion");
     // Joint states: CSV lines t,q1..qN[,dq..][,ddq..] on standard input, stamped on the host's steady
     // clock (CLOCK_MONOTONIC, as the Net F/T client stamps the wrenches).
-    JointCsvReader joints("/dev/stdin", options_.robot->dof());
+    std::optional<JointCsvReader> header_read;
+    try {
+      header_read.emplace("/dev/stdin", options_.robot->dof(), &g_stop);
+    } catch (const LogFormatError&) {
+      if (g_stop) return StoppedBeforeAnySample();  // the signal ended the input before its header
+      throw;
+    }
+    JointCsvReader& joints = *header_read;
     SynchronizerOptions so;
     so.joint_count = joints.joint_count();
     so.have_dq = joints.has_dq();
@@ -493,11 +622,16 @@ int LiveRun::Run() {
           std::fprintf(stderr, "heft live: joint states: %s\n", e.what());
           break;
         } catch (const LogFormatError& e) {
+          if (g_stop) break;  // a stop ended the input mid-line: not a malformed line
           ++bad;  // malformed line: counted and skipped
           continue;
         }
         std::lock_guard<std::mutex> lock(mutex);
-        if (queue.size() < 4096) queue.push_back(js);
+        if (queue.size() < 4096) {
+          queue.push_back(js);
+        } else {
+          ++joints_dropped_;  // the loop fell behind: counted (input_dropped)
+        }
         if (g_stop) break;
       }
       joints_done.store(true);
@@ -601,7 +735,10 @@ Runner AddLiveCommand(CLI::App& app) {
       "JSON, \"live\": {rows_read, lag_s, input_backlog_bytes, cpu_per_sample_us, rss_kib, ...}} every\n"
       "--report-every seconds of stream time, {\"type\":\"contact\", \"t\", \"wrench\", \"std\"} per sample with\n"
       "--compensate, and {\"type\":\"final\", ...} when the input ends or on SIGINT/SIGTERM. Output never\n"
-      "blocks the estimator: lines that do not fit the queue are dropped and counted. A write that fails (full\n"
+      "blocks the estimator: lines that do not fit the queue (--output-queue) are dropped, counted, and the run\n"
+      "exits 1 (lost output). Input dropped because the estimator fell behind (the UDP socket or pipe, a queue\n"
+      "full) are counted (live.samples_dropped) and raise the warning input_dropped; with --compensate their\n"
+      "contact lines are missing, so the run exits 1. A write that fails (full\n"
       "disk, file-size limit, closed pipe) ends the run: final checkpoint, exit 1. -o FILE gets whole lines\n"
       "only; with --resume it is appended to (a partial last line left by a killed run is cut first).\n"
       "Malformed lines are skipped and counted (rows_skipped, row_errors), or fatal with --strict.\n"
@@ -610,7 +747,8 @@ Runner AddLiveCommand(CLI::App& app) {
       "lines at or before its last sample's time are skipped, so replaying the stream from its start\n"
       "after a crash gives the estimate an uninterrupted run gives.\n"
       "EXIT: 0 at the input's end or on SIGINT/SIGTERM (stopped before any sample: a final line with \"error\"),\n"
-      "1 bad input or an input without a sample, 2 usage. See docs/live.md.");
+      "1 bad input, an input without a sample, or lost output (a failed write, dropped lines), 2 usage (also a\n"
+      "bad --udp, --netft or --netft-port, --netft without --robot), 3 with --fail-on. See docs/live.md.");
   AddEstimationOptions(cmd, args->estimation, "Make any malformed line fatal instead of skipping it");
   cmd->add_option("--udp", args->udp, "Read CSV lines from UDP datagrams on [ADDRESS:]PORT (IPv4, default 0.0.0.0; port 0-65535, 0: any free) instead of stdin");
   cmd->add_option("--header", args->header, "--udp: the CSV header line, if the datagrams do not start with one");
@@ -646,6 +784,11 @@ Runner AddLiveCommand(CLI::App& app) {
                   "Write the JSON lines here instead of standard output (whole lines as they come; emptied at the "
                   "start, or appended to with --resume)");
   cmd->add_option("--final", args->final_result, "Also write the final estimate as a result JSON (as heft estimate -o)");
+  cmd->add_option("--output-queue", args->output_queue_kib,
+                  "KiB of output lines held for the writer thread; a line that does not fit is dropped, counted "
+                  "(live.output_lines_dropped), and the run exits 1")
+      ->check(CLI::Range(std::size_t{64}, std::size_t{1} << 20))
+      ->capture_default_str();
   return [args, cmd]() -> int {
     if (args->resume && args->checkpoint.empty()) {
       std::fprintf(stderr, "heft live: error: --resume needs --checkpoint FILE\n");
@@ -660,6 +803,20 @@ Runner AddLiveCommand(CLI::App& app) {
       int port = 0;
       if (!ParseUdpEndpoint(args->udp, address, port, error)) {
         std::fprintf(stderr, "heft live: error: %s\n", error.c_str());
+        return kExitUsage;
+      }
+    }
+    if (!args->netft.empty()) {
+      in_addr parsed{};
+      if (::inet_pton(AF_INET, args->netft.c_str(), &parsed) != 1) {
+        std::fprintf(stderr,
+                     "heft live: error: --netft '%s': not an IPv4 address (expected a dotted quad, e.g. 192.168.1.1)\n",
+                     args->netft.c_str());
+        return kExitUsage;
+      }
+      if (args->estimation.robot.robot.empty()) {
+        std::fprintf(stderr,
+                     "heft live: error: --netft needs --robot: the joint states on standard input give the motion\n");
         return kExitUsage;
       }
     }

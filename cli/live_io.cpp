@@ -1,6 +1,7 @@
 #include "live_io.hpp"
 
 #include <arpa/inet.h>
+#include <linux/sock_diag.h>
 #include <fcntl.h>
 #include <netinet/in.h>
 #include <poll.h>
@@ -9,6 +10,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <chrono>
@@ -216,9 +218,22 @@ void UdpLineFeeder::Stop() {
 
 void UdpLineFeeder::Run() {
   std::vector<char> buffer(65536 + 1);
+  // Datagrams the kernel dropped because the socket's receive buffer was full (the receiver waits
+  // for room in the pipe meanwhile): its count for the socket (socket(7) SO_MEMINFO, sk_drops),
+  // read whenever no datagram is waiting and once more at the end.
+  const auto read_socket_drops = [this] {
+    std::uint32_t meminfo[SK_MEMINFO_VARS] = {};
+    socklen_t len = sizeof meminfo;
+    if (::getsockopt(socket_, SOL_SOCKET, SO_MEMINFO, meminfo, &len) == 0 && len > SK_MEMINFO_DROPS * sizeof(std::uint32_t)) {
+      socket_dropped_.store(meminfo[SK_MEMINFO_DROPS]);
+    }
+  };
   while (!stop_.load()) {
     pollfd p{socket_, POLLIN, 0};
-    if (::poll(&p, 1, 20) <= 0) continue;
+    if (::poll(&p, 1, 20) <= 0) {
+      read_socket_drops();
+      continue;
+    }
     const ssize_t n = ::recv(socket_, buffer.data(), buffer.size() - 1, 0);
     if (n <= 0) continue;
     ++datagrams_;
@@ -244,6 +259,7 @@ void UdpLineFeeder::Run() {
     }
     if (written < len) {
       ++overflowed_;
+      overflowed_lines_ += static_cast<std::uint64_t>(std::count(buffer.data() + written, buffer.data() + len, '\n'));
       if (written > 0) {
         // Stopped mid-datagram (the run ends): spoil the cut line so that the reader refuses it
         // (not a number) instead of reading a number cut short.
@@ -251,6 +267,7 @@ void UdpLineFeeder::Run() {
       }
     }
   }
+  read_socket_drops();
 }
 
 // ---------------------------------------------------------------------------------------------

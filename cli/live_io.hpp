@@ -89,7 +89,8 @@ class CheckpointWriter {
 /// Receives UDP datagrams of CSV lines on a port and writes them into a pipe, whose read end a
 /// LogReader reads like standard input. A datagram that does not end in '\n' gets one. Datagrams
 /// are never cut or spliced: each goes into the pipe whole (a partial write is completed before
-/// the next datagram is read) or, when the pipe has no room at all, is dropped and counted.
+/// the next datagram is read) or, when the pipe has no room at all, is dropped and counted. While
+/// it waits for room the socket's buffer fills; what the kernel drops then is counted too.
 class UdpLineFeeder {
  public:
   /// Binds `address:port` (IPv4; port 0 picks a free one). `header`, if not empty, is written into
@@ -103,6 +104,11 @@ class UdpLineFeeder {
   std::uint64_t datagrams() const noexcept { return datagrams_.load(); }
   /// Datagrams dropped whole because the pipe was full (the reader fell behind).
   std::uint64_t overflowed() const noexcept { return overflowed_.load(); }
+  /// The lines those datagrams held (each of their lines is a sample the reader never got).
+  std::uint64_t overflowed_lines() const noexcept { return overflowed_lines_.load(); }
+  /// Datagrams the kernel dropped because the socket's receive buffer was full (the reader fell
+  /// behind: the receiver waits for room in the pipe meanwhile), as of the last datagram received.
+  std::uint64_t socket_dropped() const noexcept { return socket_dropped_.load(); }
   /// Stops receiving and closes the pipe's write end (the reader then sees the end of the input).
   void Stop();
 
@@ -110,7 +116,7 @@ class UdpLineFeeder {
   void Run();
   int socket_ = -1, pipe_read_ = -1, pipe_write_ = -1, port_ = 0;
   std::atomic<bool> stop_{false};
-  std::atomic<std::uint64_t> datagrams_{0}, overflowed_{0};
+  std::atomic<std::uint64_t> datagrams_{0}, overflowed_{0}, overflowed_lines_{0}, socket_dropped_{0};
   std::thread thread_;
 };
 

@@ -5,6 +5,7 @@
 #include "heft/io/line_reader.hpp"
 
 #include <fcntl.h>
+#include <poll.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -24,6 +25,8 @@ namespace {
 
 /// Bytes asked of one read(2).
 constexpr std::size_t kChunkSize = std::size_t{1} << 20;
+/// With a stop flag: the longest wait for input before the flag is looked at again (ms).
+constexpr int kStopPollMs = 50;
 
 }  // namespace
 
@@ -62,6 +65,18 @@ struct LineReader::Impl {
     }
     if (buffer.size() - end < kChunkSize) buffer.resize(end + kChunkSize);
     for (;;) {
+      if (options.stop != nullptr) {
+        // A stop flag set before the read began (the signal came between two reads) would not
+        // interrupt a read that then blocks: wait for input in slices of kStopPollMs, looking at
+        // the flag before and after each, so a stop is seen within one slice whenever it comes.
+        if (*options.stop != 0) {
+          eof = true;
+          return;
+        }
+        pollfd p{fd, POLLIN, 0};
+        const int ready = ::poll(&p, 1, kStopPollMs);
+        if (ready == 0 || (ready < 0 && errno == EINTR)) continue;  // the flag is looked at again
+      }
       const ssize_t n = ::read(fd, buffer.data() + end, buffer.size() - end);
       if (n > 0) {
         end += static_cast<std::size_t>(n);

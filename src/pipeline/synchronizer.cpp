@@ -234,8 +234,10 @@ bool NextTextLine(LineReader& in, const std::string& path, std::size_t& line_no,
 
 }  // namespace
 
-CsvColumnReader::CsvColumnReader(const std::string& path) : path_(path) {
-  in_ = std::make_unique<LineReader>(path);
+CsvColumnReader::CsvColumnReader(const std::string& path, const volatile std::sig_atomic_t* stop) : path_(path) {
+  LineReaderOptions options;
+  options.stop = stop;
+  in_ = std::make_unique<LineReader>(path, options);
   std::string_view text;
   if (NextTextLine(*in_, path_, line_, text)) {
     std::string_view rest(text);
@@ -324,7 +326,8 @@ bool WrenchCsvReader::Next(double& t, Vec6& wrench) {
   return true;
 }
 
-JointCsvReader::JointCsvReader(const std::string& path, int expected_joints) : csv_(path) {
+JointCsvReader::JointCsvReader(const std::string& path, int expected_joints, const volatile std::sig_atomic_t* stop)
+    : csv_(path, stop) {
   while (n_ < kMaxJoints && csv_.Find(ColumnName("q", n_ + 1)) >= 0) ++n_;
   if (n_ == 0) Fail(path, 1, 0, "", "missing column(s) 'q1' (a joint file has t, q1 … qN [, dq…] [, ddq…])");
   if (expected_joints > 0 && n_ != expected_joints) {

@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,8 +14,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -429,6 +433,197 @@ TEST(LiveCli, StoppedBeforeTheHeaderExitsZeroWithAFinalLineSayingSo) {
   }
   // The input ending before any sample is still an error.
   EXPECT_EQ(Heft("live </dev/null").code, 1);
+}
+
+// A bad --netft address, or --netft without --robot, is a usage error (exit 2) naming the option,
+// as a bad --udp is, before anything is opened or read.
+TEST(LiveCli, BadNetFtAddressOrNetFtWithoutRobotIsAUsageError) {
+  for (const char* address : {"not-an-address", "300.1.1.1", "192.168.1", "::1", "192.168.1.1:49152"}) {
+    const CliRun r = Heft(std::string("live --netft '") + address + "' --robot ur5e </dev/null");
+    EXPECT_EQ(r.code, 2) << address << ": " << r.out;
+    EXPECT_NE(r.out.find(std::string("--netft '") + address + "'"), std::string::npos) << r.out;
+  }
+  const CliRun no_robot = Heft("live --netft 127.0.0.1 </dev/null");
+  EXPECT_EQ(no_robot.code, 2) << no_robot.out;
+  EXPECT_NE(no_robot.out.find("--netft needs --robot"), std::string::npos) << no_robot.out;
+}
+
+// A stop signal at any moment ends heft live promptly, exit 0, with a final line. Here the hardest
+// moment, made certain: the signal is already pending when heft starts (sent while blocked, as a
+// parent that blocks SIGTERM leaves it), so it arrives as heft installs its handler, before the
+// first read has begun. Before, that read then blocked until input came, and a signal blocked by
+// the parent never arrived at all. For standard input, --udp and --netft (the joint header).
+TEST(LiveCli, StopSignalBeforeTheFirstReadEndsPromptly) {
+  const std::vector<std::vector<std::string>> inputs = {
+      {}, {"--udp", "127.0.0.1:0"}, {"--netft", "127.0.0.1", "--netft-port", "9", "--robot", "ur5e"}};
+  for (const int sig : {SIGINT, SIGTERM}) {
+    for (const std::vector<std::string>& input : inputs) {
+      const std::string name = (sig == SIGINT ? "SIGINT " : "SIGTERM ") + (input.empty() ? "stdin" : input[0]);
+      SCOPED_TRACE(name);
+      const std::string out = Tmp("live_stop_pending.jsonl"), err = Tmp("live_stop_pending.err");
+      std::remove(out.c_str());
+      std::vector<std::string> args = input;
+      args.insert(args.end(), {"-o", out});
+      sigset_t block, old;
+      sigemptyset(&block);
+      sigaddset(&block, sig);
+      ASSERT_EQ(::pthread_sigmask(SIG_BLOCK, &block, &old), 0);
+      const auto start = std::chrono::steady_clock::now();
+      LiveProcess live(args, out + ".stdout", err);  // the child starts with `sig` blocked
+      live.Signal(sig);                               // pending in the child, across its exec
+      ASSERT_EQ(::pthread_sigmask(SIG_SETMASK, &old, nullptr), 0);
+      const int code = live.WaitFor(30.0);  // the input stays open and silent: only the signal ends it
+      const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::printf("%s: exit %d after %.3f s\n", name.c_str(), code, took);
+      ASSERT_NE(code, LiveProcess::kTimedOut) << "still running 30 s after the signal; " << ReadFile(err);
+      EXPECT_EQ(code, 0) << ReadFile(err);
+      const std::vector<Json> lines = ReadLines(out);
+      ASSERT_EQ(lines.size(), 1u) << ReadFile(out);
+      EXPECT_EQ(lines[0]["type"], "final");
+      EXPECT_NE(lines[0]["error"].get<std::string>().find("before any sample"), std::string::npos);
+    }
+  }
+}
+
+// Output lines that do not fit the queue are lost output: heft live says so on standard error and
+// exits 1, having written whole lines only and the final line. The writer is held up for certain:
+// -o is a FIFO nobody reads until the whole input has been fed, so the 64 KiB queue and the FIFO's
+// buffer take about 900 of the ~5500 contact lines --compensate writes. (Before, exit 0.)
+TEST(LiveCli, DroppedOutputLinesAreLostOutputAndExitOne) {
+  const std::vector<std::string> lines = LogLines(WriteLog("live_drop_out.csv", 6.0, 1000.0));
+  const std::string fifo = Tmp("live_drop_out.fifo"), err = Tmp("live_drop_out.err");
+  std::remove(fifo.c_str());
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  // A heft that refused its arguments has gone: writing to it must fail the test, not kill it.
+  const auto previous = std::signal(SIGPIPE, SIG_IGN);
+  LiveProcess live({"--compensate", "--output-queue", "64", "-o", fifo}, fifo + ".stdout", err);
+  const int reader = ::open(fifo.c_str(), O_RDONLY | O_NONBLOCK);  // heft's open for writing then succeeds
+  ASSERT_GE(reader, 0);
+  bool fed = true;
+  for (const std::string& line : lines) fed = fed && live.Write(line);
+  std::signal(SIGPIPE, previous);
+  ASSERT_TRUE(fed) << ReadFile(err);
+  // All but at most a pipe's worth of input is read and processed by now; nothing was taken out.
+  live.CloseInput();
+  ASSERT_EQ(::fcntl(reader, F_SETFL, 0), 0);  // blocking reads from here
+  std::string got;
+  char buf[65536];
+  for (ssize_t n; (n = ::read(reader, buf, sizeof buf)) != 0;) {
+    if (n < 0 && errno == EAGAIN) continue;
+    ASSERT_GT(n, 0) << std::strerror(errno);
+    got.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(reader);
+  const int code = live.Wait();
+  EXPECT_EQ(code, 1) << ReadFile(err);
+  EXPECT_NE(ReadFile(err).find("output line(s) dropped"), std::string::npos) << ReadFile(err);
+  ASSERT_FALSE(got.empty());
+  ASSERT_EQ(got.back(), '\n');
+  std::vector<Json> parsed;
+  std::istringstream in(got);
+  for (std::string line; std::getline(in, line);) parsed.push_back(Json::parse(line));  // whole lines only
+  ASSERT_FALSE(parsed.empty());
+  const Json& final_line = parsed.back();
+  EXPECT_EQ(final_line["type"], "final");
+  const std::uint64_t dropped = final_line["live"]["output_lines_dropped"].get<std::uint64_t>();
+  std::printf("%zu lines received, %llu dropped\n", parsed.size(), static_cast<unsigned long long>(dropped));
+  EXPECT_GT(dropped, 1000u);
+}
+
+// Input lost because the estimator fell behind — UDP datagrams the kernel drops while the receiver
+// waits for room in the full pipe, or datagrams dropped whole when the pipe has none — is counted
+// (live.udp.socket_dropped, overflowed, samples_dropped) and raises the warning input_dropped in the
+// later lines, the final one and --final; the run still exits 0, since only estimation input was
+// lost. With --compensate each lost sample is a missing contact line: exit 1, said on standard
+// error. The estimator is made slow (a report every 10 samples, --report-every 0.01) and 600
+// datagrams of 60 KB (36 MB, about 94 000 lines) come within about 0.4 s: four times what the
+// socket's buffer (8 MiB at most here) and the pipe (1 MiB) hold, and many times what the estimator
+// takes meanwhile.
+TEST(LiveCli, InputDroppedBehindTheEstimatorIsCountedWarnedAndWithCompensateLostOutput) {
+  const std::vector<std::string> lines = LogLines(WriteLog("live_drop_in.csv", 100.0, 1000.0));
+  std::size_t longest = 0;
+  for (std::size_t i = 1; i < lines.size(); ++i) longest = std::max(longest, lines[i].size());
+  const std::size_t kPerDatagram = 60000 / longest;  // as many lines as fit a 60 KB datagram
+  constexpr std::size_t kDatagrams = 600;
+  ASSERT_GE((lines.size() - 1) / kPerDatagram, kDatagrams);
+  std::string header = lines[0];
+  header.pop_back();
+  for (const bool compensate : {false, true}) {
+    SCOPED_TRACE(compensate ? "--compensate" : "estimate only");
+    const int port = FreeUdpPort();
+    const std::string out = Tmp("live_drop_in.jsonl"), err = Tmp("live_drop_in.err"), fin = Tmp("live_drop_in.json");
+    std::filesystem::remove(err);
+    std::filesystem::remove(fin);
+    std::vector<std::string> args = {"--udp", "127.0.0.1:" + std::to_string(port), "--header", header,
+                                     "--report-every", "0.01", "-o", out, "--final", fin};
+    if (compensate) args.push_back("--compensate");
+    LiveProcess live(args, out + ".stdout", err);
+    for (int waited = 0; ReadFile(err).find("listening on udp") == std::string::npos && waited < 60000; waited += 10) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_NE(ReadFile(err).find("listening on udp"), std::string::npos) << ReadFile(err);
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));  // into its receive loop
+    const int s = ::socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    for (std::size_t d = 0; d < kDatagrams; ++d) {
+      std::string datagram;
+      for (std::size_t k = 1 + d * kPerDatagram; k < 1 + (d + 1) * kPerDatagram; ++k) datagram += lines[k];
+      ASSERT_GT(::sendto(s, datagram.data(), datagram.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+    }
+    ::close(s);
+    // Let the estimator take what reached it (its main thread waits for input for half a second
+    // on end), then stop.
+    for (int idle = 0, waited = 0; idle < 5 && waited < 1200; ++waited) {
+      idle = live.WaitUntilBlockedInRead(0.005) ? idle + 1 : 0;
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    live.Signal(SIGTERM);
+    const int code = live.Wait();
+    const std::string text = ReadFile(out);
+    ASSERT_GT(text.size(), 1u);
+    const Json final_line = Json::parse(text.substr(text.rfind('\n', text.size() - 2) + 1));
+    ASSERT_EQ(final_line["type"], "final");
+    const Json& udp = final_line["live"]["udp"];
+    std::printf("%s: %zu datagrams of %zu lines sent; udp %s, samples_dropped %s, rows_read %s, exit %d\n",
+                compensate ? "--compensate" : "estimate", kDatagrams, kPerDatagram, udp.dump().c_str(),
+                final_line["live"]["samples_dropped"].dump().c_str(), final_line["live"]["rows_read"].dump().c_str(),
+                code);
+    const std::uint64_t socket_dropped = udp["socket_dropped"].get<std::uint64_t>();
+    const std::uint64_t overflowed = udp["overflowed"].get<std::uint64_t>();
+    ASSERT_GT(socket_dropped + overflowed, 0u) << "nothing was dropped";
+    EXPECT_EQ(udp["overflowed_lines"].get<std::uint64_t>(), kPerDatagram * overflowed);
+    EXPECT_EQ(final_line["live"]["samples_dropped"], udp["overflowed_lines"]);
+    for (const Json& result : {final_line, Json::parse(ReadFile(fin))}) {  // the final line and --final
+      const Json* found = nullptr;
+      for (const Json& d : result["diagnostics"]) {
+        if (d["code"] == "input_dropped") found = &d;
+      }
+      ASSERT_NE(found, nullptr) << result["diagnostics"].dump();
+      EXPECT_EQ((*found)["severity"], "warning");
+      const std::string message = (*found)["message"].get<std::string>();
+      if (socket_dropped > 0) {
+        EXPECT_NE(message.find(std::to_string(socket_dropped) + " UDP datagram(s) dropped by the kernel"),
+                  std::string::npos)
+            << message;
+      }
+      if (overflowed > 0) {
+        EXPECT_NE(message.find(std::to_string(overflowed) + " UDP datagram(s) dropped whole"), std::string::npos)
+            << message;
+      }
+      EXPECT_FALSE((*found)["remedy"].get<std::string>().empty());
+    }
+    if (compensate) {
+      EXPECT_EQ(code, 1) << ReadFile(err);
+      EXPECT_NE(ReadFile(err).find("the contact lines of the lost samples are missing"), std::string::npos)
+          << ReadFile(err);
+    } else {
+      EXPECT_EQ(code, 0) << ReadFile(err);
+    }
+  }
 }
 
 // The wrench from a (fake) Net F/T box, the joint states from standard input: a UR5e holding the

@@ -42,12 +42,13 @@ class LiveProcess {
       const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       ::dup2(out, STDOUT_FILENO);
       ::dup2(err, STDERR_FILENO);
-      std::vector<std::string> all = {HEFT_CLI_PATH, "live"};
+      const std::string heft = HeftPath();
+      std::vector<std::string> all = {heft, "live"};
       all.insert(all.end(), args.begin(), args.end());
       std::vector<char*> argv;
       for (std::string& a : all) argv.push_back(a.data());
       argv.push_back(nullptr);
-      ::execv(HEFT_CLI_PATH, argv.data());
+      ::execv(heft.c_str(), argv.data());
       ::_exit(127);
     }
     ::close(fds[0]);
@@ -79,14 +80,17 @@ class LiveProcess {
   }
   void Signal(int sig) { ::kill(pid_, sig); }
   pid_t pid() const { return pid_; }
-  /// Waits (up to timeout_s) until the child's main thread is blocked reading its standard input
+  /// Waits (up to timeout_s) until the child's main thread waits for its standard input: blocked
+  /// reading it, or in poll(2), with which heft's reader waits for input in slices
   /// (/proc/PID/syscall: the system call it waits in and its first argument); false on timeout.
   bool WaitUntilBlockedInRead(double timeout_s) const {
     for (double waited = 0.0; waited < timeout_s; waited += 0.01) {
       std::ifstream f("/proc/" + std::to_string(pid_) + "/syscall");
       long number = -1;
       std::string fd;
-      if (f >> number >> fd && number == SYS_read && fd == "0x0") return true;
+      if (f >> number >> fd && ((number == SYS_read && fd == "0x0") || number == SYS_poll || number == SYS_ppoll)) {
+        return true;
+      }
       ::usleep(10000);
     }
     return false;
@@ -105,6 +109,22 @@ class LiveProcess {
       ::usleep(10000);
     }
     return false;
+  }
+  /// Exit code, or −signal; kTimedOut (the child then SIGKILLed and reaped) if it has not ended
+  /// within timeout_s.
+  static constexpr int kTimedOut = -1000;
+  int WaitFor(double timeout_s) {
+    for (double waited = 0.0; waited < timeout_s; waited += 0.01) {
+      int status = 0;
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        waited_ = true;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+      }
+      ::usleep(10000);
+    }
+    ::kill(pid_, SIGKILL);
+    (void)Wait();
+    return kTimedOut;
   }
   /// Exit code, or −signal.
   int Wait() {

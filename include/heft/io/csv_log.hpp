@@ -76,8 +76,8 @@ struct LogReaderOptions {
   /// Joints a joint-space log must have (the robot's dof); 0: a sensor-frame log, unless the header
   /// has q1 (then a joint-space log with as many joints as consecutive q columns).
   int joint_count = 0;
-  /// For live streams: when a read is interrupted by a signal and *stop is non-zero, the reader
-  /// ends as at the end of the file (so a SIGTERM handler that sets the flag stops a blocked read).
+  /// For live streams: once *stop is non-zero the reader ends as at the end of the file, within 50 ms
+  /// however the flag is set (a SIGTERM handler's stops a blocked read, or one not begun; LineReaderOptions).
   const volatile std::sig_atomic_t* stop = nullptr;
   /// Longest line read (LineReaderOptions::max_line_bytes); a longer one throws LineTooLongError.
   std::size_t max_line_bytes = kDefaultMaxLineBytes;

@@ -48,8 +48,8 @@ struct LineReaderOptions {
   /// A longer line throws LineTooLongError (file and line named) once that many bytes are in
   /// without a '\n'; memory stays below about twice this plus 1 MiB.
   std::size_t max_line_bytes = kDefaultMaxLineBytes;
-  /// For live streams: when a read is interrupted by a signal and *stop is non-zero, the input ends
-  /// there (a partial line is then returned with terminated == false).
+  /// For live streams: once *stop is non-zero the input ends there (a partial line: terminated == false),
+  /// within 50 ms however it is set (an interrupted read returns; waits for input are 50 ms poll slices).
   const volatile std::sig_atomic_t* stop = nullptr;
   /// If not empty: the input's name in messages instead of the path opened.
   std::string display_name;

@@ -11,6 +11,7 @@
 /// lag by L seconds (FtSensorSpec::latency_s = L: "a reading at t holds the wrench of t − L") on the
 /// same clock as the joints has offset_s = +L.
 
+#include <csignal>
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -126,8 +127,10 @@ class StreamSynchronizer {
 /// line beyond kDefaultMaxLineBytes throws LineTooLongError (line_reader.hpp).
 class CsvColumnReader {
  public:
-  /// Opens `path` and reads the header. @throws LogFormatError if it cannot be opened or is empty.
-  explicit CsvColumnReader(const std::string& path);
+  /// Opens `path` and reads the header. `stop`: for live streams, as LineReaderOptions::stop (the
+  /// input ends once *stop is non-zero, also while the header is awaited). @throws LogFormatError
+  /// if it cannot be opened or is empty.
+  explicit CsvColumnReader(const std::string& path, const volatile std::sig_atomic_t* stop = nullptr);
   /// Field index of a header name, or -1.
   int Find(const std::string& name) const noexcept;
   /// The columns Next returns, in this order. @throws LogFormatError naming every missing column.
@@ -168,8 +171,9 @@ class WrenchCsvReader {
 class JointCsvReader {
  public:
   /// `expected_joints` > 0: the file must have exactly that many q columns (else LogFormatError
-  /// naming the count found). @throws LogFormatError.
-  explicit JointCsvReader(const std::string& path, int expected_joints = 0);
+  /// naming the count found). `stop`: as CsvColumnReader's. @throws LogFormatError.
+  explicit JointCsvReader(const std::string& path, int expected_joints = 0,
+                          const volatile std::sig_atomic_t* stop = nullptr);
   bool Next(double& t, JointVector& q, JointVector& dq, JointVector& ddq);
   int joint_count() const noexcept { return n_; }
   bool has_dq() const noexcept { return has_dq_; }
