@@ -94,6 +94,8 @@ void StaticPoseEstimator<N>::ClosePose(Sums& sums) const noexcept {
     sums.b[c].noalias() += n * f * y;
     sums.e[c] += n * f * f;
   }
+  sums.total += n * mean_;
+  sums.rows += n_;
   sums.within += 0.5 * (m2_ + m2_.transpose());
   sums.within_dof += n_ - 1;
   ++sums.poses;
@@ -107,6 +109,8 @@ typename StaticPoseEstimator<N>::Sums StaticPoseEstimator<N>::ClosedSums() const
     sums.b[c] = b_[c];
     sums.e[c] = e_[c];
   }
+  sums.total = total_;
+  sums.rows = samples_ - n_;
   sums.within = within_;
   sums.within_dof = within_dof_;
   sums.poses = closed_;
@@ -122,6 +126,7 @@ void StaticPoseEstimator<N>::CloseOpenPose() noexcept {
     b_[c] = sums.b[c];
     e_[c] = sums.e[c];
   }
+  total_ = sums.total;
   within_ = sums.within;
   within_dof_ = sums.within_dof;
   closed_ = sums.poses;
@@ -130,14 +135,17 @@ void StaticPoseEstimator<N>::CloseOpenPose() noexcept {
   m2_.setZero();
 }
 
+namespace {
+
+/// Pose-mean least squares on the sums of the file comment's model (static_poses.hpp).
 template <int N>
-StaticPoseSolution<N> StaticPoseEstimator<N>::Solve() const {
+StaticPoseSolution<N> SolveSums(const StaticPoseSums<N>& sums, const StaticPoseOptions& options) {
   StaticPoseSolution<N> out;
-  const Sums sums = ClosedSums();
+  const std::size_t samples = sums.rows;
   out.poses = sums.poses;
-  out.samples = samples_;
+  out.samples = samples;
   out.within_dof = sums.within_dof;
-  if (samples_ == 0) return out;
+  if (samples == 0) return out;
   out.solved = true;
 
   const auto information = [&](const Vec6& sigma) {
@@ -182,7 +190,7 @@ StaticPoseSolution<N> StaticPoseEstimator<N>::Solve() const {
   out.between_chi2_per_dof = std::numeric_limits<double>::quiet_NaN();
 
   bool within = false;
-  if (sums.within_dof >= options_.min_within_dof) {
+  if (sums.within_dof >= options.min_within_dof) {
     const double dof = static_cast<double>(sums.within_dof);
     for (int pass = 0; pass < 3; ++pass) {
       sigma = floored(within_rss(sol.theta) / dof);
@@ -230,10 +238,48 @@ StaticPoseSolution<N> StaticPoseEstimator<N>::Solve() const {
   out.information = information(sigma);
   const Vec6 w = within_rss(sol.theta);
   for (int c = 0; c < 6; ++c) {
-    out.residual_rms[c] = std::sqrt((w[c] + between_rss(sol.theta, c)) / static_cast<double>(samples_));
+    out.residual_rms[c] = std::sqrt((w[c] + between_rss(sol.theta, c)) / static_cast<double>(samples));
+  }
+  if (sums.within_dof >= options.min_within_dof) {
+    out.within_sigma = (w / static_cast<double>(sums.within_dof)).cwiseSqrt();
   }
   out.excitation = AnalyzeExcitation<N>(out.information);
   return out;
+}
+
+}  // namespace
+
+template <int N>
+StaticPoseSolution<N> StaticPoseEstimator<N>::Solve() const {
+  return SolveSums<N>(ClosedSums(), options_);
+}
+
+template <int N>
+StaticPoseSolution<kNumBiasedParams> StaticPoseEstimator<N>::SolveWithOffsets() const
+  requires(N == kNumInertialParams)
+{
+  const Sums sums = ClosedSums();
+  // The row of channel c with offsets is [y_c(s); e_c], y_c linear in s: Σ n_k·y_c(s̄_k) = y_c(Σ s).
+  StaticPoseSums<kNumBiasedParams> biased;
+  const RegressorMatrix<kNumInertialParams> Y_total = StaticRegressor<kNumInertialParams>(sums.total.template tail<3>());
+  for (int c = 0; c < 6; ++c) {
+    const int o = kNumInertialParams + c;
+    biased.A[c].setZero();
+    biased.A[c].template topLeftCorner<kNumInertialParams, kNumInertialParams>() = sums.A[c];
+    biased.A[c].template block<kNumInertialParams, 1>(0, o) = Y_total.row(c).transpose();
+    biased.A[c].template block<1, kNumInertialParams>(o, 0) = Y_total.row(c);
+    biased.A[c](o, o) = static_cast<double>(sums.rows);
+    biased.b[c].setZero();
+    biased.b[c].template head<kNumInertialParams>() = sums.b[c];
+    biased.b[c][o] = sums.total[c];
+    biased.e[c] = sums.e[c];
+  }
+  biased.total = sums.total;
+  biased.within = sums.within;
+  biased.rows = sums.rows;
+  biased.within_dof = sums.within_dof;
+  biased.poses = sums.poses;
+  return SolveSums<kNumBiasedParams>(biased, options_);
 }
 
 template <int N>

@@ -10,6 +10,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "heft/estimation/batch_least_squares.hpp"
@@ -152,6 +153,51 @@ ParamVector<N> WithInertiaMargin(ParamVector<N> theta) noexcept {
   theta[kIyy] += ball;
   theta[kIzz] += ball;
   return theta;
+}
+
+/// The batch fit with the specific force's sign flipped against the motion's: the regressor's
+/// s-columns (the mass in the force rows, the first moment in the torque rows) negated, the ω- and
+/// α-columns kept. A log whose s has the wrong sign (gravity's pull opposite to what the motion
+/// says) fits it as well as a right log fits the plain model; a log with the wrench negated fits −φ
+/// in the plain model, not this one. From the batch's per-channel sums: row c of the flipped model is
+/// D_c·y_c, D_c = diag(±1), so its sums are D_c·A_c·D_c and D_c·b_c. Weighted first by `sigma` (the
+/// plain fit's residuals), then by its own. Returns the geometric mean over the six channels of its
+/// residual sum of squares over the plain fit's (the likelihood ratio of the two models with each
+/// channel's noise fitted: below 1 the flipped model explains the data better), and its mass.
+template <int N>
+std::pair<double, double> FlippedSpecificForceFit(const BatchLeastSquares<N>& batch, const ParamVector<N>& plain,
+                                                  const Vec6& sigma) noexcept {
+  ParamVector<N> d_force = ParamVector<N>::Ones(), d_torque = ParamVector<N>::Ones();
+  d_force[kMass] = -1.0;
+  for (int i = kMcx; i < kMcx + 3; ++i) d_torque[i] = -1.0;
+  const auto rss = [&](const ParamVector<N>& t, int c) {
+    return std::max(0.0, batch.channel_sum_squares()[c] - 2.0 * t.dot(batch.channel_rhs(c)) +
+                             t.dot(batch.channel_information(c) * t));
+  };
+  const double n = std::max(1.0, static_cast<double>(batch.samples_used()));
+  Vec6 weight_sigma = sigma;
+  ParamVector<N> flipped = ParamVector<N>::Zero();
+  Vec6 rss_flipped = Vec6::Zero();
+  for (int round = 0; round < 2; ++round) {
+    ParamMatrix<N> A = ParamMatrix<N>::Zero();
+    ParamVector<N> b = ParamVector<N>::Zero();
+    for (int c = 0; c < 6; ++c) {
+      const double s = std::max(weight_sigma[c], 1e-300);
+      const ParamVector<N>& d = c < 3 ? d_force : d_torque;
+      A += (d.asDiagonal() * batch.channel_information(c) * d.asDiagonal()) / (s * s);
+      b += d.cwiseProduct(batch.channel_rhs(c)) / (s * s);
+    }
+    flipped = SolveNormalEquations<N>(A, b, batch.options().rank_tolerance).theta;
+    for (int c = 0; c < 6; ++c) {
+      rss_flipped[c] = rss((c < 3 ? d_force : d_torque).cwiseProduct(flipped), c);  // as plain parameters of row c
+      weight_sigma[c] = std::sqrt(rss_flipped[c] / n);
+    }
+  }
+  double log_ratio = 0.0;
+  for (int c = 0; c < 6; ++c) {
+    log_ratio += std::log(std::max(rss_flipped[c], 1e-300) / std::max(rss(plain, c), 1e-300)) / 6.0;
+  }
+  return {std::exp(log_ratio), flipped[kMass]};
 }
 
 /// θ without its components along the poorly excited directions of `information` (equilibrated
@@ -767,6 +813,12 @@ FitCheckInput CoreImpl<N, Conditioner>::FitCheck(const BatchSolution<N>& solutio
     // Angular acceleration derived from the gyro behind the filter: its noise is not measured.
     in.motion_noise_measured = !conditioner_.filtering() || (base.robot.empty() && !base.derived_angular_acceleration);
   }
+  if (batch_.samples_used() > static_cast<std::size_t>(N)) {
+    const auto [ratio, mass] = FlippedSpecificForceFit<N>(batch_, solution.theta, solution.channel_sigma);
+    in.have_flipped_fit = true;
+    in.flipped_rss_ratio = ratio;
+    in.flipped_mass = mass;
+  }
   return in;
 }
 
@@ -920,18 +972,45 @@ EstimationResult StaticCoreImpl<N>::Finish(EstimationResult result, std::size_t 
   } else {
     result.identifiability.summary = "identifiability not available: " + report.noise;
   }
-  // wrench_sign holds for static poses too (a wrong sign gives −φ exactly); the other fit checks
-  // need a moving fit's noise and offset fit, so only that finding is taken from them.
+  // The fit checks of the moving path, on the pose means: wrench_sign (a wrong sign gives −φ
+  // exactly), offset_missing (without offsets: the same poses solved with them) and model_misfit
+  // (against the rows' scatter within their poses, where there are enough rows). The noise is the
+  // within-pose scatter; without it (one row per pose) offset_missing asks the offsets to cut the
+  // residual instead, and model_misfit is not judged (the pose means' residuals are the only
+  // measure of the noise there).
   FitCheckInput check;
   check.parameters = N;
   check.wrench_sign = options_.wrench_sign;
+  check.samples = solution.samples;
   check.phi = solution.theta.template head<kNumInertialParams>();
   check.sigma_mass = have_covariance ? std::sqrt(std::max(solution.covariance(kMass, kMass), 0.0)) : 0.0;
   check.residual_rms = solution.residual_rms;
+  if (solution.within_sigma.maxCoeff() > 0.0) {
+    check.noise = solution.within_sigma;
+    check.have_noise = true;
+    check.motion_noise_measured = true;  // the scatter carries the logged specific force's noise
+    check.noise_source = "from the rows' scatter within their poses";
+  }
+  if constexpr (N == kNumInertialParams) {
+    const StaticPoseSolution<kNumBiasedParams> with = estimator_.SolveWithOffsets();
+    if (with.solved) {
+      check.have_offset_fit = true;
+      check.offset_fit_mass = with.theta[kMass];
+      check.offset_fit_rms = with.residual_rms;
+      for (int c = 0; c < 6; ++c) {
+        const int o = kNumInertialParams + c;
+        check.offsets[c] = with.theta[o];
+        // NaN (no degree of freedom left) counts as unknown: the offset is then not significant.
+        check.offset_std[c] = std::isfinite(with.covariance(o, o)) ? std::sqrt(std::max(with.covariance(o, o), 0.0)) : 0.0;
+      }
+    }
+  }
   EstimationResult findings;
   AddFitDiagnostics(check, findings);
   for (Diagnostic& d : findings.diagnostics) {
-    if (d.code == kDiagnosticWrenchSign) result.diagnostics.push_back(std::move(d));
+    if (d.code == kDiagnosticWrenchSign || d.code == kDiagnosticOffsetMissing || d.code == kDiagnosticModelMisfit) {
+      result.diagnostics.push_back(std::move(d));
+    }
   }
   health_.Report(result, time_rows_skipped);
   return result;

@@ -344,7 +344,31 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
   const double mass = in.phi[kMass];
   const bool negative = mass < 0.0 && in.sigma_mass > 0.0 && -mass > kSignificant * in.sigma_mass;
   const bool negative_with_offsets = !in.have_offset_fit || in.offset_fit_mass < 0.0;
-  if (negative && negative_with_offsets) {
+  // Gravity's pull in the force opposite to the motion's: the fit with the specific force's sign
+  // flipped against the rotation's terms leaves far less residual than the plain one. The plain
+  // fit's mass sign then says nothing about the wrench's (with s negated a right wrench gives a
+  // negative mass, a negated one a positive mass); the flipped fit's mass does.
+  constexpr double kFlippedFitsBetter = 0.25;  // its residual sums of squares over the plain fit's (geometric mean)
+  if (in.have_flipped_fit && in.flipped_rss_ratio < kFlippedFitsBetter) {
+    const bool wrench_too = in.flipped_mass < 0.0;
+    Diagnostic d;
+    d.code = std::string(kDiagnosticWrenchSign);
+    d.severity = DiagnosticSeverity::kError;
+    d.channels = {"fx", "fy", "fz", "tx", "ty", "tz"};
+    char buf[600];
+    std::snprintf(buf, sizeof buf,
+                  "gravity's pull in the force has the opposite sign to the motion's: the same fit with the specific "
+                  "force (a - g) negated against the rotation's terms leaves %.3g times less residual variance (its mass "
+                  "%.4g kg, the plain fit's %.4g kg); the specific force or gravity in the log has the wrong sign%s "
+                  "(the reported payload means nothing)",
+                  1.0 / std::max(in.flipped_rss_ratio, 1e-300), in.flipped_mass, mass,
+                  wrench_too ? ", and so has the wrench" : ", the wrench's sign is right");
+    d.message = buf;
+    d.remedy = std::string("negate the specific force: s* = a - g reads +9.81 m/s^2 upward at rest, g* is gravity "
+                           "pointing down (docs/log_format.md); a joint-space log: the robot model's gravity") +
+               (wrench_too ? std::string(", and --wrench-sign ") + (in.wrench_sign > 0 ? "-1" : "1") : "");
+    result.diagnostics.push_back(std::move(d));
+  } else if (negative && negative_with_offsets) {
     Diagnostic d;
     d.code = std::string(kDiagnosticWrenchSign);
     d.severity = DiagnosticSeverity::kError;
@@ -423,7 +447,7 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
     if (!d.channels.empty()) {
       d.code = std::string(kDiagnosticModelMisfit);
       d.severity = DiagnosticSeverity::kWarning;
-      d.message = "the residuals are far above the noise the log itself shows (from its second differences): " +
+      d.message = std::string("the residuals are far above the noise the log itself shows (") + in.noise_source + "): " +
                   detail + (offsets_fired ? " (after fitting offsets)" : "") +
                   "; the rigid-payload model does not explain the data, and the std understate the error";
       d.remedy = "check the wrench sign (--wrench-sign), the sensor frame and mounting (docs/conventions.md), the "

@@ -154,7 +154,16 @@ struct FitCheckInput {
   /// The motion's noise is in `noise` (false: α derived behind the filter, or a joint-space log's
   /// motion filtered: only the wrench's noise is, and the misfit test allows for more).
   bool motion_noise_measured = true;
+  /// Where `noise` comes from, for the messages.
+  const char* noise_source = "from its second differences";
   std::size_t samples = 0;
+  /// Moving logs: the same fit with the specific force's sign flipped against the motion's (the
+  /// mass and the torque rows' first moment negated): the geometric mean over the channels of its
+  /// residual sum of squares over the plain fit's, and its mass; unset when not computed (static
+  /// poses: no motion to compare with).
+  bool have_flipped_fit = false;
+  double flipped_rss_ratio = 1.0;
+  double flipped_mass = 0.0;
 };
 
 /// The wrench_sign, offset_missing, model_misfit and projection_large diagnostics (and the

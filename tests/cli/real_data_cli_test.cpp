@@ -243,20 +243,23 @@ TEST(RealData, AWrongWrenchSignIsNamed) {
   }
 }
 
-// Disabled: these logs are static poses, estimated by the static-pose path, which checks wrench_sign
-// but not offset_missing yet (its offset fit needs the biased pose sums beside the unbiased ones).
-TEST(RealData, DISABLED_MissingOffsetsAreNamed) {
+// Static poses (the static-pose path): without --bias the offset fit of the same poses removes the
+// residual (24 poses: fx 9.08 N -> 0.13 N rms; one pose: fz 10.2 N -> 0.075 N against its scatter).
+TEST(RealData, MissingOffsetsAreNamed) {
   const json j = Estimate(Kuka("static_24_poses.csv"), "--wrench-sign -1 --cutoff none", "nobias");
   EXPECT_TRUE(Has(j, "offset_missing"));
   EXPECT_NE(RemedyOf(j, "offset_missing").find("--bias"), std::string::npos);
+  EXPECT_FALSE(Has(j, "model_misfit"));
+  EXPECT_FALSE(Has(j, "wrench_sign"));
 }
 
-TEST(RealData, DISABLED_OnePoseWithoutOffsetsIsNamed) {
+TEST(RealData, OnePoseWithoutOffsetsIsNamed) {
   // Without --bias one pose gives 1.85 kg (the 24 poses: 0.93 kg) and leaves 1.0 N in fy and
   // 10.2 N in fz that constant offsets would remove.
   const json j = Estimate(Kuka("at_rest.csv"), "--wrench-sign -1", "at_rest_nobias");
   EXPECT_TRUE(Has(j, "offset_missing"));
   EXPECT_NE(RemedyOf(j, "offset_missing").find("--bias"), std::string::npos);
+  EXPECT_FALSE(Has(j, "model_misfit"));
 }
 
 TEST(RealData, StaticPosesWithoutDerivativesAreUsedAsPoses) {

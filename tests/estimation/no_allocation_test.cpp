@@ -18,6 +18,7 @@
 #include "heft/estimation/parameter_kalman_filter.hpp"
 #include "heft/estimation/recursive_least_squares.hpp"
 #include "heft/estimation/recursive_total_least_squares.hpp"
+#include "heft/estimation/static_poses.hpp"
 #include "heft/model/regressor.hpp"
 #include "heft/pipeline/joint_conditioner.hpp"
 #include "heft/pipeline/sample_conditioner.hpp"
@@ -495,6 +496,87 @@ TEST(NoAllocation, PayloadCompensationPerSample) {
   EXPECT_LT((raw_sum / 5000.0 + Vec6::Constant(0.1)).cwiseAbs().maxCoeff(), 0.01);
   EXPECT_LT((sum / ready + Vec6::Constant(0.1)).cwiseAbs().maxCoeff(), 0.01);
   EXPECT_GT(out.std.minCoeff(), 0.0);
+}
+
+// StaticPoseEstimator::Update on the per-sample path: rows within a pose (Welford), rows that close
+// a pose and open the next, and rejected rows.
+template <int N>
+void StaticPosesWithoutAllocation() {
+  std::mt19937_64 rng(73);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  StaticPoseEstimator<N> estimator;
+  const Vec3 directions[4] = {Vec3(0, 0, 9.81), Vec3(9.81, 0, 0), Vec3(0, 9.81, 0), Vec3(0, 6.94, 6.94)};
+  long accepted = 0, rejected = 0;
+  {
+    NoAllocationScope scope;
+    for (int k = 0; k < 4000; ++k) {
+      const Vec3 s = directions[(k / 100) % 4] + 0.02 * Vec3(normal(rng), normal(rng), normal(rng));
+      Vec6 F;
+      F << 1.5 * s, 0.1, -0.2, 0.05;
+      accepted += estimator.Update(s, F) == UpdateStatus::kOk;
+      if (k % 40 == 0) {
+        Vec6 bad = F;
+        bad[2] = std::nan("");
+        rejected += estimator.Update(s, bad) != UpdateStatus::kOk;
+      }
+    }
+    EXPECT_EQ(scope.count(), 0);
+  }
+  EXPECT_EQ(accepted, 4000);
+  EXPECT_EQ(rejected, 100);
+  EXPECT_EQ(estimator.poses(), 40u);
+  EXPECT_NEAR(estimator.Solve().theta[kMass], 1.5, 1e-3);
+}
+TEST(NoAllocation, StaticPoseUpdate10) { StaticPosesWithoutAllocation<10>(); }
+TEST(NoAllocation, StaticPoseUpdate16) { StaticPosesWithoutAllocation<16>(); }
+
+// The static-pose chain of EstimationSession::Push (--static): the health monitor, the specific
+// force (logged, or from the robot's kinematics at q) and StaticPoseEstimator, with and without
+// offsets.
+TEST(NoAllocation, EstimationSessionPushOfStaticPoses) {
+  const RobotModel model = SevenJointArm();
+  const Robot robot(model);
+  RobotData data;
+  for (const bool joint : {false, true}) {
+    for (const bool bias : {false, true}) {
+      LogEstimationOptions o;
+      o.static_poses = true;
+      o.bias = bias;
+      StreamLayout layout;
+      if (joint) {
+        o.robot = model;
+        layout.joint_count = 7;
+      }
+      EstimationSession session(o, layout, "memory");
+      std::vector<LogSample> samples;
+      const JointVector zero = JointVector::Zero(7);
+      for (int k = 0; k < 3000; ++k) {
+        LogSample l;
+        l.t = k * 1e-3;
+        JointVector q = JointVector::Constant(7, 0.3 * (k / 500));
+        const Vec3 s = robot.SensorMotionFromJointState(q, zero, zero, data, false).motion().specific_force_S;
+        if (joint) {
+          l.q = q;
+          l.dq = zero;
+          l.ddq = zero;
+        } else {
+          l.specific_force_S = s;
+        }
+        l.wrench << 1.2 * s, 0.05, -0.02, 0.01;
+        samples.push_back(l);
+      }
+      std::size_t k = 0;
+      for (; k < EstimationSession::kRateSamples + 10; ++k) session.Push(samples[k]);  // starts the chain (allocates)
+      {
+        NoAllocationScope scope;
+        for (; k < samples.size(); ++k) session.Push(samples[k]);
+        EXPECT_EQ(scope.count(), 0) << "joint " << joint << " bias " << bias;
+      }
+      const EstimationResult r = session.Result({});
+      EXPECT_TRUE(r.static_poses.enabled);
+      EXPECT_NEAR(r.phi.mass(), 1.2, 1e-6) << "joint " << joint << " bias " << bias;
+    }
+  }
 }
 
 }  // namespace

@@ -226,6 +226,88 @@ TEST(Diagnostics, WrenchSignFiresWithOffsetsEstimated) {
   EXPECT_EQ(Find(EstimateFromLog(path, o), kDiagnosticWrenchSign), nullptr);
 }
 
+/// The log with the named columns negated.
+Csv NegatedColumns(const std::string& path, const std::vector<std::string>& names) {
+  Csv csv = ReadCsv(path);
+  std::vector<std::size_t> columns;
+  std::stringstream hs(csv.header);
+  std::size_t i = 0;
+  for (std::string name; std::getline(hs, name, ','); ++i) {
+    if (std::find(names.begin(), names.end(), name) != names.end()) columns.push_back(i);
+  }
+  EXPECT_EQ(columns.size(), names.size()) << csv.header;
+  for (auto& row : csv.rows) {
+    for (const std::size_t c : columns) row[c] = -row[c];
+  }
+  return csv;
+}
+
+// Gravity's pull in the force opposite to the motion's: a sensor-frame log whose specific force
+// (s = a − g) has the wrong sign, alone (the wrench right: the plain fit's mass is negative, and
+// --wrench-sign -1 would be the wrong advice) and together with the wrench (the plain fit's mass is
+// positive and far off, and without this check no wrench_sign fired); a joint-space log estimated
+// with the robot model's gravity reversed (s = a + g). The error names the specific force, and
+// --wrench-sign only where the wrench is wrong too. The clean logs (and the 240 above) raise none.
+TEST(Diagnostics, WrenchSignFiresWhenGravityAndMotionDisagreeInSign) {
+  const RigidPayload truth = MountedPayload(FindWorkshopTool("hammer"), Grasp());
+  const std::vector<std::string> s_columns{"sx", "sy", "sz"};
+  const std::vector<std::string> s_and_wrench{"sx", "sy", "sz", "fx", "fy", "fz", "tx", "ty", "tz"};
+  for (const Motion motion : {Motion::kFourier, Motion::kStopAndGo}) {
+    const std::string label = motion == Motion::kFourier ? "fourier" : "stop-and-go";
+    const std::string clean = Simulate("hammer", FtSensorPreset("nadeau-low"), motion, LogFrame::kSensor, 3, 10.0, "clean.csv");
+    const LogEstimationOptions o = EstimateOptions(LogFrame::kSensor);
+    const EstimationResult r_clean = EstimateFromLog(clean, o);
+    EXPECT_FALSE(AnyWarningOrError(r_clean)) << label << ": " << Describe(r_clean);
+    struct Run {
+      const char* what;
+      const std::vector<std::string>* columns;
+      double wrench_sign;
+      const char* sign_remedy;  // nullptr: the remedy must not name --wrench-sign
+    };
+    const Run runs[] = {{"s negated", &s_columns, 1.0, nullptr},
+                        {"s and wrench negated", &s_and_wrench, 1.0, "--wrench-sign -1"},
+                        {"s negated, --wrench-sign -1", &s_columns, -1.0, "--wrench-sign 1"}};
+    for (const Run& run : runs) {
+      const std::string path = WriteCsv(NegatedColumns(clean, *run.columns), "flipped.csv");
+      LogEstimationOptions oo = o;
+      oo.wrench_sign = run.wrench_sign;
+      const EstimationResult r = EstimateFromLog(path, oo);
+      const Diagnostic* d = Find(r, kDiagnosticWrenchSign);
+      ASSERT_NE(d, nullptr) << label << ", " << run.what << ": " << Describe(r);
+      std::printf("  %s, %s: reported mass %.4f kg (true %.4f): %s | %s\n", label.c_str(), run.what,
+                  r.consistent_phi.mass(), truth.mass, d->message.c_str(), d->remedy.c_str());
+      EXPECT_EQ(d->severity, DiagnosticSeverity::kError);
+      EXPECT_NE(d->message.find("opposite sign to the motion's"), std::string::npos) << d->message;
+      EXPECT_NE(d->remedy.find("specific force"), std::string::npos) << d->remedy;
+      if (run.sign_remedy) {
+        EXPECT_NE(d->remedy.find(run.sign_remedy), std::string::npos) << d->remedy;
+      } else {
+        EXPECT_EQ(d->remedy.find("--wrench-sign"), std::string::npos) << d->remedy;
+      }
+      int sign_findings = 0;
+      for (const Diagnostic& x : r.diagnostics) sign_findings += x.code == kDiagnosticWrenchSign;
+      EXPECT_EQ(sign_findings, 1) << Describe(r);
+    }
+  }
+  // Joint space: the robot model's gravity reversed gives s = a + g, not −s: with this motion's
+  // accelerations neither sign fits (the flipped fit leaves about as much residual as the plain
+  // one), so the error comes from the negative mass and names --wrench-sign; following it leaves the
+  // log loud (the fit does not explain the data), not quietly wrong.
+  const std::string joint = Simulate("hammer", FtSensorPreset("nadeau-low"), Motion::kFourier, LogFrame::kJoint, 3, 10.0, "joint.csv");
+  LogEstimationOptions oj = EstimateOptions(LogFrame::kJoint);
+  oj.robot->gravity_B = -oj.robot->gravity_B;
+  const EstimationResult r = EstimateFromLog(joint, oj);
+  const Diagnostic* d = Find(r, kDiagnosticWrenchSign);
+  ASSERT_NE(d, nullptr) << "joint-space, gravity reversed: " << Describe(r);
+  std::printf("  joint-space, gravity reversed: reported mass %.4f kg: %s\n", r.consistent_phi.mass(), d->message.c_str());
+  oj.wrench_sign = -1.0;
+  const EstimationResult followed = EstimateFromLog(joint, oj);
+  std::printf("  ... with --wrench-sign -1: reported mass %.4f kg: %s\n", followed.consistent_phi.mass(),
+              Describe(followed).c_str());
+  EXPECT_TRUE(Find(followed, kDiagnosticModelMisfit) != nullptr || Find(followed, kDiagnosticWrenchSign) != nullptr)
+      << Describe(followed);
+}
+
 // --- offset_missing -------------------------------------------------------------------------------
 
 // Must hold 3: offsets of 2 N / 0.1 N·m estimated without --bias: the message names --bias; with

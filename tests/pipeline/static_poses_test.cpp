@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include "heft/estimation/diagnostics.hpp"
+#include "heft/estimation/static_poses.hpp"
 #include "heft/io/csv_log.hpp"
 #include "heft/model/rigid_payload.hpp"
 #include "heft/pipeline/estimation_session.hpp"
@@ -63,6 +65,7 @@ struct StaticLogOptions {
   bool write_dw = true;        ///< sensor-frame logs: the dw columns (without them heft would derive alpha)
   std::vector<JointVector> joint_poses;  ///< the poses; empty: Poses(poses)
   std::uint64_t seed = 1;
+  double extra_fy = 0.0;       ///< N: an unmodelled force on fy, +extra_fy and −extra_fy at alternate poses
 };
 
 /// Writes the log and returns nothing; the truth is Payload() and Offsets().
@@ -86,10 +89,12 @@ void WriteStaticLog(const std::string& path, const StaticLogOptions& o) {
   LogWriter writer(path, wo);
   const JointVector zero = JointVector::Zero(6);
   double t = 0.0;
+  int pose = 0;
   for (const JointVector& q : o.joint_poses.empty() ? Poses(o.poses) : o.joint_poses) {
     const SensorKinematics kin = robot.SensorMotionFromJointState(q, zero, zero, data, false);
     const Vec3 s = kin.motion().specific_force_S;
-    const Vec6 wrench = PayloadWrench(payload, SensorMotion{s, Vec3::Zero(), Vec3::Zero()}) + (o.bias ? Offsets() : Vec6::Zero());
+    Vec6 wrench = PayloadWrench(payload, SensorMotion{s, Vec3::Zero(), Vec3::Zero()}) + (o.bias ? Offsets() : Vec6::Zero());
+    wrench[1] += (pose++ % 2 == 0 ? 1.0 : -1.0) * o.extra_fy;
     for (int r = 0; r < o.rows_per_pose; ++r) {
       Vec6 reading = wrench;
       for (int c = 0; c < 6; ++c) reading[c] += (c < 3 ? sigma_force : sigma_torque) * normal(rng);
@@ -129,6 +134,22 @@ LogEstimationOptions Options(const StaticLogOptions& o) {
   return options;
 }
 
+const Diagnostic* Find(const EstimationResult& r, std::string_view code) {
+  for (const Diagnostic& d : r.diagnostics) {
+    if (d.code == code) return &d;
+  }
+  return nullptr;
+}
+
+/// The warnings and errors among the diagnostics, for a failure message ("" when none).
+std::string Alarms(const EstimationResult& r) {
+  std::string s;
+  for (const Diagnostic& d : r.diagnostics) {
+    if (d.severity != DiagnosticSeverity::kInfo) s += d.code + ": " + d.message + "\n";
+  }
+  return s;
+}
+
 struct Case {
   LogFrame frame;
   int poses;
@@ -149,7 +170,7 @@ TEST(StaticPoses, FourToSixPosesGiveMassComAndOffsetsAndLeaveTheInertiaUndetermi
   const Vec6 offsets = Offsets();
   std::vector<Case> cases;
   for (LogFrame frame : {LogFrame::kJoint, LogFrame::kSensor}) {
-    for (int poses : {4, 6}) {
+    for (int poses : {4, 5, 6}) {
       for (int rows : {1, 1000}) {
         for (bool noisy : {false, true}) cases.push_back({frame, poses, rows, noisy});
       }
@@ -207,6 +228,11 @@ TEST(StaticPoses, FourToSixPosesGiveMassComAndOffsetsAndLeaveTheInertiaUndetermi
       EXPECT_EQ(w.find("not identifiable"), std::string::npos) << w;
       EXPECT_EQ(w.find("not physically consistent"), std::string::npos) << w;
     }
+    // The inertia's not_excited is information; nothing else is said.
+    EXPECT_EQ(Alarms(r), "");
+    const Diagnostic* inertia = Find(r, kDiagnosticNotExcited);
+    ASSERT_NE(inertia, nullptr);
+    EXPECT_EQ(inertia->severity, DiagnosticSeverity::kInfo);
   }
   std::printf("  worst: mass %.3f %%, COM %.3f mm, offsets %.4f N, %.5f N m\n", 100.0 * worst_mass, 1000.0 * worst_com,
               worst_force, worst_torque);
@@ -387,6 +413,169 @@ TEST(StaticPoses, DesignedPosesDetermineMassComAndOffsets) {
     EXPECT_LT(torque_error, 0.008);
   }
   EXPECT_THROW(DesignStaticPoses(model, 3, o), std::invalid_argument);
+}
+
+
+// The offset fit on the static path is the 16-parameter estimator's: StaticPoseEstimator<10>'s
+// SolveWithOffsets, from its own sums, equals StaticPoseEstimator<16> fed the same rows.
+TEST(StaticPoses, OffsetFitEqualsTheEstimatorWithOffsets) {
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const RigidPayload payload = Payload();
+  for (int rows : {1, 50}) {
+    StaticPoseEstimator<kNumInertialParams> plain;
+    StaticPoseEstimator<kNumBiasedParams> biased;
+    const Robot robot(RobotPreset("ur5e"));
+    RobotData data;
+    const JointVector zero = JointVector::Zero(6);
+    for (const JointVector& q : Poses(6)) {
+      const Vec3 s = robot.SensorMotionFromJointState(q, zero, zero, data, false).motion().specific_force_S;
+      const Vec6 F = PayloadWrench(payload, SensorMotion{s, Vec3::Zero(), Vec3::Zero()}) + Offsets();
+      for (int r = 0; r < rows; ++r) {
+        Vec6 Fn = F;
+        Vec3 sn = s;
+        for (int c = 0; c < 6; ++c) Fn[c] += (c < 3 ? 0.05 : 0.0025) * normal(rng);
+        for (int i = 0; i < 3; ++i) sn[i] += 0.025 * normal(rng);
+        ASSERT_EQ(plain.Update(sn, Fn), UpdateStatus::kOk);
+        ASSERT_EQ(biased.Update(sn, Fn), UpdateStatus::kOk);
+      }
+    }
+    const StaticPoseSolution<kNumBiasedParams> a = plain.SolveWithOffsets();
+    const StaticPoseSolution<kNumBiasedParams> b = biased.Solve();
+    ASSERT_TRUE(a.solved);
+    EXPECT_EQ(a.poses, b.poses);
+    EXPECT_EQ(a.noise, b.noise);
+    EXPECT_LT((a.theta - b.theta).norm(), 1e-9 * b.theta.norm()) << rows;
+    EXPECT_LT((a.covariance - b.covariance).norm(), 1e-6 * b.covariance.norm()) << rows;
+    EXPECT_LT((a.residual_rms - b.residual_rms).norm(), 1e-9 * b.residual_rms.norm()) << rows;
+    EXPECT_LT((a.within_sigma - b.within_sigma).norm(), 1e-9 * (1.0 + b.within_sigma.norm())) << rows;
+    // The plain fit of biased rows leaves the offsets in its residual.
+    EXPECT_GT(plain.Solve().residual_rms[2], 10.0 * a.residual_rms[2]);
+  }
+}
+
+// offset_missing on static poses: six poses with offsets of 2–4 N and 0.05–0.1 N·m, estimated
+// without --bias, one row or one second per pose, sensor-frame and joint-space, dq and ddq (w and
+// dw) exact zeros or at noise level: offset_missing names every channel and --bias. Not on the
+// same poses without offsets (estimated without --bias) or with them (estimated with --bias): no
+// warning or error at all there.
+TEST(StaticPoses, OffsetMissingFiresWithoutBiasAndNotOnCleanPoses) {
+  std::vector<Case> cases;
+  for (LogFrame frame : {LogFrame::kJoint, LogFrame::kSensor}) {
+    for (int rows : {1, 1000}) {
+      for (bool noisy : {false, true}) cases.push_back({frame, 6, rows, noisy});
+    }
+  }
+  for (const Case& c : cases) {
+    SCOPED_TRACE(Name(c));
+    StaticLogOptions o;
+    o.frame = c.frame;
+    o.poses = c.poses;
+    o.rows_per_pose = c.rows_per_pose;
+    o.noisy_derivatives = c.noisy;
+    const std::string path = TempPath("offsets_" + Name(c) + ".csv");
+    WriteStaticLog(path, o);
+    LogEstimationOptions options = Options(o);
+    options.bias = false;
+    const EstimationResult r = EstimateFromLog(path, options);
+    ASSERT_TRUE(r.static_poses.enabled);
+    const Diagnostic* d = Find(r, kDiagnosticOffsetMissing);
+    ASSERT_NE(d, nullptr) << Alarms(r);
+    std::printf("  %-26s %s\n", Name(c).c_str(), d->message.c_str());
+    EXPECT_EQ(d->severity, DiagnosticSeverity::kWarning);
+    EXPECT_EQ(d->channels.size(), 6u) << d->message;
+    EXPECT_NE(d->remedy.find("--bias"), std::string::npos);
+    EXPECT_EQ(Find(r, kDiagnosticWrenchSign), nullptr);
+    // With --bias: nothing.
+    const EstimationResult with = EstimateFromLog(path, Options(o));
+    EXPECT_EQ(Alarms(with), "");
+    // No offsets in the sensor, estimated without --bias: nothing.
+    o.bias = false;
+    const std::string clean = TempPath("no_offsets_" + Name(c) + ".csv");
+    WriteStaticLog(clean, o);
+    const EstimationResult without = EstimateFromLog(clean, Options(o));
+    ASSERT_TRUE(without.static_poses.enabled);
+    EXPECT_EQ(Alarms(without), "");
+  }
+}
+
+// The margins of the static path's offset_missing and model_misfit on clean poses, over many
+// seeds: without offsets in the log and estimated without --bias, with offsets and estimated with
+// --bias (four to six poses, one row or 200 rows each, both frames, derivatives zero or noisy).
+// Nothing may fire. Printed: the largest of the checks' measures on the logs without offsets —
+// the variance the offset fit explains in units of the within-pose noise's (fires above 4), the
+// residual cut by the offsets where there is no within-pose noise (fires above 2.5), an offset in
+// its std (fires above 10 together with either) — and the largest residual / within-pose noise
+// (model_misfit at 3).
+TEST(StaticPoses, NoOffsetOrMisfitAlarmOnCleanPosesOverManySeeds) {
+  int logs = 0;
+  double worst_explained = 0.0, worst_cut = 0.0, worst_significance = 0.0, worst_misfit = 0.0;
+  for (LogFrame frame : {LogFrame::kJoint, LogFrame::kSensor}) {
+    for (int rows : {1, 200}) {
+      for (bool bias : {false, true}) {
+        for (int seed = 0; seed < 25; ++seed) {
+          StaticLogOptions o;
+          o.frame = frame;
+          o.poses = 4 + seed % 3;
+          o.rows_per_pose = rows;
+          o.bias = bias;
+          o.noisy_derivatives = seed % 2 == 1;
+          o.seed = 5000 + static_cast<std::uint64_t>(seed);
+          const std::string path = TempPath("clean_sweep.csv");
+          WriteStaticLog(path, o);
+          const EstimationResult r = EstimateFromLog(path, Options(o));
+          ASSERT_TRUE(r.static_poses.enabled);
+          ++logs;
+          EXPECT_EQ(Alarms(r), "") << (frame == LogFrame::kJoint ? "joint" : "sensor") << " rows " << rows
+                                   << " bias " << bias << " seed " << seed;
+          if (rows > 1) {
+            for (int c = 0; c < 6; ++c) worst_misfit = std::max(worst_misfit, r.residual_rms[c] / r.channel_sigma[c]);
+          }
+          if (bias) continue;
+          LogEstimationOptions with_options = Options(o);
+          with_options.bias = true;
+          const EstimationResult with = EstimateFromLog(path, with_options);
+          ASSERT_TRUE(with.bias.has_value() && with.uncertainty.bias.has_value());
+          for (int c = 0; c < 6; ++c) {
+            const double without_rms = r.residual_rms[c], with_rms = with.residual_rms[c];
+            if (rows > 1) {
+              const double noise = with.channel_sigma[c];
+              worst_explained = std::max(worst_explained, (without_rms * without_rms - with_rms * with_rms) / (noise * noise));
+            } else {
+              worst_cut = std::max(worst_cut, without_rms / with_rms);
+            }
+            worst_significance = std::max(worst_significance, std::abs((*with.bias)[c]) / (*with.uncertainty.bias)[c]);
+          }
+        }
+      }
+    }
+  }
+  std::printf("  %d clean static logs: offsets explain at most %.3g noise variances (fires at 4), cut the residual "
+              "at most %.3g times (2.5), are at most %.3g std (10); residual / within-pose noise at most %.3g (3)\n",
+              logs, worst_explained, worst_cut, worst_significance, worst_misfit);
+}
+
+// model_misfit on static poses: a force the poses do not explain (±0.5 N on fy at alternate poses,
+// a cable pulling differently in each pose) against the rows' scatter within their poses (one
+// second each): names fy. Without it the same poses raise nothing (above).
+TEST(StaticPoses, ModelMisfitNamesAForceThePosesDoNotExplain) {
+  for (LogFrame frame : {LogFrame::kJoint, LogFrame::kSensor}) {
+    SCOPED_TRACE(frame == LogFrame::kJoint ? "joint" : "sensor");
+    StaticLogOptions o;
+    o.frame = frame;
+    o.rows_per_pose = 1000;
+    o.extra_fy = 0.5;
+    const std::string path = TempPath("misfit.csv");
+    WriteStaticLog(path, o);
+    const EstimationResult r = EstimateFromLog(path, Options(o));
+    ASSERT_TRUE(r.static_poses.enabled);
+    const Diagnostic* d = Find(r, kDiagnosticModelMisfit);
+    ASSERT_NE(d, nullptr) << Alarms(r);
+    std::printf("  %s\n", d->message.c_str());
+    ASSERT_EQ(d->channels.size(), 1u) << d->message;
+    EXPECT_EQ(d->channels[0], "fy");
+    EXPECT_EQ(Find(r, kDiagnosticOffsetMissing), nullptr);
+  }
 }
 
 }  // namespace

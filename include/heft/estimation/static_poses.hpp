@@ -60,6 +60,10 @@ struct StaticPoseSolution {
   ParamMatrix<N> information = ParamMatrix<N>::Zero();  ///< Σ n_k·Ȳ_kᵀ·W·Ȳ_k, W = diag(1/σ̂²) per row
   Vec6 channel_sigma = Vec6::Zero();  ///< per-row noise σ̂ per channel (N, N·m)
   Vec6 residual_rms = Vec6::Zero();   ///< RMS of every row's residual against the fit
+  /// The per-row noise per channel from the rows' scatter about their pose's mean (the wrench's and
+  /// the logged specific force's noise through the fit), whatever `noise` says; zero when the poses
+  /// have fewer than min_within_dof within-pose degrees of freedom.
+  Vec6 within_sigma = Vec6::Zero();
   std::size_t poses = 0;
   std::size_t samples = 0;
   std::size_t within_dof = 0;         ///< Σ (n_k − 1)
@@ -76,6 +80,21 @@ struct StaticPoseSolution {
   std::string Describe() const;
 };
 
+/// The sufficient statistics of a set of poses (internal to StaticPoseEstimator).
+template <int N>
+struct StaticPoseSums {
+  using Vec9 = Eigen::Matrix<double, 9, 1>;
+  using Mat9 = Eigen::Matrix<double, 9, 9>;
+  ParamMatrix<N> A[6];  ///< per channel: Σ n_k·ȳ_kc·ȳ_kcᵀ
+  ParamVector<N> b[6];  ///< Σ n_k·ȳ_kc·F̄_kc
+  double e[6];          ///< Σ n_k·F̄_kc²
+  Vec9 total;           ///< Σ over rows of z = [F; s]
+  Mat9 within;          ///< pooled Σ (z − z̄_k)(z − z̄_k)ᵀ
+  std::size_t rows;     ///< Σ n_k
+  std::size_t within_dof;
+  std::size_t poses;
+};
+
 /// Pose-mean least squares for N = 10 or 16 (with the six offsets). Constant memory.
 template <int N>
 class StaticPoseEstimator {
@@ -89,6 +108,12 @@ class StaticPoseEstimator {
 
   /// Solves (allocates for the excitation report).
   StaticPoseSolution<N> Solve() const;
+
+  /// N = 10 only: the same poses solved with the six offsets added, exactly as
+  /// StaticPoseEstimator<16> fed the same rows would (the offsets' pose sums follow from Σ z and
+  /// the row count, the regressor being linear in s). For the offset_missing check.
+  StaticPoseSolution<kNumBiasedParams> SolveWithOffsets() const
+    requires(N == kNumInertialParams);
 
   std::size_t samples_used() const noexcept { return samples_; }
   std::size_t samples_rejected() const noexcept { return rejected_; }
@@ -105,6 +130,7 @@ class StaticPoseEstimator {
       ar.Value(b_[c]);
       ar.Value(e_[c]);
     }
+    ar.Value(total_);
     ar.Value(within_);
     ar.Value(within_dof_);
     ar.Value(closed_);
@@ -116,16 +142,9 @@ class StaticPoseEstimator {
   }
 
  private:
-  using Vec9 = Eigen::Matrix<double, 9, 1>;
-  using Mat9 = Eigen::Matrix<double, 9, 9>;
-  struct Sums {
-    ParamMatrix<N> A[6];
-    ParamVector<N> b[6];
-    double e[6];
-    Mat9 within;
-    std::size_t within_dof;
-    std::size_t poses;
-  };
+  using Vec9 = typename StaticPoseSums<N>::Vec9;
+  using Mat9 = typename StaticPoseSums<N>::Mat9;
+  using Sums = StaticPoseSums<N>;
   /// Adds the open pose's mean and scatter to `sums`.
   void ClosePose(Sums& sums) const noexcept;
   /// The closed poses' sums with the open pose closed into them (the estimator is unchanged).
@@ -136,6 +155,7 @@ class StaticPoseEstimator {
   ParamMatrix<N> A_[6];   // per channel: Σ n_k·ȳ_kc·ȳ_kcᵀ over the closed poses
   ParamVector<N> b_[6];   // Σ n_k·ȳ_kc·F̄_kc
   double e_[6] = {0, 0, 0, 0, 0, 0};  // Σ n_k·F̄_kc²
+  Vec9 total_ = Vec9::Zero();         // Σ z over the closed poses' rows
   Mat9 within_ = Mat9::Zero();        // pooled Σ (z − z̄_k)(z − z̄_k)ᵀ, z = [F; s]
   std::size_t within_dof_ = 0;
   std::size_t closed_ = 0;
