@@ -70,7 +70,7 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
              strict=False, cutoff_hz=None, channel_sigma=None, sigma_specific_force=0.0,
              sigma_angular_velocity=0.0, sigma_angular_acceleration=0.0, q_mass=0.0, q_first_moment=0.0,
              q_inertia=0.0, q_force_bias=0.0, q_torque_bias=0.0, detect_changes=False, trace=None,
-             trace_interval=0.01, **arrays):
+             trace_interval=0.01, bias_drift=False, **arrays):
     """Estimates the payload from a log, as ``heft estimate`` does; returns the result JSON as a dict.
 
     ``log`` is a path to a CSV log (read by the C++ reader: bad rows skipped and counted, or fatal
@@ -80,7 +80,9 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
     optionally ``dq``, ``ddq`` ((n, dof), with ``robot``). Arrays must be finite with ``t``
     increasing (a ValueError names the array and row otherwise).
 
-    ``method``: "batch", "rls", "rtls" or "kf"; ``bias``: also the six sensor offsets; ``robot``:
+    ``method``: "batch", "rls", "rtls" or "kf"; ``bias``: also the six sensor offsets; ``bias_drift``:
+    offsets linear in time (``--bias-drift``: implies ``bias``, method "batch" only; the result's
+    ``bias`` then holds at ``bias_drift["t_ref"]``, with the rates in ``bias_drift``); ``robot``:
     a preset name ("ur5e", "panda"), a .yaml/.urdf path, a RobotModel or a Robot, for joint-space
     logs. The other options are the CLI's (docs/cli.md): --forgetting, --wrench-sign, --strict,
     --cutoff, the RTLS noise sigmas, the KF process noise, --detect-changes, --trace.
@@ -99,7 +101,7 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
         float(sigma_specific_force), float(sigma_angular_velocity), float(sigma_angular_acceleration),
         float(q_mass), float(q_first_moment), float(q_inertia), float(q_force_bias), float(q_torque_bias),
         bool(detect_changes), "" if trace is None else _os.fspath(trace), float(trace_interval), auto_cutoff,
-        cutoff_hz is None)
+        cutoff_hz is None, bool(bias_drift))
     if is_path:
         if arrays:
             raise TypeError("estimate: give a path or arrays, not both (got %s)" % ", ".join(sorted(arrays)))
@@ -121,13 +123,14 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
 def simulate(output, robot="ur5e", payload="hammer", *, grasp=None, trajectory="fourier", duration=0.0,
              rate=1000.0, sensor="ideal", sensor_bias=None, encoder="ideal", imu=None, seed=1, frame="joint",
              write_dq=True, write_ddq=True, q0=None, harmonics=5, period=10.0, waypoints=6, sine_joint=0,
-             sine_amplitude=0.3, sine_frequency=1.0, controller_error=0.0):
+             sine_amplitude=0.3, sine_frequency=1.0, controller_error=0.0, sensor_drift=None):
     """Simulates an arm carrying a payload and writes the log to ``output``, as ``heft simulate``.
 
     ``robot``: preset name, path or RobotModel; ``payload``: a workshop tool name, a payload .json
     path, or a RigidPayload; ``grasp``: x,y,z[,roll,pitch,yaw] (or 4x4) of the payload in S (names
     and files only); ``trajectory``: "fourier", "sine", "stop-and-go" or a CSV path (t, q1..qN);
-    ``duration`` 0: the trajectory's own. Returns a dict: the run's report (rows, steps, offsets,
+    ``sensor_bias``, ``sensor_drift``: a constant F/T offset and its linear drift per second
+    (fx,fy,fz,tx,ty,tz; ``--sensor-bias``, ``--sensor-drift``); ``duration`` 0: the trajectory's own. Returns a dict: the run's report (rows, steps, offsets,
     ...), ``truth`` (the payload's mass, com, inertia_com as the CLI's --truth file) and ``payload``.
     """
     robot_arg = _os.fspath(robot) if isinstance(robot, _os.PathLike) else robot
@@ -138,6 +141,7 @@ def simulate(output, robot="ur5e", payload="hammer", *, grasp=None, trajectory="
         _os.fspath(output), robot_arg, payload_arg, _array(grasp, "grasp"), _os.fspath(trajectory),
         float(duration), float(rate), sensor, _array(sensor_bias, "sensor_bias"), encoder, imu or "", int(seed),
         frame, bool(write_dq), bool(write_ddq), _array(q0, "q0"), int(harmonics), float(period), int(waypoints),
-        int(sine_joint), float(sine_amplitude), float(sine_frequency), float(controller_error))
+        int(sine_joint), float(sine_amplitude), float(sine_frequency), float(controller_error),
+        _array(sensor_drift, "sensor_drift"))
     report["truth"] = _json.loads(report.pop("truth_json"))
     return report

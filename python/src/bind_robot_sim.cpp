@@ -75,10 +75,11 @@ LogEstimationOptions MakeOptions(const std::string& method, bool bias, const std
                                  double sigma_angular_velocity, double sigma_angular_acceleration, double q_mass,
                                  double q_first_moment, double q_inertia, double q_force_bias, double q_torque_bias,
                                  bool detect_changes, const std::string& trace, double trace_interval,
-                                 bool auto_cutoff, bool auto_cutoff_by_default) {
+                                 bool auto_cutoff, bool auto_cutoff_by_default, bool bias_drift) {
   LogEstimationOptions o;
   o.method = ParseEstimationMethod(method);
-  o.bias = bias;
+  o.bias = bias || bias_drift;  // as heft estimate: --bias-drift implies --bias
+  o.bias_drift = bias_drift;
   o.robot = robot;
   o.forgetting = forgetting;
   SetWrenchSign(o, wrench_sign);
@@ -511,7 +512,7 @@ void InitRobotSimIo(py::module_& m) {
          const std::string& sensor, std::optional<Array> sensor_bias, const std::string& encoder,
          const std::string& imu, std::uint64_t seed, const std::string& frame, bool write_dq, bool write_ddq,
          std::optional<Array> q0, int harmonics, double period, int waypoints, int sine_joint, double sine_amplitude,
-         double sine_frequency, double controller_error) {
+         double sine_frequency, double controller_error, std::optional<Array> sensor_drift) {
         const RobotModel robot = py::isinstance<py::str>(robot_arg) ? LoadRobotModel(robot_arg.cast<std::string>())
                                                                     : robot_arg.cast<RobotModel>();
         RigidPayload payload;
@@ -531,6 +532,7 @@ void InitRobotSimIo(py::module_& m) {
         o.rate_hz = rate;
         o.sensor = FtSensorPreset(sensor);
         if (sensor_bias) o.sensor.bias += Vec6(VectorData(*sensor_bias, 6, "sensor_bias"));
+        if (sensor_drift) o.sensor.ramp_per_s += Vec6(VectorData(*sensor_drift, 6, "sensor_drift"));
         o.encoder = EncoderPreset(encoder, robot.dof());
         if (!imu.empty()) {
           if (frame != "sensor") throw std::invalid_argument("imu applies to frame='sensor' logs");
@@ -564,7 +566,7 @@ void InitRobotSimIo(py::module_& m) {
       py::arg("duration"), py::arg("rate"), py::arg("sensor"), py::arg("sensor_bias"), py::arg("encoder"), py::arg("imu"),
       py::arg("seed"), py::arg("frame"), py::arg("write_dq"), py::arg("write_ddq"), py::arg("q0"), py::arg("harmonics"),
       py::arg("period"), py::arg("waypoints"), py::arg("sine_joint"), py::arg("sine_amplitude"),
-      py::arg("sine_frequency"), py::arg("controller_error"));
+      py::arg("sine_frequency"), py::arg("controller_error"), py::arg("sensor_drift") = py::none());
 
   // ---- logs and the whole estimation
   m.def("read_log", &ReadLog, py::arg("path"), py::arg("strict") = false, py::arg("joint_count") = 0,
@@ -588,7 +590,7 @@ void InitRobotSimIo(py::module_& m) {
         py::arg("sigma_specific_force"), py::arg("sigma_angular_velocity"), py::arg("sigma_angular_acceleration"),
         py::arg("q_mass"), py::arg("q_first_moment"), py::arg("q_inertia"), py::arg("q_force_bias"),
         py::arg("q_torque_bias"), py::arg("detect_changes"), py::arg("trace"), py::arg("trace_interval"),
-        py::arg("auto_cutoff") = false, py::arg("auto_cutoff_by_default") = false);
+        py::arg("auto_cutoff") = false, py::arg("auto_cutoff_by_default") = false, py::arg("bias_drift") = false);
 }
 
 }  // namespace heft::python

@@ -212,3 +212,27 @@ def test_diagnostics_are_in_the_result(logs):
     assert isinstance(d["channels"], list)
     fixed = heft.estimate(arrays, robot="ur5e", wrench_sign=-1.0)
     assert [x for x in fixed["diagnostics"] if x["severity"] != "info"] == []
+
+
+def test_bias_drift_equals_cli_and_estimates_the_drift(heft_cli, tmp_path):
+    """bias_drift=True is --bias-drift: a log whose fz offset drifts 0.1 N/s (heft.simulate's
+    sensor_drift, as --sensor-drift) raises offset_drift with bias=True alone; with bias_drift the
+    result has bias_drift (the rate near the truth), no offset_drift, and equals the CLI's."""
+    path = tmp_path / "drift.csv"
+    sim = heft.simulate(path, robot="ur5e", payload="hammer", sensor="nadeau-low", trajectory="stop-and-go",
+                        duration=20.0, sensor_bias=[1.0, 0.5, -0.8, 0.02, 0.01, -0.03],
+                        sensor_drift=[0.0, 0.0, 0.1, 0.0, 0.0, 0.0])
+    plain = heft.estimate(path, robot="ur5e", bias=True)
+    assert "offset_drift" in [d["code"] for d in plain["diagnostics"]], plain["diagnostics"]
+    assert "bias_drift" not in plain
+    drift = heft.estimate(path, robot="ur5e", bias_drift=True)
+    assert_same(drift, cli_estimate(heft_cli, path, tmp_path, ["--robot", "ur5e", "--bias-drift"]), "path")
+    assert "offset_drift" not in [d["code"] for d in drift["diagnostics"]], drift["diagnostics"]
+    rate, rate_std = drift["bias_drift"]["rate"]["force"][2], drift["bias_drift"]["std"]["force"][2]
+    assert abs(rate - 0.1) <= 5 * rate_std + 1e-4, (rate, rate_std)
+    mass = sim["truth"]["mass"]
+    assert abs(drift["mass"] - mass) <= 0.005 * mass
+    arrays = heft.read_log(path, joint_count=6)
+    assert_same(heft.estimate(arrays, robot="ur5e", bias_drift=True), drift, "arrays")
+    with pytest.raises(ValueError, match="--bias-drift applies to --method batch"):
+        heft.estimate(path, robot="ur5e", bias_drift=True, method="rls")
