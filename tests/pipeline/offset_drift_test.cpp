@@ -274,7 +274,6 @@ TEST(OffsetDrift, AWarmUpOverHalfTheLogIsNamed) {
 TEST(OffsetDrift, SixtyCleanLogsRaiseNothing) {
   std::mt19937_64 rng(183);
   int fired = 0;
-  double largest_t = 0.0;
   for (int run = 0; run < 60; ++run) {
     const RigidPayload payload = test::GripperClassPayload(rng);
     SampleSpec spec;
@@ -289,7 +288,6 @@ TEST(OffsetDrift, SixtyCleanLogsRaiseNothing) {
       o.bias = offsets;
       const EstimationResult r = Estimate(samples, o);
       fired += Find(r, kDiagnosticOffsetDrift) != nullptr;
-      (void)largest_t;
     }
   }
   EXPECT_EQ(fired, 0);
@@ -392,7 +390,6 @@ TEST(SplitHalves, TwoHundredImperfectLogsAgreeWithinTheirIntervals) {
   for (Imperfection kind :
        {Imperfection::kLinearDrift, Imperfection::kWarmUp, Imperfection::kRandomWalk, Imperfection::kCable}) {
     SplitHalfCount count;
-    double widening = 0.0;  // mean std of the halves' mass relative to the white-noise model covariance
     int flagged = 0;
     for (int run = 0; run < 50; ++run) {
       const RigidPayload payload = test::GripperClassPayload(rng);
@@ -404,7 +401,6 @@ TEST(SplitHalves, TwoHundredImperfectLogsAgreeWithinTheirIntervals) {
       count.Add(a, b);
       all.Add(a, b);
       flagged += Find(Estimate(samples, WithBias()), kDiagnosticOffsetDrift) != nullptr;
-      (void)widening;
     }
     std::printf("[ split halves ] %-12s 50 logs, offset_drift on the whole log in %d: agree mass %.0f %%, cx %.0f %%, "
                 "cy %.0f %%, cz %.0f %%\n",
