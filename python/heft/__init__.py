@@ -70,7 +70,7 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
              strict=False, cutoff_hz=None, channel_sigma=None, sigma_specific_force=0.0,
              sigma_angular_velocity=0.0, sigma_angular_acceleration=0.0, q_mass=0.0, q_first_moment=0.0,
              q_inertia=0.0, q_force_bias=0.0, q_torque_bias=0.0, detect_changes=False, trace=None,
-             trace_interval=0.01, bias_drift=False, **arrays):
+             trace_interval=0.01, bias_drift=False, static=False, **arrays):
     """Estimates the payload from a log, as ``heft estimate`` does; returns the result JSON as a dict.
 
     ``log`` is a path to a CSV log (read by the C++ reader: bad rows skipped and counted, or fatal
@@ -82,7 +82,9 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
 
     ``method``: "batch", "rls", "rtls" or "kf"; ``bias``: also the six sensor offsets; ``bias_drift``:
     offsets linear in time (``--bias-drift``: implies ``bias``, method "batch" only; the result's
-    ``bias`` then holds at ``bias_drift["t_ref"]``, with the rates in ``bias_drift``); ``robot``:
+    ``bias`` then holds at ``bias_drift["t_ref"]``, with the rates in ``bias_drift``); ``static``:
+    every row is a pose at rest (``--static``: no filter or derivative across rows, the rows grouped
+    into poses; a log whose every row is still is detected as such without it); ``robot``:
     a preset name ("ur5e", "panda"), a .yaml/.urdf path, a RobotModel or a Robot, for joint-space
     logs. The other options are the CLI's (docs/cli.md): --forgetting, --wrench-sign, --strict,
     --cutoff, the RTLS noise sigmas, the KF process noise, --detect-changes, --trace.
@@ -101,7 +103,7 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
         float(sigma_specific_force), float(sigma_angular_velocity), float(sigma_angular_acceleration),
         float(q_mass), float(q_first_moment), float(q_inertia), float(q_force_bias), float(q_torque_bias),
         bool(detect_changes), "" if trace is None else _os.fspath(trace), float(trace_interval), auto_cutoff,
-        cutoff_hz is None, bool(bias_drift))
+        cutoff_hz is None, bool(bias_drift), bool(static))
     if is_path:
         if arrays:
             raise TypeError("estimate: give a path or arrays, not both (got %s)" % ", ".join(sorted(arrays)))

@@ -75,11 +75,12 @@ LogEstimationOptions MakeOptions(const std::string& method, bool bias, const std
                                  double sigma_angular_velocity, double sigma_angular_acceleration, double q_mass,
                                  double q_first_moment, double q_inertia, double q_force_bias, double q_torque_bias,
                                  bool detect_changes, const std::string& trace, double trace_interval,
-                                 bool auto_cutoff, bool auto_cutoff_by_default, bool bias_drift) {
+                                 bool auto_cutoff, bool auto_cutoff_by_default, bool bias_drift, bool static_poses) {
   LogEstimationOptions o;
   o.method = ParseEstimationMethod(method);
   o.bias = bias || bias_drift;  // as heft estimate: --bias-drift implies --bias
   o.bias_drift = bias_drift;
+  o.static_poses = static_poses;
   o.robot = robot;
   o.forgetting = forgetting;
   SetWrenchSign(o, wrench_sign);
@@ -590,7 +591,8 @@ void InitRobotSimIo(py::module_& m) {
         py::arg("sigma_specific_force"), py::arg("sigma_angular_velocity"), py::arg("sigma_angular_acceleration"),
         py::arg("q_mass"), py::arg("q_first_moment"), py::arg("q_inertia"), py::arg("q_force_bias"),
         py::arg("q_torque_bias"), py::arg("detect_changes"), py::arg("trace"), py::arg("trace_interval"),
-        py::arg("auto_cutoff") = false, py::arg("auto_cutoff_by_default") = false, py::arg("bias_drift") = false);
+        py::arg("auto_cutoff") = false, py::arg("auto_cutoff_by_default") = false, py::arg("bias_drift") = false,
+        py::arg("static_poses") = false);
 }
 
 }  // namespace heft::python

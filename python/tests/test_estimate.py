@@ -236,3 +236,36 @@ def test_bias_drift_equals_cli_and_estimates_the_drift(heft_cli, tmp_path):
     assert_same(heft.estimate(arrays, robot="ur5e", bias_drift=True), drift, "arrays")
     with pytest.raises(ValueError, match="--bias-drift applies to --method batch"):
         heft.estimate(path, robot="ur5e", bias_drift=True, method="rls")
+
+
+def test_static_equals_cli(heft_cli, tmp_path):
+    """static=True is --static: six poses held still, one row each (noise on the wrench), with
+    offsets. heft detects the log as static poses by itself; static=True forces the path (detected:
+    false) with the same estimate, equal to the CLI's --static, for a path and for arrays; mass and
+    centre of mass come back."""
+    rng = np.random.default_rng(4)
+    m, c = 1.2, np.array([0.01, -0.02, 0.05])
+    offsets = np.array([1.5, -2.0, 3.0, 0.05, -0.04, 0.08])
+    directions = np.array([[0, 0, 1], [1, 0, 0], [0, 1, 0], [0, -0.6, -0.8], [-0.8, 0.6, 0], [0.6, 0, -0.8]], float)
+    rows = []
+    for k, u in enumerate(directions):
+        s = 9.81 * u / np.linalg.norm(u)
+        wrench = np.concatenate([m * s, np.cross(m * c, s)]) + offsets
+        wrench += rng.normal(0.0, 1.0, 6) * np.array([0.05, 0.05, 0.05, 0.0025, 0.0025, 0.0025])
+        rows.append([float(k)] + list(wrench) + list(s) + [0.0, 0.0, 0.0])
+    path = tmp_path / "poses.csv"
+    with open(path, "w") as f:
+        f.write("t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n")
+        for r in rows:
+            f.write(",".join("%.17g" % v for v in r) + "\n")
+    detected = heft.estimate(path, bias=True)
+    assert detected["static_poses"]["detected"] is True
+    forced = heft.estimate(path, bias=True, static=True)
+    assert forced["static_poses"]["detected"] is False
+    assert forced["static_poses"]["poses"] == 6
+    assert abs(forced["mass"] - detected["mass"]) <= 1e-12 * m
+    assert_same(forced, cli_estimate(heft_cli, path, tmp_path, ["--bias", "--static"]), "path")
+    assert abs(forced["mass"] - m) <= 0.01 * m
+    assert np.linalg.norm(np.array(forced["com"]) - c) <= 2e-3
+    arrays = heft.read_log(path)
+    assert_same(heft.estimate(arrays, bias=True, static=True), forced, "arrays")
