@@ -278,6 +278,24 @@ TEST(RealData, AHandOnTheToolIsLoud) {
   EXPECT_TRUE(Has(j, "model_misfit"));
 }
 
+// No false alarm on the real logs estimated right (sign and offsets): the static poses, the pose
+// held, the turn and the turn with taps on the robot raise none of the codes below. Not in the list:
+// not_excited (one pose does not bound the mass, the turn not the inertia: true) and offset_drift,
+// which fires on the turns (their residual trends over the single sweep; docs/real_data.md).
+TEST(RealData, CleanLogsRaiseNoFalseAlarm) {
+  const std::pair<const char*, const char*> runs[] = {{"static_24_poses.csv", kStatic},
+                                                      {"at_rest.csv", kMoving},
+                                                      {"baseline_imu.csv", kMoving},
+                                                      {"vibrations_imu.csv", kMoving}};
+  for (const auto& [log, options] : runs) {
+    const json j = Estimate(Kuka(log), options, std::string("clean_") + log);
+    for (const char* code : {"wrench_sign", "offset_missing", "model_misfit", "stuck", "saturation", "time",
+                             "projection_large"}) {
+      EXPECT_FALSE(Has(j, code)) << log << ": " << code << ": " << RemedyOf(j, code);
+    }
+  }
+}
+
 TEST(RealData, DISABLED_MissingAccelerationIsAMisfit) {
   // baseline.csv has gravity but not the sensor origin's acceleration: fx's residual is 0.4 N
   // against a noise of 0.035 N at rest. Main's model_misfit does not fire on it (the turning
