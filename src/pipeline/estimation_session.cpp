@@ -923,6 +923,14 @@ class StaticCoreImpl final : public EstimationSession::Core {
     conditioned_.t = s.t;
     conditioned_.F = F;
     RigidRegressor(SensorMotion{specific_force, Vec3::Zero(), Vec3::Zero()}, conditioned_.Y);
+    if constexpr (N == kNumBiasedParams) {
+      Regressor16 Y;
+      Y.template leftCols<kNumInertialParams>() = conditioned_.Y;
+      Y.template rightCols<kNumBiasParams>().setIdentity();
+      trend_.Update(s.t, Y, F);
+    } else {
+      trend_.Update(s.t, conditioned_.Y, F);
+    }
     last_ready_ = true;
   }
 
@@ -941,6 +949,7 @@ class StaticCoreImpl final : public EstimationSession::Core {
     ar.Value(moving_rows_);
     ar.Value(conditioner_rejects_);
     ar.Value(health_);
+    ar.Value(trend_);
   }
 
  private:
@@ -957,6 +966,9 @@ class StaticCoreImpl final : public EstimationSession::Core {
   // Runs, extremes and time steps of the raw readings (stuck, saturation, time). Its period stays 0:
   // the steps between static poses are no leaps.
   LogHealthMonitor health_;
+  // The offset_drift test's time bins, from one row per bin: a log of a few dozen single-row poses
+  // has the bins it needs.
+  ResidualTrend<N> trend_{1};
   RobotData data_;
   JointVector zero_;
   ConditionedSample conditioned_;
@@ -1057,6 +1069,17 @@ EstimationResult StaticCoreImpl<N>::Finish(EstimationResult result, std::size_t 
     if (d.code == kDiagnosticWrenchSign || d.code == kDiagnosticOffsetMissing || d.code == kDiagnosticModelMisfit) {
       result.diagnostics.push_back(std::move(d));
     }
+  }
+  // offset_drift: the residual of the rows against the pose fit, trending over the log (a sensor
+  // warming up between the first poses and the last).
+  for (Diagnostic& d : OffsetDriftDiagnostics(trend_.Analyze(solution.theta), solution.residual_rms,
+                                              /*drift_modelled=*/false, options_.wrench_sign)) {
+    result.diagnostics.push_back(std::move(d));
+  }
+  if (options_.bias_drift) {
+    result.warnings.push_back(
+        "--bias-drift is not applied to static poses: the offsets are estimated as constant (the offset_drift test "
+        "still runs); hold the poses after the sensor has warmed up, or record a moving log for the drift model");
   }
   health_.Report(result, time_rows_skipped);
   return result;
@@ -1364,7 +1387,9 @@ std::string EstimationSession::Fingerprint() const {
   vec6("channel_sigma", options_.channel_sigma);
   number("t_from", t_from_);
   f += options_.detect_changes ? " detect=1" : " detect=0";
-  if (options_.static_poses) f += " static=1";  // only when set, so that older checkpoints load
+  // static=2: the static state holds Σ [F; s] (the offset check) and the residual-trend bins; a
+  // static=1 checkpoint is refused.
+  if (options_.static_poses) f += " static=2";  // only when set, so that older checkpoints load
   if (options_.detect_changes) {
     number("false_alarm_interval", options_.change_detector.false_alarm_interval_s);
     // The detector's state holds its estimate's low-pass and the second differences of its noise

@@ -5,6 +5,7 @@
 // the inertia must be reported as not determined, and the 95 % intervals must hold.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -66,6 +67,8 @@ struct StaticLogOptions {
   std::vector<JointVector> joint_poses;  ///< the poses; empty: Poses(poses)
   std::uint64_t seed = 1;
   double extra_fy = 0.0;       ///< N: an unmodelled force on fy, +extra_fy and −extra_fy at alternate poses
+  double drift_fz = 0.0;       ///< N: fz's offset grows linearly by this over the first half of the poses
+  int cycles = 1;              ///< the poses held this many times over, one after the other
 };
 
 /// Writes the log and returns nothing; the truth is Payload() and Offsets().
@@ -90,11 +93,18 @@ void WriteStaticLog(const std::string& path, const StaticLogOptions& o) {
   const JointVector zero = JointVector::Zero(6);
   double t = 0.0;
   int pose = 0;
-  for (const JointVector& q : o.joint_poses.empty() ? Poses(o.poses) : o.joint_poses) {
+  std::vector<JointVector> held;
+  for (int k = 0; k < o.cycles; ++k) {
+    for (const JointVector& q : o.joint_poses.empty() ? Poses(o.poses) : o.joint_poses) held.push_back(q);
+  }
+  const double half = 0.5 * static_cast<double>(held.size());
+  for (const JointVector& q : held) {
     const SensorKinematics kin = robot.SensorMotionFromJointState(q, zero, zero, data, false);
     const Vec3 s = kin.motion().specific_force_S;
     Vec6 wrench = PayloadWrench(payload, SensorMotion{s, Vec3::Zero(), Vec3::Zero()}) + (o.bias ? Offsets() : Vec6::Zero());
-    wrench[1] += (pose++ % 2 == 0 ? 1.0 : -1.0) * o.extra_fy;
+    wrench[1] += (pose % 2 == 0 ? 1.0 : -1.0) * o.extra_fy;
+    wrench[2] += o.drift_fz * std::min(1.0, pose / half);
+    ++pose;
     for (int r = 0; r < o.rows_per_pose; ++r) {
       Vec6 reading = wrench;
       for (int c = 0; c < 6; ++c) reading[c] += (c < 3 ? sigma_force : sigma_torque) * normal(rng);
@@ -502,7 +512,8 @@ TEST(StaticPoses, OffsetMissingFiresWithoutBiasAndNotOnCleanPoses) {
 // The margins of the static path's offset_missing and model_misfit on clean poses, over many
 // seeds: without offsets in the log and estimated without --bias, with offsets and estimated with
 // --bias (four to six poses, one row or 200 rows each, both frames, derivatives zero or noisy).
-// Nothing may fire. Printed: the largest of the checks' measures on the logs without offsets —
+// Nothing may fire (offset_drift neither: a fifth of the single-row logs hold 24 poses, enough
+// rows for its test). Printed: the largest of the checks' measures on the logs without offsets —
 // the variance the offset fit explains in units of the within-pose noise's (fires above 4), the
 // residual cut by the offsets where there is no within-pose noise (fires above 2.5), an offset in
 // its std (fires above 10 together with either) — and the largest residual / within-pose noise
@@ -517,6 +528,10 @@ TEST(StaticPoses, NoOffsetOrMisfitAlarmOnCleanPosesOverManySeeds) {
           StaticLogOptions o;
           o.frame = frame;
           o.poses = 4 + seed % 3;
+          if (rows == 1 && seed % 5 == 0) {  // 24 single-row poses: enough rows for the offset_drift test
+            o.poses = 6;
+            o.cycles = 4;
+          }
           o.rows_per_pose = rows;
           o.bias = bias;
           o.noisy_derivatives = seed % 2 == 1;
@@ -553,6 +568,41 @@ TEST(StaticPoses, NoOffsetOrMisfitAlarmOnCleanPosesOverManySeeds) {
   std::printf("  %d clean static logs: offsets explain at most %.3g noise variances (fires at 4), cut the residual "
               "at most %.3g times (2.5), are at most %.3g std (10); residual / within-pose noise at most %.3g (3)\n",
               logs, worst_explained, worst_cut, worst_significance, worst_misfit);
+}
+
+// offset_drift on static poses: fz's offset grows by 2 N over the first half of the poses (a sensor
+// warming up), 24 poses of one row (the 100-pose log in small) or six of one second, with
+// --bias: offset_drift names fz (24 poses: only fz), with a change of about the drift's size. The same
+// poses without the drift raise nothing (above, and the 200 clean logs).
+TEST(StaticPoses, OffsetDriftNamesAWarmingFz) {
+  for (LogFrame frame : {LogFrame::kJoint, LogFrame::kSensor}) {
+    for (int rows : {1, 1000}) {
+      SCOPED_TRACE(std::string(frame == LogFrame::kJoint ? "joint" : "sensor") + (rows == 1 ? " 24x1" : " 6x1000"));
+      StaticLogOptions o;
+      o.frame = frame;
+      o.rows_per_pose = rows;
+      o.cycles = rows == 1 ? 4 : 1;
+      o.drift_fz = 2.0;
+      const std::string path = TempPath("drift.csv");
+      WriteStaticLog(path, o);
+      const EstimationResult r = EstimateFromLog(path, Options(o));
+      ASSERT_TRUE(r.static_poses.enabled);
+      const Diagnostic* d = Find(r, kDiagnosticOffsetDrift);
+      ASSERT_NE(d, nullptr) << Alarms(r);
+      std::printf("  %s, %d row(s) per pose: %s\n", frame == LogFrame::kJoint ? "joint" : "sensor", rows,
+                  d->message.c_str());
+      EXPECT_NE(std::find(d->channels.begin(), d->channels.end(), "fz"), d->channels.end()) << d->message;
+      // Six poses: the drift biases the mass, whose error on fy follows the poses' single sweep
+      // (fy trends by 0.27 N); 24 poses (four sweeps) average that out.
+      if (rows == 1) {
+        EXPECT_EQ(d->channels, std::vector<std::string>{"fz"}) << d->message;
+      }
+      o.drift_fz = 0.0;
+      WriteStaticLog(path, o);
+      const EstimationResult clean = EstimateFromLog(path, Options(o));
+      EXPECT_EQ(Alarms(clean), "");
+    }
+  }
 }
 
 // model_misfit on static poses: a force the poses do not explain (±0.5 N on fy at alternate poses,
