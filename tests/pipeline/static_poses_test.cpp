@@ -63,6 +63,7 @@ struct StaticLogOptions {
   int rows_per_pose = 1;       ///< 1, or 1000 (one second at 1 kHz)
   bool noisy_derivatives = false;  ///< dq, ddq (or w, dw) at encoder / gyro noise instead of exact zeros
   bool bias = true;
+  double wrench_sign = 1.0;    ///< -1: the log holds the load on the sensor (the wrench negated)
   bool write_dw = true;        ///< sensor-frame logs: the dw columns (without them heft would derive alpha)
   std::vector<JointVector> joint_poses;  ///< the poses; empty: Poses(poses)
   std::uint64_t seed = 1;
@@ -106,7 +107,7 @@ void WriteStaticLog(const std::string& path, const StaticLogOptions& o) {
     wrench[2] += o.drift_fz * std::min(1.0, pose / half);
     ++pose;
     for (int r = 0; r < o.rows_per_pose; ++r) {
-      Vec6 reading = wrench;
+      Vec6 reading = o.wrench_sign * wrench;
       for (int c = 0; c < 6; ++c) reading[c] += (c < 3 ? sigma_force : sigma_torque) * normal(rng);
       if (o.frame == LogFrame::kJoint) {
         JointVector qn = q, dq = zero, ddq = zero;
@@ -601,6 +602,40 @@ TEST(StaticPoses, OffsetDriftNamesAWarmingFz) {
       WriteStaticLog(path, o);
       const EstimationResult clean = EstimateFromLog(path, Options(o));
       EXPECT_EQ(Alarms(clean), "");
+    }
+  }
+}
+
+// Must hold 2 on static poses: the wrench negated (the load on the sensor), with and without
+// --bias, one row or one second per pose, both frames: the wrench_sign error names --wrench-sign -1
+// (and no offset_missing beside it: the offset fit's mass is negative too); with --wrench-sign -1
+// nothing but the inertia's info.
+TEST(StaticPoses, WrenchSignFiresOnNegatedPoses) {
+  for (LogFrame frame : {LogFrame::kJoint, LogFrame::kSensor}) {
+    for (int rows : {1, 1000}) {
+      for (bool bias : {false, true}) {
+        SCOPED_TRACE(std::string(frame == LogFrame::kJoint ? "joint" : "sensor") + (rows == 1 ? " 1 row" : " 1 s") +
+                     (bias ? " bias" : " no bias"));
+        StaticLogOptions o;
+        o.frame = frame;
+        o.rows_per_pose = rows;
+        o.bias = bias;
+        o.wrench_sign = -1.0;
+        const std::string path = TempPath("negated.csv");
+        WriteStaticLog(path, o);
+        LogEstimationOptions options = Options(o);
+        const EstimationResult r = EstimateFromLog(path, options);
+        ASSERT_TRUE(r.static_poses.enabled);
+        const Diagnostic* d = Find(r, kDiagnosticWrenchSign);
+        ASSERT_NE(d, nullptr) << Alarms(r);
+        EXPECT_EQ(d->severity, DiagnosticSeverity::kError);
+        EXPECT_NE(d->remedy.find("--wrench-sign -1"), std::string::npos) << d->remedy;
+        EXPECT_EQ(Find(r, kDiagnosticOffsetMissing), nullptr) << Alarms(r);
+        options.wrench_sign = -1.0;
+        const EstimationResult fixed = EstimateFromLog(path, options);
+        EXPECT_EQ(Alarms(fixed), "");
+        EXPECT_LT(std::abs(fixed.consistent_phi.mass() - Payload().mass) / Payload().mass, 0.005);
+      }
     }
   }
 }
