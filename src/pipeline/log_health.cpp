@@ -389,6 +389,7 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
   // than the whole noise the log shows there, and the offset is significant.
   constexpr double kOffsetExplains = 4.0;  // of the noise variance: the residual is then √5 x the noise
   constexpr double kOffsetRatio = 2.5;
+  constexpr double kOffsetShare = 0.5;  // of the residual variance without offsets
   bool offsets_fired = false;
   if (in.parameters == kNumInertialParams && in.have_offset_fit) {
     Diagnostic d;
@@ -399,8 +400,12 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
       const bool significant = in.offset_std[c] > 0.0 && std::abs(in.offsets[c]) > kSignificant * in.offset_std[c];
       // Without a noise level (too few rows, e.g. a few static poses): the offsets must explain
       // most of the residual (rms at least kOffsetRatio times that with offsets).
-      const bool material = in.have_noise ? explained > kOffsetExplains * in.noise[c] * in.noise[c]
-                                          : without > kOffsetRatio * with;
+      // And either way most of the residual: where the fit misses far more than offsets (a wrong
+      // sign of gravity, a cable), a few per cent of a large residual exceed the noise, and --bias
+      // would be the wrong remedy (model_misfit names the channels then).
+      const bool material = (in.have_noise ? explained > kOffsetExplains * in.noise[c] * in.noise[c]
+                                           : without > kOffsetRatio * with) &&
+                            explained >= kOffsetShare * without * without;
       if (!(significant && material)) continue;
       d.channels.push_back(kChannelNames[c]);
       char one[200];

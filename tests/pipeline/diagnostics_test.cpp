@@ -247,7 +247,8 @@ Csv NegatedColumns(const std::string& path, const std::vector<std::string>& name
 // --wrench-sign -1 would be the wrong advice) and together with the wrench (the plain fit's mass is
 // positive and far off, and without this check no wrench_sign fired); a joint-space log estimated
 // with the robot model's gravity reversed (s = a + g). The error names the specific force, and
-// --wrench-sign only where the wrench is wrong too. The clean logs (and the 240 above) raise none.
+// --wrench-sign only where the wrench is wrong too; offset_missing (--bias) does not fire beside it.
+// The clean logs (and the 240 above) raise none.
 TEST(Diagnostics, WrenchSignFiresWhenGravityAndMotionDisagreeInSign) {
   const RigidPayload truth = MountedPayload(FindWorkshopTool("hammer"), Grasp());
   const std::vector<std::string> s_columns{"sx", "sy", "sz"};
@@ -287,6 +288,8 @@ TEST(Diagnostics, WrenchSignFiresWhenGravityAndMotionDisagreeInSign) {
       int sign_findings = 0;
       for (const Diagnostic& x : r.diagnostics) sign_findings += x.code == kDiagnosticWrenchSign;
       EXPECT_EQ(sign_findings, 1) << Describe(r);
+      // Offsets take a few per cent of the large residual; --bias is not the remedy.
+      EXPECT_EQ(Find(r, kDiagnosticOffsetMissing), nullptr) << Describe(r);
     }
   }
   // Joint space: the robot model's gravity reversed gives s = a + g, not −s: with this motion's
@@ -304,8 +307,8 @@ TEST(Diagnostics, WrenchSignFiresWhenGravityAndMotionDisagreeInSign) {
   const EstimationResult followed = EstimateFromLog(joint, oj);
   std::printf("  ... with --wrench-sign -1: reported mass %.4f kg: %s\n", followed.consistent_phi.mass(),
               Describe(followed).c_str());
-  EXPECT_TRUE(Find(followed, kDiagnosticModelMisfit) != nullptr || Find(followed, kDiagnosticWrenchSign) != nullptr)
-      << Describe(followed);
+  EXPECT_NE(Find(followed, kDiagnosticModelMisfit), nullptr) << Describe(followed);
+  EXPECT_EQ(Find(followed, kDiagnosticOffsetMissing), nullptr) << Describe(followed);
 }
 
 // --- offset_missing -------------------------------------------------------------------------------
