@@ -52,7 +52,8 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
   cmd->add_flag("--bias-drift", args.bias_drift,
                 "Also estimate the offsets' drift, linear in time (a sensor warming up or creeping: the "
                 "offset_drift diagnostic): b(t) = bias + rate (t - t_ref), 22 parameters; implies --bias; "
-                "--method batch only. The JSON's bias then holds at bias_drift.t_ref, the samples' mean time");
+                "--method batch only, not for static poses. The JSON's bias then holds at bias_drift.t_ref, the samples' "
+                "mean time");
   cmd->add_option("--forgetting", args.forgetting, "RLS forgetting factor in (0, 1]; 1 = no forgetting")
       ->check(CLI::Range(1e-6, 1.0))
       ->capture_default_str();

@@ -456,6 +456,12 @@ EstimationResult EstimateWithPasses(const LogEstimationOptions& given, const Str
       if (given.cutoff_hz || given.auto_cutoff) {
         result.warnings.push_back("static poses: --cutoff ignored (nothing is filtered or differentiated at rest)");
       }
+      if (given.bias_drift) {
+        // StaticCoreImpl fits constant offsets: say so rather than pass them off as the drift model.
+        result.warnings.push_back("static poses: --bias-drift not applied (the static-pose estimate takes the offsets "
+                                  "as constant over the poses; hold the poses after the sensor has warmed up, or "
+                                  "estimate the drift from a moving log)");
+      }
       return result;
     }
   }

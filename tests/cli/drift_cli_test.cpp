@@ -80,4 +80,21 @@ TEST(DriftCli, BiasDriftIsRefusedWhereItDoesNotApply) {
   EXPECT_NE(detect.out.find("--bias-drift and --detect-changes"), std::string::npos) << detect.out;
 }
 
+// Static poses (the measured 24 poses of tests/data) take constant offsets: --bias-drift is not
+// applied there, and the summary says so instead of passing the constant offsets off as the model.
+TEST(DriftCli, BiasDriftOnStaticPosesSaysItIsNotApplied) {
+  const std::string log = std::string(HEFT_SOURCE_DIR) + "/tests/data/kuka_lbr_med_ati_gamma/static_24_poses.csv";
+  const std::string out = Tmp("drift_static.json");
+  const CliRun r = Heft("estimate " + log + " --wrench-sign -1 --bias-drift -o " + out);
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("static poses: --bias-drift not applied"), std::string::npos) << r.out;
+  const json j = ReadJson(out);
+  EXPECT_EQ(j.count("bias_drift"), 0u);
+  bool warned = false;
+  for (const json& w : j.value("warnings", json::array())) warned = warned || w.get<std::string>().find("--bias-drift") != std::string::npos;
+  EXPECT_TRUE(warned) << j.value("warnings", json::array()).dump();
+  const CliRun plain = Heft("estimate " + log + " --wrench-sign -1 --bias");
+  EXPECT_EQ(plain.out.find("--bias-drift not applied"), std::string::npos) << plain.out;
+}
+
 }  // namespace
