@@ -284,6 +284,10 @@ TEST(RealData, DISABLED_MissingAccelerationIsAMisfit) {
   EXPECT_NE(RemedyOf(j, "model_misfit").find("fx"), std::string::npos);
 }
 
+// Disabled: the halves' masses (0.9402 ± 0.0024, 0.9239 ± 0.0030 kg) are 4.3 combined std apart.
+// Each half's 1066 samples make fewer than the block sandwich's 50 blocks (model covariance); the
+// sandwich with its Newey–West terms forced onto their 24 blocks still leaves 3.5 std: the model
+// (the accelerometer's unknown lever arm), not the std, is what is missing (docs/real_data.md).
 TEST(RealData, DISABLED_HalvesOfTheTurnAgree) {
   const json a = Estimate(Slice(Kuka("baseline_imu.csv"), 0, 3.13, "turn_a"), kMoving, "turn_a");
   const json b = Estimate(Slice(Kuka("baseline_imu.csv"), 3.13, 1e9, "turn_b"), kMoving, "turn_b");
