@@ -243,20 +243,23 @@ TEST(RealData, AWrongWrenchSignIsNamed) {
   }
 }
 
-// Disabled: these logs are static poses, estimated by the static-pose path, which checks wrench_sign
-// but not offset_missing yet (its offset fit needs the biased pose sums beside the unbiased ones).
-TEST(RealData, DISABLED_MissingOffsetsAreNamed) {
+// Static poses (the static-pose path): without --bias the offset fit of the same poses removes the
+// residual (24 poses: fx 9.08 N -> 0.13 N rms; one pose: fz 10.2 N -> 0.075 N against its scatter).
+TEST(RealData, MissingOffsetsAreNamed) {
   const json j = Estimate(Kuka("static_24_poses.csv"), "--wrench-sign -1 --cutoff none", "nobias");
   EXPECT_TRUE(Has(j, "offset_missing"));
   EXPECT_NE(RemedyOf(j, "offset_missing").find("--bias"), std::string::npos);
+  EXPECT_FALSE(Has(j, "model_misfit"));
+  EXPECT_FALSE(Has(j, "wrench_sign"));
 }
 
-TEST(RealData, DISABLED_OnePoseWithoutOffsetsIsNamed) {
+TEST(RealData, OnePoseWithoutOffsetsIsNamed) {
   // Without --bias one pose gives 1.85 kg (the 24 poses: 0.93 kg) and leaves 1.0 N in fy and
   // 10.2 N in fz that constant offsets would remove.
   const json j = Estimate(Kuka("at_rest.csv"), "--wrench-sign -1", "at_rest_nobias");
   EXPECT_TRUE(Has(j, "offset_missing"));
   EXPECT_NE(RemedyOf(j, "offset_missing").find("--bias"), std::string::npos);
+  EXPECT_FALSE(Has(j, "model_misfit"));
 }
 
 TEST(RealData, StaticPosesWithoutDerivativesAreUsedAsPoses) {
@@ -273,6 +276,24 @@ TEST(RealData, StaticPosesWithoutDerivativesAreUsedAsPoses) {
 TEST(RealData, AHandOnTheToolIsLoud) {
   const json j = Estimate(Kuka("contact_imu.csv"), kMoving, "contact");
   EXPECT_TRUE(Has(j, "model_misfit"));
+}
+
+// No false alarm on the real logs estimated right (sign and offsets): the static poses, the pose
+// held, the turn and the turn with taps on the robot raise none of the codes below. Not in the list:
+// not_excited (one pose does not bound the mass, the turn not the inertia: true) and offset_drift,
+// which fires on the turns (their residual trends over the single sweep; docs/real_data.md).
+TEST(RealData, CleanLogsRaiseNoFalseAlarm) {
+  const std::pair<const char*, const char*> runs[] = {{"static_24_poses.csv", kStatic},
+                                                      {"at_rest.csv", kMoving},
+                                                      {"baseline_imu.csv", kMoving},
+                                                      {"vibrations_imu.csv", kMoving}};
+  for (const auto& [log, options] : runs) {
+    const json j = Estimate(Kuka(log), options, std::string("clean_") + log);
+    for (const char* code : {"wrench_sign", "offset_missing", "model_misfit", "stuck", "saturation", "time",
+                             "projection_large"}) {
+      EXPECT_FALSE(Has(j, code)) << log << ": " << code << ": " << RemedyOf(j, code);
+    }
+  }
 }
 
 TEST(RealData, DISABLED_MissingAccelerationIsAMisfit) {
