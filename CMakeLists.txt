@@ -64,6 +64,7 @@ add_library(heft
   src/estimation/recursive_total_least_squares_biased.cpp
   src/estimation/parameter_kalman_filter.cpp
   src/estimation/consistent_estimation.cpp
+  src/estimation/bounded_estimation.cpp
   src/estimation/parameter_uncertainty.cpp
   src/compliant/spring_model.cpp
   src/compliant/spring_identification.cpp

@@ -1,0 +1,461 @@
+#include "heft/estimation/bounded_estimation.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <cstdio>
+#include <cmath>
+#include <cstdlib>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "heft/estimation/consistent_estimation.hpp"
+#include "heft/estimation/excitation.hpp"
+#include "heft/inertia/inertial_parameters.hpp"
+
+namespace heft {
+
+namespace {
+
+using Mat10 = ParamMatrix<kNumInertialParams>;
+constexpr int kMaxQuadrics = 3;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+std::string Num(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+Mat4 PseudoInertiaOf(const Vector10d& psi) noexcept {
+  Mat4 J = Mat4::Zero();
+  for (int i = 0; i < kNumInertialParams; ++i) J += psi[i] * PseudoInertiaBasis(i);
+  return J;
+}
+
+Vector10d ScaleDiagonal(double length) noexcept {
+  const double l2 = length * length;
+  Vector10d d;
+  d << 1.0, length, length, length, l2, l2, l2, l2, l2, l2;
+  return d;
+}
+
+/// Pseudo-inverse of a symmetric PSD matrix in its excited subspace (Jacobi-equilibrated).
+template <int M>
+ParamMatrix<M> PseudoInverse(const ParamMatrix<M>& A, double rank_tolerance) {
+  const double max_diag = std::max(A.diagonal().maxCoeff(), std::numeric_limits<double>::min());
+  ParamVector<M> d;
+  for (int i = 0; i < M; ++i) d[i] = A(i, i) > 1e-300 * max_diag ? 1.0 / std::sqrt(A(i, i)) : 1.0 / std::sqrt(max_diag);
+  const ParamMatrix<M> As = d.asDiagonal() * A * d.asDiagonal();
+  const Eigen::SelfAdjointEigenSolver<ParamMatrix<M>> eig(0.5 * (As + As.transpose()));
+  const double lmax = eig.eigenvalues()[M - 1];
+  ParamVector<M> inv = ParamVector<M>::Zero();
+  for (int i = 0; i < M; ++i) {
+    const double l = eig.eigenvalues()[i];
+    if (lmax > 0 && l > 0 && std::sqrt(l / lmax) >= rank_tolerance) inv[i] = 1.0 / l;
+  }
+  const ParamMatrix<M>& V = eig.eigenvectors();
+  return d.asDiagonal() * (V * inv.asDiagonal() * V.transpose()) * d.asDiagonal();
+}
+
+/// The barrier problem in scaled coordinates ψ = D⁻¹·φ:
+/// F(ψ) = ½(ψ − ψ̂)ᵀA(ψ − ψ̂) − μ·(log det J(ψ) + Σ_k log(q_kᵀψ)).
+struct Problem {
+  Vector10d psi_hat = Vector10d::Zero();
+  Mat10 A = Mat10::Zero();
+  std::array<Vector10d, kMaxQuadrics> q{};
+  int nq = 0;
+};
+
+/// −log det J(ψ) − Σ log s_k, false outside the set; K = J⁻¹ and s the slacks if asked.
+bool Barrier(const Problem& p, const Vector10d& psi, double& value, Mat4* K, std::array<double, kMaxQuadrics>* s) {
+  const Eigen::LLT<Mat4> llt(PseudoInertiaOf(psi));
+  if (llt.info() != Eigen::Success) return false;
+  double b = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    const double l = llt.matrixLLT()(i, i);
+    if (!(l > 0.0) || !std::isfinite(l)) return false;
+    b -= 2.0 * std::log(l);
+  }
+  for (int k = 0; k < p.nq; ++k) {
+    const double sk = p.q[static_cast<std::size_t>(k)].dot(psi);
+    if (!(sk > 0.0) || !std::isfinite(sk)) return false;
+    b -= std::log(sk);
+    if (s) (*s)[static_cast<std::size_t>(k)] = sk;
+  }
+  value = b;
+  if (K) *K = llt.solve(Mat4::Identity());
+  return true;
+}
+
+double Quadratic(const Problem& p, const Vector10d& psi) {
+  const Vector10d d = psi - p.psi_hat;
+  return 0.5 * d.dot(p.A * d);
+}
+
+struct Centred {
+  int iterations = 0;
+  double decrement_sq = 0.0;  ///< λ²/μ at the last step
+  bool ok = false;
+};
+
+/// Damped Newton on F at weight μ from the feasible ψ (kept feasible).
+Centred Centre(const Problem& p, double mu, Vector10d& psi, int budget) {
+  Centred out;
+  std::array<Mat4, kNumInertialParams> P;
+  for (int it = 0; it < 100 && out.iterations < budget; ++it) {
+    Mat4 K;
+    std::array<double, kMaxQuadrics> s{};
+    double barrier = 0.0;
+    if (!Barrier(p, psi, barrier, &K, &s)) return out;
+    Vector10d grad = p.A * (psi - p.psi_hat);
+    Mat10 H = p.A;
+    for (int i = 0; i < kNumInertialParams; ++i) {
+      P[static_cast<std::size_t>(i)] = K * PseudoInertiaBasis(i);
+      grad[i] -= mu * P[static_cast<std::size_t>(i)].trace();
+    }
+    for (int i = 0; i < kNumInertialParams; ++i) {
+      for (int j = i; j < kNumInertialParams; ++j) {
+        const double h = mu * (P[static_cast<std::size_t>(i)].cwiseProduct(P[static_cast<std::size_t>(j)].transpose())).sum();
+        H(i, j) += h;
+        if (j != i) H(j, i) += h;
+      }
+    }
+    for (int k = 0; k < p.nq; ++k) {
+      const Vector10d& qk = p.q[static_cast<std::size_t>(k)];
+      const double sk = s[static_cast<std::size_t>(k)];
+      grad -= (mu / sk) * qk;
+      H += (mu / (sk * sk)) * (qk * qk.transpose());
+    }
+    Vector10d dscale;
+    for (int i = 0; i < kNumInertialParams; ++i) dscale[i] = 1.0 / std::sqrt(std::max(H(i, i), 1e-300));
+    const Mat10 Hs = dscale.asDiagonal() * H * dscale.asDiagonal();
+    const Eigen::LDLT<Mat10> ldlt(Hs);
+    const Vector10d step = dscale.asDiagonal() * ldlt.solve(-(dscale.asDiagonal() * grad));
+    if (!step.allFinite()) return out;
+    const double lambda_sq = -grad.dot(step) / mu;  // F/μ is self-concordant: λ² is scale-free
+    ++out.iterations;
+    out.decrement_sq = lambda_sq;
+    if (lambda_sq < 1e-14) {
+      out.ok = true;
+      return out;
+    }
+    const double F0 = Quadratic(p, psi) + mu * barrier;
+    double t = 1.0;
+    bool moved = false;
+    for (int ls = 0; ls < 60; ++ls, t *= 0.5) {
+      const Vector10d trial = psi + t * step;
+      double tb = 0.0;
+      if (!Barrier(p, trial, tb, nullptr, nullptr)) continue;
+      // Inside the quadratic-convergence region (λ < 1/4) the full step is safe; else Armijo.
+      if (lambda_sq >= 0.0625 && Quadratic(p, trial) + mu * tb > F0 - 0.25 * t * mu * lambda_sq) continue;
+      psi = trial;
+      moved = true;
+      break;
+    }
+    if (!moved) {
+      // Rounding floor: no feasible decrease left; centred as far as double precision resolves.
+      out.ok = lambda_sq < 1e-6;
+      return out;
+    }
+  }
+  return out;
+}
+
+void Require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("InteriorEstimate: " + what);
+}
+
+/// A finite number from one comma-separated field, or an error naming it.
+double ParseField(const std::string& spec, const std::string& text, const char* name) {
+  const std::string where = "bounds '" + spec + "': field '" + name + "': ";
+  if (text.empty()) throw std::invalid_argument(where + "empty (expected a number in metres)");
+  const char* begin = text.c_str();
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(begin, &end);
+  if (end == begin || *end != '\0') throw std::invalid_argument(where + "not a number: '" + text + "'");
+  if (errno == ERANGE || !std::isfinite(v)) throw std::invalid_argument(where + "not a finite number: '" + text + "'");
+  return v;
+}
+
+}  // namespace
+
+BoundingVolume BoundingVolume::Box(const Vec3& min, const Vec3& max) {
+  static const char* kMaxNames[3] = {"xmax", "ymax", "zmax"};
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(min[i]) || !std::isfinite(max[i]) || !(max[i] > min[i])) {
+      throw std::invalid_argument(std::string("box: field '") + kMaxNames[i] + "': must exceed its minimum (" +
+                                  Num(max[i]) + " <= " + Num(min[i]) + ")");
+    }
+  }
+  BoundingVolume b;
+  b.kind = Kind::kBox;
+  b.center = 0.5 * (min + max);
+  b.half_extents = 0.5 * (max - min);
+  return b;
+}
+
+BoundingVolume BoundingVolume::Ellipsoid(const Vec3& center, const Vec3& semi_axes) {
+  static const char* kNames[3] = {"ax", "ay", "az"};
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(center[i])) throw std::invalid_argument("ellipsoid: centre must be finite");
+    if (!(semi_axes[i] > 0.0) || !std::isfinite(semi_axes[i])) {
+      throw std::invalid_argument(std::string("ellipsoid: field '") + kNames[i] + "': semi-axis must be positive, got " +
+                                  Num(semi_axes[i]));
+    }
+  }
+  BoundingVolume b;
+  b.kind = Kind::kEllipsoid;
+  b.center = center;
+  b.half_extents = semi_axes;
+  return b;
+}
+
+Mat4 BoundingVolume::Quadric(int k) const noexcept {
+  // q(x) = 1 − Σ_i w_i·(x_i − c_i)² = [x; 1]ᵀ·Q·[x; 1] with w the axes' weights.
+  Vec3 w = Vec3::Zero();
+  if (kind == Kind::kEllipsoid) {
+    w = half_extents.array().square().inverse().matrix();
+  } else {
+    w[k] = 1.0 / (half_extents[k] * half_extents[k]);
+  }
+  Mat4 Q = Mat4::Zero();
+  for (int i = 0; i < 3; ++i) {
+    Q(i, i) = -w[i];
+    Q(i, 3) = Q(3, i) = w[i] * center[i];
+  }
+  Q(3, 3) = 1.0 - (w.array() * center.array().square()).sum();
+  return Q;
+}
+
+bool BoundingVolume::Contains(const Vec3& p) const noexcept {
+  const Vec3 u = (p - center).cwiseQuotient(half_extents);
+  return kind == Kind::kBox ? u.cwiseAbs().maxCoeff() <= 1.0 : u.squaredNorm() <= 1.0;
+}
+
+std::string BoundingVolume::ToString() const {
+  std::string s;
+  if (kind == Kind::kBox) {
+    const Vec3 lo = center - half_extents;
+    const Vec3 hi = center + half_extents;
+    s = "box:" + Num(lo.x()) + "," + Num(lo.y()) + "," + Num(lo.z()) + "," + Num(hi.x()) + "," + Num(hi.y()) + "," +
+        Num(hi.z());
+  } else {
+    s = "ellipsoid:" + Num(center.x()) + "," + Num(center.y()) + "," + Num(center.z()) + "," + Num(half_extents.x()) +
+        "," + Num(half_extents.y()) + "," + Num(half_extents.z());
+  }
+  return s;
+}
+
+BoundingVolume ParseBounds(const std::string& spec) {
+  const std::size_t colon = spec.find(':');
+  const std::string kind = spec.substr(0, colon);
+  static const char* kBoxNames[6] = {"xmin", "ymin", "zmin", "xmax", "ymax", "zmax"};
+  static const char* kEllipsoidNames[6] = {"cx", "cy", "cz", "ax", "ay", "az"};
+  const char* const* names = nullptr;
+  if (kind == "box") {
+    names = kBoxNames;
+  } else if (kind == "ellipsoid") {
+    names = kEllipsoidNames;
+  } else {
+    throw std::invalid_argument("bounds '" + spec + "': field 'kind': expected 'box:xmin,ymin,zmin,xmax,ymax,zmax' or "
+                                "'ellipsoid:cx,cy,cz,ax,ay,az', got '" + kind + "'");
+  }
+  if (colon == std::string::npos) {
+    throw std::invalid_argument("bounds '" + spec + "': expected '" + kind + ":" + names[0] + ",...," + names[5] + "'");
+  }
+  std::vector<std::string> fields;
+  std::size_t start = colon + 1;
+  while (true) {
+    const std::size_t comma = spec.find(',', start);
+    fields.push_back(spec.substr(start, comma == std::string::npos ? std::string::npos : comma - start));
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  if (fields.size() != 6) {
+    throw std::invalid_argument("bounds '" + spec + "': expected 6 comma-separated fields (" + names[0] + "," +
+                                names[1] + "," + names[2] + "," + names[3] + "," + names[4] + "," + names[5] + "), got " +
+                                std::to_string(fields.size()));
+  }
+  double v[6];
+  for (int i = 0; i < 6; ++i) v[i] = ParseField(spec, fields[static_cast<std::size_t>(i)], names[i]);
+  const Vec3 a(v[0], v[1], v[2]);
+  const Vec3 b(v[3], v[4], v[5]);
+  for (int i = 0; i < 3; ++i) {
+    if (names == kBoxNames && !(b[i] > a[i])) {
+      throw std::invalid_argument("bounds '" + spec + "': field '" + names[i + 3] + "': must exceed " + names[i] + " (" +
+                                  Num(b[i]) + " <= " + Num(a[i]) + ")");
+    }
+    if (names == kEllipsoidNames && !(b[i] > 0.0)) {
+      throw std::invalid_argument("bounds '" + spec + "': field '" + names[i + 3] + "': semi-axis must be positive, got " +
+                                  Num(b[i]));
+    }
+  }
+  return names == kBoxNames ? BoundingVolume::Box(a, b) : BoundingVolume::Ellipsoid(a, b);
+}
+
+double PseudoInertiaDistance(const Mat4& P_hat, const Mat4& P) {
+  const Eigen::LLT<Mat4> a(P_hat), b(P);
+  if (a.info() != Eigen::Success || b.info() != Eigen::Success) return kNaN;
+  // Eigenvalues of P̂⁻¹·P = those of L⁻¹·P·L⁻ᵀ with P̂ = L·Lᵀ.
+  const Mat4 Linv = a.matrixL().solve(Mat4::Identity());
+  const Mat4 M = Linv * P * Linv.transpose();
+  const Eigen::SelfAdjointEigenSolver<Mat4> eig(0.5 * (M + M.transpose()), Eigen::EigenvaluesOnly);
+  double sum = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    const double l = eig.eigenvalues()[k];
+    if (!(l > 0.0)) return kNaN;
+    sum += std::log(l) * std::log(l);
+  }
+  return std::sqrt(0.5 * sum);
+}
+
+template <int N>
+InteriorSolution<N> InteriorEstimate(const ParamVector<N>& theta_hat, const ParamMatrix<N>& information,
+                                     const std::optional<BoundingVolume>& bounds,
+                                     const InteriorEstimateOptions& options) {
+  static_assert(N == kNumInertialParams || N == kNumBiasedParams);
+  Require(theta_hat.allFinite(), "theta_hat must be finite");
+  Require(information.allFinite(), "information must be finite");
+  Require(options.barrier_weight > 0.0 && std::isfinite(options.barrier_weight), "barrier_weight must be positive");
+  Require(options.length_scale > 0.0 && std::isfinite(options.length_scale), "length_scale must be positive");
+  Require(options.max_iterations >= 1, "max_iterations must be positive");
+  if (bounds) {
+    Require(bounds->center.allFinite() && (bounds->half_extents.array() > 0.0).all() && bounds->half_extents.allFinite(),
+            "bounds must have a finite centre and positive half extents");
+  }
+  const double mu = options.barrier_weight;
+  const Vector10d phi_hat = theta_hat.template head<kNumInertialParams>();
+  const Mat4 J_hat_phi = InertialParameters(phi_hat).PseudoInertia();
+
+  std::array<Mat4, kMaxQuadrics> Q{};
+  const int nq = bounds ? bounds->QuadricCount() : 0;
+  for (int k = 0; k < nq; ++k) Q[static_cast<std::size_t>(k)] = bounds->Quadric(k);
+  auto bounds_margin = [&](const Mat4& J) {
+    if (nq == 0) return kNaN;
+    double worst = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < nq; ++k) worst = std::min(worst, (J * Q[static_cast<std::size_t>(k)]).trace() / J(3, 3));
+    return worst;
+  };
+  auto margin_of = [&](const Mat4& J_scaled) {
+    const Eigen::SelfAdjointEigenSolver<Mat4> e(J_scaled, Eigen::EigenvaluesOnly);
+    const double lmax = e.eigenvalues()[3];
+    return lmax > 0 ? e.eigenvalues()[0] / lmax : kNaN;
+  };
+  const Vector10d D = ScaleDiagonal(options.length_scale);
+
+  InteriorSolution<N> out;
+  out.theta = theta_hat;
+  {
+    bool inside = InertialParameters(phi_hat).CheckConsistency().consistent();
+    for (int k = 0; inside && k < nq; ++k) inside = (J_hat_phi * Q[static_cast<std::size_t>(k)]).trace() > 0.0;
+    if (inside) {
+      out.unchanged = true;
+      out.converged = true;
+      out.margin = margin_of(PseudoInertiaOf(phi_hat.cwiseQuotient(D)));
+      out.bounds_margin = bounds_margin(J_hat_phi);
+      out.riemannian_distance = 0.0;
+      return out;
+    }
+  }
+
+  // Eliminate the offsets: A_red = A_φφ − A_φb·A_bb⁺·A_bφ, b(φ) = b̂ − K·(φ − φ̂).
+  const ParamMatrix<N> Asym = 0.5 * (information + information.transpose());
+  Mat10 A_red = Asym.template topLeftCorner<kNumInertialParams, kNumInertialParams>();
+  Eigen::Matrix<double, kNumBiasParams, kNumInertialParams> Kb = Eigen::Matrix<double, kNumBiasParams, kNumInertialParams>::Zero();
+  if constexpr (N == kNumBiasedParams) {
+    const Mat6 Abb = Asym.template bottomRightCorner<kNumBiasParams, kNumBiasParams>();
+    const auto Abp = Asym.template bottomLeftCorner<kNumBiasParams, kNumInertialParams>();
+    Kb = PseudoInverse<kNumBiasParams>(Abb, kDefaultRankTolerance) * Abp;
+    A_red -= Abp.transpose() * Kb;
+    A_red = 0.5 * (A_red + A_red.transpose()).eval();
+  }
+
+  Problem p;
+  p.psi_hat = phi_hat.cwiseQuotient(D);
+  p.A = D.asDiagonal() * A_red * D.asDiagonal();
+  {
+    // Unexcited directions would leave the barrier unbounded (J scaled up along them): a pull toward
+    // ψ̂ of 1e-10 of the largest eigenvalue keeps the problem bounded and moves excited directions
+    // by a relative ~1e-10.
+    const Eigen::SelfAdjointEigenSolver<Mat10> e(p.A, Eigen::EigenvaluesOnly);
+    const double lmax = e.eigenvalues()[kNumInertialParams - 1];
+    p.A += 1e-10 * (lmax > 0 ? lmax : 1.0) * Mat10::Identity();
+  }
+  p.nq = nq;
+  for (int k = 0; k < nq; ++k) {
+    for (int i = 0; i < kNumInertialParams; ++i) {
+      p.q[static_cast<std::size_t>(k)][i] = D[i] * (PseudoInertiaBasis(i) * Q[static_cast<std::size_t>(k)]).trace();
+    }
+  }
+
+  // A strictly feasible start: with bounds, the uniform solid of the volume with the estimate's
+  // mass (a positive floor if the estimate's is not); without, J(ψ̂) with its eigenvalues floored.
+  Vector10d psi0;
+  if (bounds) {
+    const double m0 = phi_hat[kMass] > 0.0 ? phi_hat[kMass] : 1e-9;
+    const Vec3 h = bounds->half_extents;
+    const Vec3 second = bounds->kind == BoundingVolume::Kind::kBox ? Vec3(h.array().square() / 3.0)
+                                                                   : Vec3(h.array().square() / 5.0);
+    const Vec3 c = bounds->center;
+    Mat4 J0 = Mat4::Zero();
+    J0.topLeftCorner<3, 3>() = m0 * (Mat3(second.asDiagonal()) + c * c.transpose());
+    J0.topRightCorner<3, 1>() = m0 * c;
+    J0.bottomLeftCorner<1, 3>() = m0 * c.transpose();
+    J0(3, 3) = m0;
+    psi0 = InertialParameters::FromPseudoInertia(J0).vector().cwiseQuotient(D);
+  } else {
+    const Mat4 Jh = PseudoInertiaOf(p.psi_hat);
+    const Eigen::SelfAdjointEigenSolver<Mat4> je(Jh);
+    const double js = je.eigenvalues().cwiseAbs().maxCoeff();
+    const double floor = js > 0 ? 1e-3 * js : 1e-9;
+    const Mat4 J0 = je.eigenvectors() * je.eigenvalues().cwiseMax(floor).asDiagonal() * je.eigenvectors().transpose();
+    psi0 = InertialParameters::FromPseudoInertia(0.5 * (J0 + J0.transpose())).vector().cwiseQuotient(D);
+  }
+  double b0 = 0.0;
+  Require(Barrier(p, psi0, b0, nullptr, nullptr), "no strictly feasible start (internal error)");
+
+  // Path following: centre at a weight where the start is near-central, then lower it to μ.
+  const double nu = 4.0 + nq;
+  double weight = std::max(mu, Quadratic(p, psi0) / nu);
+  Vector10d psi = psi0;
+  Centred c;
+  while (out.iterations < options.max_iterations) {
+    c = Centre(p, weight, psi, options.max_iterations - out.iterations);
+    out.iterations += c.iterations;
+    if (weight <= mu) break;
+    weight = std::max(mu, weight / 10.0);
+  }
+  out.converged = c.ok && weight <= mu;
+
+  Vector10d phi = psi.cwiseProduct(D);
+  const Mat4 J_opt = PseudoInertiaOf(psi);
+  for (double eps = 1e-14; !InertialParameters(phi).CheckConsistency().consistent() && eps <= 1.0; eps *= 10.0) {
+    phi = InertialParameters::FromPseudoInertia(J_opt + eps * J_opt.norm() * Mat4::Identity()).vector().cwiseProduct(D);
+  }
+  out.theta.template head<kNumInertialParams>() = phi;
+  if constexpr (N == kNumBiasedParams) {
+    out.theta.template tail<kNumBiasParams>() = theta_hat.template tail<kNumBiasParams>() - Kb * (phi - phi_hat);
+  }
+  const ParamVector<N> move = out.theta - theta_hat;
+  out.chi_square = std::max(0.0, move.dot(Asym * move));
+  const Mat4 J_phi = InertialParameters(phi).PseudoInertia();
+  out.margin = margin_of(PseudoInertiaOf(phi.cwiseQuotient(D)));
+  out.bounds_margin = bounds_margin(J_phi);
+  out.riemannian_distance = PseudoInertiaDistance(J_hat_phi, J_phi);
+  return out;
+}
+
+template InteriorSolution<kNumInertialParams> InteriorEstimate<kNumInertialParams>(
+    const Vector10d&, const ParamMatrix<kNumInertialParams>&, const std::optional<BoundingVolume>&,
+    const InteriorEstimateOptions&);
+template InteriorSolution<kNumBiasedParams> InteriorEstimate<kNumBiasedParams>(
+    const Vector16d&, const ParamMatrix<kNumBiasedParams>&, const std::optional<BoundingVolume>&,
+    const InteriorEstimateOptions&);
+
+}  // namespace heft
