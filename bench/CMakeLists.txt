@@ -8,3 +8,8 @@ target_link_libraries(heft_bench PRIVATE heft benchmark::benchmark_main ${orocos
 # The accuracy benchmark of issue 5 (docs/accuracy.md; scripts/accuracy.sh regenerates the tables).
 add_executable(heft_accuracy accuracy_benchmark.cpp)
 target_link_libraries(heft_accuracy PRIVATE heft)
+
+# Nadeau et al.'s protocol (issue 20; docs/accuracy.md, "The Nadeau et al. protocol").
+add_executable(heft_protocol protocol_benchmark.cpp)
+target_link_libraries(heft_protocol PRIVATE heft)
+target_compile_definitions(heft_protocol PRIVATE HEFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

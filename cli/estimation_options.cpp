@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -124,6 +125,22 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
                   "Exit with code 3 (after writing the result) when a diagnostic of this severity or above fired: "
                   "warning or error (the result's 'diagnostics', docs/diagnostics.md); default: never")
       ->check(CLI::IsMember({"warning", "error"}));
+  cmd->add_option("--bounds", args.bounds,
+                  "A volume that contains the payload, sensor frame, metres: box:xmin,ymin,zmin,xmax,ymax,zmax or "
+                  "ellipsoid:cx,cy,cz,ax,ay,az (centre and semi-axes along x, y, z). The reported estimate is then "
+                  "the unconstrained one if it is consistent and inside, else the barrier estimate strictly inside "
+                  "the physical set and the bounds (docs/cli.md, --bounds); a centre of mass the data put outside "
+                  "raises the diagnostic bounds_exclude_com")
+      ->check(CLI::Validator(
+          [](std::string& value) -> std::string {
+            try {
+              ParseBounds(value);
+            } catch (const std::invalid_argument& e) {
+              return e.what();
+            }
+            return {};
+          },
+          "box:...|ellipsoid:..."));
   AddRobotOptions(cmd, args.robot,
                   "Robot for joint-space logs: a preset (ur5e, panda), a heft YAML model (.yaml/.yml) or a URDF "
                   "(.urdf); see docs/robot_models.md");
@@ -167,6 +184,7 @@ LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args, const CL
     options.change_detector.estimate_cutoff_hz = std::stod(args.detector_cutoff);
   }
   if (!args.robot.robot.empty()) options.robot = LoadRobot(args.robot);
+  if (!args.bounds.empty()) options.bounds = ParseBounds(args.bounds);
   return options;
 }
 

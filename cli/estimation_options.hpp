@@ -32,6 +32,7 @@ struct EstimationArgs {
   std::string detector_cutoff;  ///< "--detector-cutoff": a frequency in Hz or "none"; empty: the default
   RobotArgs robot;
   std::string fail_on;  ///< "--fail-on": "warning", "error" or empty (never)
+  std::string bounds;   ///< "--bounds": box:… or ellipsoid:… (ParseBounds); empty: none
 };
 
 /// Registers the shared options on `cmd` (`strict_help` describes --strict for this command).

@@ -119,7 +119,13 @@ void PrintSummary(std::FILE* out, const EstimationResult& r, const std::optional
   std::fprintf(out, "  %-22s %s\n", "excitation", r.excitation.Summary().c_str());
   std::fprintf(out, "  %-22s %s\n", "identifiability", r.identifiability.summary.c_str());
   const ConsistencyReport reported = p.CheckConsistency();
-  if (r.projection.projected) {
+  if (!r.projection.bounds.empty()) {
+    std::fprintf(out, "  %-22s %s, inside --bounds %s (%s; margin %.3g, bounds margin %.3g, moved %.3g std)\n",
+                 "physically consistent", reported.consistent() ? "yes" : "no", r.projection.bounds.c_str(),
+                 r.projection.projected ? "the barrier estimate strictly inside: the unconstrained one was outside"
+                                        : "the unconstrained estimate, inside already",
+                 r.projection.margin, r.projection.bounds_margin, r.projection.distance);
+  } else if (r.projection.projected) {
     std::fprintf(out, "  %-22s %s (projected: the estimator's own estimate failed %s; moved %.3g in the information "
                  "metric)\n", "physically consistent", reported.consistent() ? "yes" : "no",
                  r.consistency.FailedSummary().c_str(), r.projection.distance);

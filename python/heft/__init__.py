@@ -70,7 +70,7 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
              strict=False, cutoff_hz=None, channel_sigma=None, sigma_specific_force=0.0,
              sigma_angular_velocity=0.0, sigma_angular_acceleration=0.0, q_mass=0.0, q_first_moment=0.0,
              q_inertia=0.0, q_force_bias=0.0, q_torque_bias=0.0, detect_changes=False, trace=None,
-             trace_interval=0.01, **arrays):
+             trace_interval=0.01, bounds=None, **arrays):
     """Estimates the payload from a log, as ``heft estimate`` does; returns the result JSON as a dict.
 
     ``log`` is a path to a CSV log (read by the C++ reader: bad rows skipped and counted, or fatal
@@ -88,6 +88,8 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
     the file or the arrays first). ``cutoff_hz=None`` (the default) is heft estimate's default:
     "auto" for a sensor-frame log with ``dw`` (with ``detect_changes``, for the estimate after the
     last change; the detector tests the unfiltered residuals); no filter for a joint-space log with ``dq`` and ``ddq``. ``cutoff_hz="none"`` is ``--cutoff none``.
+    ``bounds`` is ``--bounds``: "box:xmin,ymin,zmin,xmax,ymax,zmax" or "ellipsoid:cx,cy,cz,ax,ay,az"
+    (sensor frame, m); a malformed one raises ValueError naming the field.
     """
     is_path = isinstance(log, (str, _os.PathLike))
     auto_cutoff = isinstance(cutoff_hz, str) and cutoff_hz == "auto"
@@ -100,6 +102,8 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
         float(q_mass), float(q_first_moment), float(q_inertia), float(q_force_bias), float(q_torque_bias),
         bool(detect_changes), "" if trace is None else _os.fspath(trace), float(trace_interval), auto_cutoff,
         cutoff_hz is None)
+    if bounds is not None:
+        _heft._set_bounds(options, str(bounds))
     if is_path:
         if arrays:
             raise TypeError("estimate: give a path or arrays, not both (got %s)" % ", ".join(sorted(arrays)))

@@ -583,6 +583,10 @@ void InitRobotSimIo(py::module_& m) {
   m.def("_estimate_arrays", &EstimateArrays, py::arg("t"), py::arg("wrench"), py::arg("specific_force"), py::arg("a"),
         py::arg("g"), py::arg("w"), py::arg("dw"), py::arg("q"), py::arg("dq"), py::arg("ddq"), py::arg("options"));
   py::class_<LogEstimationOptions>(m, "_EstimateOptions");
+  // bounds= of heft.estimate: ParseBounds' std::invalid_argument becomes a ValueError naming the field.
+  m.def(
+      "_set_bounds", [](LogEstimationOptions& options, const std::string& spec) { options.bounds = ParseBounds(spec); },
+      py::arg("options"), py::arg("spec"));
   m.def("_make_options", &MakeOptions, py::arg("method"), py::arg("bias"), py::arg("robot"), py::arg("forgetting"),
         py::arg("wrench_sign"), py::arg("strict"), py::arg("cutoff_hz"), py::arg("channel_sigma"),
         py::arg("sigma_specific_force"), py::arg("sigma_angular_velocity"), py::arg("sigma_angular_acceleration"),

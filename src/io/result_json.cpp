@@ -194,6 +194,13 @@ std::string ResultToJson(const EstimationResult& r, int indent) {
                       {"checks", ChecksJson(reported)},
                       {"unconstrained_phi", PhiJson(r.phi)},
                       {"unconstrained_checks", ChecksJson(r.consistency)}};
+  if (!r.projection.bounds.empty()) {
+    j["consistency"]["bounds"] = r.projection.bounds;
+    j["consistency"]["margin"] = Number(r.projection.margin);
+    j["consistency"]["bounds_margin"] = Number(r.projection.bounds_margin);
+    j["consistency"]["chi_square"] = Number(r.projection.chi_square);
+    j["consistency"]["riemannian_distance"] = Number(r.projection.riemannian_distance);
+  }
   // null: change detection was not run; [] : it ran and found none.
   j["changes"] = r.change_detection.enabled ? ChangesJson(r.change_detection) : Json(nullptr);
   if (r.change_detection.enabled) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "heft/estimation/batch_least_squares.hpp"
+#include "heft/estimation/bounded_estimation.hpp"
 #include "heft/estimation/change_detection.hpp"
 #include "heft/estimation/consistent_estimation.hpp"
 #include "heft/estimation/identifiability.hpp"
@@ -220,6 +221,109 @@ void AddNotExcitedDiagnostics(EstimationResult& r) {
     r.diagnostics.push_back(std::move(d));
   }
 }
+
+/// With --bounds: the reported estimate becomes InteriorEstimate's from the unconstrained θ and
+/// the likelihood of its reported covariance (its pseudo-inverse as the information; `information`
+/// where the covariance is not available), with the standard deviations and identifiability of the
+/// new estimate, and bounds_exclude_com when the unconstrained centre of mass lies outside the
+/// bounds by more than 3 std.
+template <int N>
+void ApplyBounds(const BoundingVolume& bounds, const ParamVector<N>& theta, const ParamMatrix<N>& covariance,
+                 const ParamMatrix<N>& information, const std::string& covariance_source, double wrench_sign,
+                 EstimationResult& result) {
+  const bool have_covariance = covariance.allFinite() && covariance.diagonal().maxCoeff() > 0.0;
+  ParamMatrix<N> A = information;
+  if (have_covariance) {
+    A = SolveNormalEquations<N>(covariance, ParamVector<N>::Zero(), kDefaultRankTolerance).inverse;
+    if (!A.allFinite()) A = information;
+  }
+  const InteriorSolution<N> s = InteriorEstimate<N>(theta, A, bounds);
+  ConsistencyProjection& p = result.projection;
+  p.bounds = bounds.ToString();
+  p.projected = !s.unchanged;
+  p.distance = std::sqrt(s.chi_square);
+  p.iterations = s.iterations;
+  p.converged = s.converged;
+  p.regularized = false;
+  p.margin = s.margin;
+  p.bounds_margin = s.bounds_margin;
+  p.chi_square = s.chi_square;
+  p.riemannian_distance = s.riemannian_distance;
+  const Mat4 J_hat = result.phi.PseudoInertia();
+  const double jn = J_hat.norm();
+  const Vector10d phi = s.theta.template head<kNumInertialParams>();
+  p.relative_distance = jn > 0 ? (InertialParameters(phi).PseudoInertia() - J_hat).norm() / jn
+                               : std::numeric_limits<double>::infinity();
+  result.consistent_phi = InertialParameters(phi);
+  if constexpr (N == kNumBiasedParams) result.bias = Vec6(wrench_sign * s.theta.template tail<kNumBiasParams>());
+  if (have_covariance) {
+    result.uncertainty = PropagateUncertainty(s.theta, covariance, covariance_source);
+    result.identifiability = AssessIdentifiability(s.theta, covariance, information);
+  }
+
+  // The centre of mass the data support: the unconstrained one, with its std by the delta method.
+  const double m = theta[kMass];
+  if (!(m > 0.0) || !have_covariance) return;
+  const Vec3 c = theta.template segment<3>(kMcx) / m;
+  Eigen::Matrix<double, 3, N> G = Eigen::Matrix<double, 3, N>::Zero();  // ∂c/∂θ
+  for (int i = 0; i < 3; ++i) {
+    G(i, kMass) = -c[i] / m;
+    G(i, kMcx + i) = 1.0 / m;
+  }
+  const Mat3 Cc = G * covariance * G.transpose();
+  const Vec3 u = (c - bounds.center).cwiseQuotient(bounds.half_extents);
+  // Excess beyond the bounds in normalised units and its std: per axis for a box, radially for an ellipsoid.
+  double excess = 0.0, sigma = 0.0;
+  int axis = -1;
+  if (bounds.kind == BoundingVolume::Kind::kBox) {
+    for (int i = 0; i < 3; ++i) {
+      const double e = std::abs(u[i]) - 1.0;
+      const double si = std::sqrt(std::max(Cc(i, i), 0.0)) / bounds.half_extents[i];
+      if (e > 0.0 && (axis < 0 || e / std::max(si, 1e-300) > excess / std::max(sigma, 1e-300))) {
+        excess = e;
+        sigma = si;
+        axis = i;
+      }
+    }
+  } else {
+    const double r = u.norm();
+    if (r > 1.0) {
+      const Vec3 grad = u.cwiseQuotient(bounds.half_extents) / r;  // ∂r/∂c
+      excess = r - 1.0;
+      sigma = std::sqrt(std::max(grad.dot(Cc * grad), 0.0));
+      axis = 3;
+    }
+  }
+  if (axis < 0 || !(excess > 3.0 * sigma)) return;
+  Diagnostic d;
+  d.code = std::string(kDiagnosticBoundsExcludeCom);
+  d.severity = DiagnosticSeverity::kWarning;
+  d.channels = {"com"};
+  char buf[600];
+  const Vec3 sc = Cc.diagonal().cwiseMax(0.0).cwiseSqrt();
+  if (axis < 3) {
+    const char* names = "xyz";
+    std::snprintf(buf, sizeof buf,
+                  "the centre of mass the data support, (%.4g, %.4g, %.4g) m +- (%.2g, %.2g, %.2g), lies outside the "
+                  "--bounds box along %c by %.3g m (%.1f std): the bounds exclude it, and the reported estimate is "
+                  "held inside them at (%.4g, %.4g, %.4g) m",
+                  c.x(), c.y(), c.z(), sc.x(), sc.y(), sc.z(), names[axis], excess * bounds.half_extents[axis],
+                  excess / std::max(sigma, 1e-300), result.consistent_phi.com().x(), result.consistent_phi.com().y(),
+                  result.consistent_phi.com().z());
+  } else {
+    std::snprintf(buf, sizeof buf,
+                  "the centre of mass the data support, (%.4g, %.4g, %.4g) m +- (%.2g, %.2g, %.2g), lies outside the "
+                  "--bounds ellipsoid (%.3g of its size from the centre, %.1f std beyond its surface): the bounds "
+                  "exclude it, and the reported estimate is held inside them at (%.4g, %.4g, %.4g) m",
+                  c.x(), c.y(), c.z(), sc.x(), sc.y(), sc.z(), 1.0 + excess, excess / std::max(sigma, 1e-300),
+                  result.consistent_phi.com().x(), result.consistent_phi.com().y(), result.consistent_phi.com().z());
+  }
+  d.message = buf;
+  d.remedy = "check --bounds against the payload's placement (sensor frame, metres: " + bounds.ToString() +
+             "), or estimate without --bounds";
+  result.diagnostics.push_back(std::move(d));
+}
+
 
 }  // namespace
 
@@ -687,6 +791,9 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
       result.identifiability = check;
     }
   }
+  if (options.bounds) {
+    ApplyBounds<N>(*options.bounds, theta, covariance, information, covariance_source, options.wrench_sign, result);
+  }
   AddFitDiagnostics(FitCheck(solution), result);
   health_.Report(result, time_rows_skipped);
   return result;
@@ -919,6 +1026,10 @@ EstimationResult StaticCoreImpl<N>::Finish(EstimationResult result, std::size_t 
     result.identifiability = AssessIdentifiability(reported, solution.covariance, solution.information);
   } else {
     result.identifiability.summary = "identifiability not available: " + report.noise;
+  }
+  if (options_.bounds) {
+    ApplyBounds<N>(*options_.bounds, solution.theta, solution.covariance, information, source, options_.wrench_sign,
+                   result);
   }
   // wrench_sign holds for static poses too (a wrong sign gives −φ exactly); the other fit checks
   // need a moving fit's noise and offset fit, so only that finding is taken from them.

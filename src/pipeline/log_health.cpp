@@ -443,16 +443,27 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
     d.severity = DiagnosticSeverity::kWarning;
     d.channels = {"mass", "com", "inertia"};
     char buf[800];
-    std::snprintf(buf, sizeof buf,
-                  "the estimator's own estimate is not physically consistent (it fails: %s) and its consistent "
-                  "projection had to "
-                  "move %.3g std (Mahalanobis distance in the reported covariance; %.3g in the information metric, "
-                  "%.3g relative): far more than noise explains",
-                  result.phi.CheckConsistency().FailedSummary().c_str(), moved, result.projection.distance,
-                  result.projection.relative_distance);
+    if (!result.projection.bounds.empty()) {
+      std::snprintf(buf, sizeof buf,
+                    "the estimator's own estimate lies outside the physical set or the --bounds %s, and the "
+                    "estimate inside them had to move %.3g std (Mahalanobis distance in the reported covariance; "
+                    "%.3g relative): far more than noise explains",
+                    result.projection.bounds.c_str(), moved, result.projection.relative_distance);
+    } else {
+      std::snprintf(buf, sizeof buf,
+                    "the estimator's own estimate is not physically consistent (it fails: %s) and its consistent "
+                    "projection had to "
+                    "move %.3g std (Mahalanobis distance in the reported covariance; %.3g in the information metric, "
+                    "%.3g relative): far more than noise explains",
+                    result.phi.CheckConsistency().FailedSummary().c_str(), moved, result.projection.distance,
+                    result.projection.relative_distance);
+    }
     d.message = buf;
-    d.remedy = "usually a sign, frame or offset problem: check --wrench-sign, the sensor frame and mounting "
-               "(docs/conventions.md) and --bias; otherwise excite the motion more (heft excite)";
+    d.remedy = result.projection.bounds.empty()
+                   ? "usually a sign, frame or offset problem: check --wrench-sign, the sensor frame and mounting "
+                     "(docs/conventions.md) and --bias; otherwise excite the motion more (heft excite)"
+                   : "check --bounds against the payload (sensor frame, metres), then --wrench-sign, the sensor "
+                     "frame and --bias (docs/conventions.md)";
     result.diagnostics.push_back(std::move(d));
   }
 }

@@ -50,6 +50,7 @@ inline constexpr std::string_view kDiagnosticStuck = "stuck";                   
 inline constexpr std::string_view kDiagnosticSaturation = "saturation";        ///< a channel at its range
 inline constexpr std::string_view kDiagnosticTime = "time";                     ///< leaps, repeats, wild stamps
 inline constexpr std::string_view kDiagnosticProjectionLarge = "projection_large";  ///< consistency moved far
+inline constexpr std::string_view kDiagnosticBoundsExcludeCom = "bounds_exclude_com";  ///< --bounds vs the data's COM
 
 /// The highest severity among `diagnostics` at or above `at_least`, i.e. whether `--fail-on` fires.
 inline bool AnyAtLeast(const std::vector<Diagnostic>& diagnostics, DiagnosticSeverity at_least) noexcept {

@@ -4,6 +4,7 @@
 /// judge it. io/result_json.hpp writes it as the result JSON (docs/cli.md lists the keys).
 
 #include <cstddef>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -41,6 +42,16 @@ struct ConsistencyProjection {
   int iterations = 0;            ///< Newton steps of the projection
   bool converged = true;         ///< the projection reached its duality-gap tolerance
   bool regularized = false;      ///< the information was rank-deficient (see ConsistentEstimationOptions)
+  /// With bounds (LogEstimationOptions::bounds): their command-line form; empty without.
+  std::string bounds;
+  /// With bounds: InteriorSolution's margins of the reported estimate (bounded_estimation.hpp):
+  /// λ_min/λ_max of the scaled pseudo-inertia, the tightest bound's tr(J·Q)/m, the move in χ²
+  /// units of the estimate's covariance, and the Riemannian distance from the unconstrained
+  /// estimate (NaN when that is not consistent). NaN without bounds.
+  double margin = std::numeric_limits<double>::quiet_NaN();
+  double bounds_margin = std::numeric_limits<double>::quiet_NaN();
+  double chi_square = std::numeric_limits<double>::quiet_NaN();
+  double riemannian_distance = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// One payload change found by `detect_changes` (change_detection.hpp: ChangeEvent).

@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 
+#include "heft/estimation/bounded_estimation.hpp"
 #include "heft/estimation/change_detection.hpp"
 #include "heft/estimation/estimation_result.hpp"
 #include "heft/estimation/parameter_kalman_filter.hpp"
@@ -76,6 +77,11 @@ struct LogEstimationOptions {
   SampleLimits limits;
   /// The robot, for joint-space logs (q1 … qN): the sensor's motion then comes from its kinematics.
   std::optional<RobotModel> robot;
+  /// `--bounds`: a volume that contains the payload (sensor frame). The reported estimate is then
+  /// InteriorEstimate's (bounded_estimation.hpp): the estimate itself when it is consistent and
+  /// inside the bounds, else the barrier estimate strictly inside both, with the likelihood of the
+  /// estimate's own covariance; `projection` reports its margins. Unset: the default projection.
+  std::optional<BoundingVolume> bounds;
   /// Run the change detector (change_detection.hpp) beside the estimator. When it finds a change,
   /// the log is read a second time and the estimator fed only the samples from the last change's
   /// time on, so the estimate describes the payload after the last change (behind the automatic

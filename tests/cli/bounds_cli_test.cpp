@@ -1,0 +1,145 @@
+// heft estimate --bounds: every malformed field a usage error naming it, the bounded estimate in
+// the result, and the diagnostic when the bounds exclude the centre of mass the data support.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "cli/cli_support.hpp"
+#include "heft/model/synthetic_log.hpp"
+
+namespace {
+
+/// A box-shaped payload (0.5 kg, 0.2 × 0.06 × 0.06 m centred at (0.05, 0, 0.02)) along the default
+/// smooth motion, with the default noise on wrench, specific force, gyro and angular acceleration.
+std::string BoxLog() {
+  static const std::string path = [] {
+    const std::string p = Tmp("bounds_box.csv");
+    const double m = 0.5;
+    const heft::Vec3 h(0.1, 0.03, 0.03);
+    const heft::Vec3 s = h.array().square();
+    heft::RigidPayload payload{m, heft::Vec3(0.05, 0.0, 0.02),
+                               (m / 3.0 * heft::Vec3(s.y() + s.z(), s.x() + s.z(), s.x() + s.y())).asDiagonal()};
+    heft::SyntheticLogOptions o;
+    o.duration_s = 8.0;
+    heft::WriteSyntheticLog(p, payload, o);
+    return p;
+  }();
+  return path;
+}
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+bool HasDiagnostic(const nlohmann::json& j, const std::string& code) {
+  for (const auto& d : j.at("diagnostics")) {
+    if (d.at("code") == code) return true;
+  }
+  return false;
+}
+
+TEST(BoundsCli, HelpDescribesBounds) {
+  const CliRun r = Heft("estimate --help");
+  EXPECT_NE(r.out.find("--bounds"), std::string::npos);
+  EXPECT_NE(r.out.find("box:xmin,ymin,zmin,xmax,ymax,zmax"), std::string::npos);
+  EXPECT_NE(r.out.find("ellipsoid:cx,cy,cz,ax,ay,az"), std::string::npos);
+}
+
+/// One usage error (exit 2) per malformed field, each naming the field.
+TEST(BoundsCli, EveryMalformedFieldIsAUsageErrorNamingIt) {
+  const std::string log = BoxLog();
+  auto expect_usage = [&](const std::string& spec, const std::string& names) {
+    const CliRun r = Heft("estimate " + log + " -q --bounds '" + spec + "'");
+    EXPECT_EQ(r.code, 2) << spec << "\n" << r.out;
+    EXPECT_NE(r.out.find("--bounds"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(names), std::string::npos) << spec << ": " << r.out;
+  };
+  expect_usage("sphere:0,0,0,1,1,1", "field 'kind'");
+  expect_usage("box", "expected 'box:xmin");
+  expect_usage("box:0,0,0,1,1", "expected 6 comma-separated fields");
+  expect_usage("ellipsoid:0,0,0,1,1,1,1", "got 7");
+  const std::vector<std::string> box = {"xmin", "ymin", "zmin", "xmax", "ymax", "zmax"};
+  const std::vector<std::string> ell = {"cx", "cy", "cz", "ax", "ay", "az"};
+  for (std::size_t i = 0; i < 6; ++i) {
+    std::vector<std::string> f = {"-1", "-1", "-1", "1", "1", "1"};
+    f[i] = "x1";
+    const std::string fields = f[0] + "," + f[1] + "," + f[2] + "," + f[3] + "," + f[4] + "," + f[5];
+    expect_usage("box:" + fields, "field '" + box[i] + "': not a number");
+    expect_usage("ellipsoid:" + fields, "field '" + ell[i] + "': not a number");
+    f[i] = "";
+    const std::string empty = f[0] + "," + f[1] + "," + f[2] + "," + f[3] + "," + f[4] + "," + f[5];
+    expect_usage("box:" + empty, "field '" + box[i] + "': empty");
+    f[i] = "inf";
+    const std::string inf = f[0] + "," + f[1] + "," + f[2] + "," + f[3] + "," + f[4] + "," + f[5];
+    expect_usage("ellipsoid:" + inf, "field '" + ell[i] + "': not a finite number");
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    std::vector<std::string> f = {"-1", "-1", "-1", "1", "1", "1"};
+    f[i + 3] = "-2";
+    expect_usage("box:" + f[0] + "," + f[1] + "," + f[2] + "," + f[3] + "," + f[4] + "," + f[5],
+                 "field '" + box[i + 3] + "': must exceed " + box[i]);
+    f = {"0", "0", "0", "1", "1", "1"};
+    f[i + 3] = "0";
+    expect_usage("ellipsoid:" + f[0] + "," + f[1] + "," + f[2] + "," + f[3] + "," + f[4] + "," + f[5],
+                 "field '" + ell[i + 3] + "': semi-axis must be positive");
+  }
+}
+
+/// Bounds that contain the payload: the estimate is consistent, inside them, with a positive
+/// margin, and no bounds diagnostic fires.
+TEST(BoundsCli, BoundsThatContainThePayloadGiveAnEstimateInsideThem) {
+  const std::string log = BoxLog();
+  for (const std::string& spec : {std::string("box:-0.06,-0.035,-0.015,0.16,0.035,0.055"),
+                                  std::string("ellipsoid:0.05,0,0.02,0.19,0.06,0.06")}) {
+    const std::string json = Tmp("bounds_inside.json");
+    const CliRun r = Heft("estimate " + log + " --bounds " + spec + " -o " + json);
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_NE(r.out.find("inside --bounds"), std::string::npos) << r.out;
+    const nlohmann::json j = ReadJson(json);
+    const auto& c = j.at("consistency");
+    EXPECT_EQ(c.at("bounds").get<std::string>().substr(0, spec.find(':')), spec.substr(0, spec.find(':')));
+    EXPECT_GT(c.at("margin").get<double>(), 0.0);
+    EXPECT_GT(c.at("bounds_margin").get<double>(), 0.0);
+    EXPECT_TRUE(j.at("physically_consistent").get<bool>());
+    EXPECT_FALSE(HasDiagnostic(j, "bounds_exclude_com")) << j.at("diagnostics").dump();
+    EXPECT_NEAR(j.at("mass").get<double>(), 0.5, 0.01);
+  }
+  // With the offsets (16 parameters) too.
+  const std::string json = Tmp("bounds_bias.json");
+  const CliRun r = Heft("estimate " + log + " -q --bias --bounds box:-0.06,-0.035,-0.015,0.16,0.035,0.055 -o " + json);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json j = ReadJson(json);
+  EXPECT_GT(j.at("consistency").at("margin").get<double>(), 0.0);
+  EXPECT_TRUE(j.at("physically_consistent").get<bool>());
+  EXPECT_NEAR(j.at("mass").get<double>(), 0.5, 0.02);
+}
+
+/// A box that excludes the centre of mass the data support (x from 0.1 m; the payload's is at
+/// 0.05 m): the diagnostic fires, naming the axis, and the reported estimate stays inside the box.
+/// Without --bounds the same log raises no such diagnostic.
+TEST(BoundsCli, ABoxThatExcludesTheComRaisesADiagnostic) {
+  const std::string log = BoxLog();
+  const std::string json = Tmp("bounds_exclude.json");
+  const CliRun r = Heft("estimate " + log + " --bounds box:0.1,-0.035,-0.015,0.3,0.035,0.055 -o " + json);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json j = ReadJson(json);
+  ASSERT_TRUE(HasDiagnostic(j, "bounds_exclude_com")) << j.at("diagnostics").dump();
+  for (const auto& d : j.at("diagnostics")) {
+    if (d.at("code") != "bounds_exclude_com") continue;
+    EXPECT_EQ(d.at("severity"), "warning");
+    EXPECT_NE(d.at("message").get<std::string>().find("along x"), std::string::npos) << d.dump();
+  }
+  EXPECT_GE(j.at("com").at(0).get<double>(), 0.1);
+  EXPECT_EQ(Heft("estimate " + log + " -q --bounds box:0.1,-0.035,-0.015,0.3,0.035,0.055 --fail-on warning").code, 3);
+  const std::string plain = Tmp("bounds_none.json");
+  ASSERT_EQ(Heft("estimate " + log + " -q -o " + plain).code, 0);
+  const nlohmann::json p = ReadJson(plain);
+  EXPECT_FALSE(HasDiagnostic(p, "bounds_exclude_com"));
+  EXPECT_FALSE(p.at("consistency").contains("bounds"));
+}
+
+}  // namespace
