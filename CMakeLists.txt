@@ -66,6 +66,7 @@ add_library(heft
   src/estimation/consistent_estimation.cpp
   src/estimation/bounded_estimation.cpp
   src/estimation/parameter_uncertainty.cpp
+  src/estimation/offset_drift.cpp
   src/compliant/spring_model.cpp
   src/compliant/spring_identification.cpp
   src/compliant/spring_identification_time.cpp
