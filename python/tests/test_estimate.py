@@ -236,3 +236,17 @@ def test_bias_drift_equals_cli_and_estimates_the_drift(heft_cli, tmp_path):
     assert_same(heft.estimate(arrays, robot="ur5e", bias_drift=True), drift, "arrays")
     with pytest.raises(ValueError, match="--bias-drift applies to --method batch"):
         heft.estimate(path, robot="ur5e", bias_drift=True, method="rls")
+
+
+def test_bounds_equals_cli_and_names_malformed_fields(heft_cli, logs, tmp_path):
+    """bounds= is --bounds: the same result as the CLI's (the hammer 15 cm out along z, inside the
+    box), its consistency margins present and positive; a malformed field is a ValueError naming it."""
+    log = logs["sensor"]["path"]
+    box = "box:-0.2,-0.2,-0.1,0.2,0.2,0.5"
+    bounded = heft.estimate(log, bounds=box)
+    assert_same(bounded, cli_estimate(heft_cli, log, tmp_path, ["--bounds", box]), "bounds")
+    c = bounded["consistency"]
+    assert c["bounds"].startswith("box:") and c["margin"] > 0 and c["bounds_margin"] > 0, c
+    for spec, field in [("box:0,0,0,1,x,1", "ymax"), ("ellipsoid:0,0,0,1,0,1", "ay"), ("cube:1", "kind")]:
+        with pytest.raises(ValueError, match="field '%s'" % field):
+            heft.estimate(log, bounds=spec)
