@@ -218,7 +218,7 @@ int main(int argc, char** argv) {
   std::FILE* csv = csv_path.empty() ? nullptr : std::fopen(csv_path.c_str(), "w");
   if (csv) std::fprintf(csv, "tool,noise,config,mass_pct,com_pct,inertia_pct,riemannian,projected,margin,solve_ms\n");
 
-  const char* kConfigs[] = {"ols", "heft", "heft+interior", "heft+box"};
+  const char* kConfigs[] = {"ols", "heft", "heft+interior", "heft+box", "box-ellipsoid", "box mu=0.25", "box mu=4"};
   // metrics[config][level] over tools
   std::map<std::string, std::map<std::string, std::vector<Metrics>>> metrics;
   std::map<std::string, std::map<std::string, std::vector<double>>> projected, margins, solve_ms, total_ms;
@@ -266,6 +266,15 @@ int main(int argc, char** argv) {
         (void)s;
       }
       const double ms = Median(solves);
+      // Sensitivity, offline from the same estimate and covariance (not options of heft estimate):
+      // the box's bounding ellipsoid (semi-axes √3·h) instead of its slabs, and barrier weights 1/4, 4.
+      const InteriorSolution<10> ell = InteriorEstimate<10>(
+          r_box.phi.vector(), info_box, BoundingVolume::Ellipsoid(tool.box.center, std::sqrt(3.0) * tool.box.half_extents));
+      InteriorEstimateOptions quarter, four;
+      quarter.barrier_weight = 0.25;
+      four.barrier_weight = 4.0;
+      const InteriorSolution<10> mu_q = InteriorEstimate<10>(r_box.phi.vector(), info_box, tool.box, quarter);
+      const InteriorSolution<10> mu_4 = InteriorEstimate<10>(r_box.phi.vector(), info_box, tool.box, four);
       struct Row {
         const char* config;
         InertialParameters est;
@@ -290,6 +299,9 @@ int main(int argc, char** argv) {
           {kConfigs[2], InertialParameters(Vector10d(interior.theta)), !interior.unchanged, interior.margin, NAN, NAN},
           {kConfigs[3], r_box.consistent_phi, r_box.projection.projected, r_box.projection.margin, ms,
            std::chrono::duration<double, std::milli>(t3 - t2).count()},
+          {kConfigs[4], InertialParameters(Vector10d(ell.theta)), !ell.unchanged, ell.margin, NAN, NAN},
+          {kConfigs[5], InertialParameters(Vector10d(mu_q.theta)), !mu_q.unchanged, mu_q.margin, NAN, NAN},
+          {kConfigs[6], InertialParameters(Vector10d(mu_4.theta)), !mu_4.unchanged, mu_4.margin, NAN, NAN},
       };
       for (const Row& row : rows) {
         const Metrics m = Measure(row.est, tool.payload, tool.extents);
