@@ -10,6 +10,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "heft/estimation/batch_least_squares.hpp"
@@ -154,6 +155,51 @@ ParamVector<N> WithInertiaMargin(ParamVector<N> theta) noexcept {
   theta[kIyy] += ball;
   theta[kIzz] += ball;
   return theta;
+}
+
+/// The batch fit with the specific force's sign flipped against the motion's: the regressor's
+/// s-columns (the mass in the force rows, the first moment in the torque rows) negated, the ω- and
+/// α-columns kept. A log whose s has the wrong sign (gravity's pull opposite to what the motion
+/// says) fits it as well as a right log fits the plain model; a log with the wrench negated fits −φ
+/// in the plain model, not this one. From the batch's per-channel sums: row c of the flipped model is
+/// D_c·y_c, D_c = diag(±1), so its sums are D_c·A_c·D_c and D_c·b_c. Weighted first by `sigma` (the
+/// plain fit's residuals), then by its own. Returns the geometric mean over the six channels of its
+/// residual sum of squares over the plain fit's (the likelihood ratio of the two models with each
+/// channel's noise fitted: below 1 the flipped model explains the data better), and its mass.
+template <int N>
+std::pair<double, double> FlippedSpecificForceFit(const BatchLeastSquares<N>& batch, const ParamVector<N>& plain,
+                                                  const Vec6& sigma) noexcept {
+  ParamVector<N> d_force = ParamVector<N>::Ones(), d_torque = ParamVector<N>::Ones();
+  d_force[kMass] = -1.0;
+  for (int i = kMcx; i < kMcx + 3; ++i) d_torque[i] = -1.0;
+  const auto rss = [&](const ParamVector<N>& t, int c) {
+    return std::max(0.0, batch.channel_sum_squares()[c] - 2.0 * t.dot(batch.channel_rhs(c)) +
+                             t.dot(batch.channel_information(c) * t));
+  };
+  const double n = std::max(1.0, static_cast<double>(batch.samples_used()));
+  Vec6 weight_sigma = sigma;
+  ParamVector<N> flipped = ParamVector<N>::Zero();
+  Vec6 rss_flipped = Vec6::Zero();
+  for (int round = 0; round < 2; ++round) {
+    ParamMatrix<N> A = ParamMatrix<N>::Zero();
+    ParamVector<N> b = ParamVector<N>::Zero();
+    for (int c = 0; c < 6; ++c) {
+      const double s = std::max(weight_sigma[c], 1e-300);
+      const ParamVector<N>& d = c < 3 ? d_force : d_torque;
+      A += (d.asDiagonal() * batch.channel_information(c) * d.asDiagonal()) / (s * s);
+      b += d.cwiseProduct(batch.channel_rhs(c)) / (s * s);
+    }
+    flipped = SolveNormalEquations<N>(A, b, batch.options().rank_tolerance).theta;
+    for (int c = 0; c < 6; ++c) {
+      rss_flipped[c] = rss((c < 3 ? d_force : d_torque).cwiseProduct(flipped), c);  // as plain parameters of row c
+      weight_sigma[c] = std::sqrt(rss_flipped[c] / n);
+    }
+  }
+  double log_ratio = 0.0;
+  for (int c = 0; c < 6; ++c) {
+    log_ratio += std::log(std::max(rss_flipped[c], 1e-300) / std::max(rss(plain, c), 1e-300)) / 6.0;
+  }
+  return {std::exp(log_ratio), flipped[kMass]};
 }
 
 /// θ without its components along the poorly excited directions of `information` (equilibrated
@@ -920,6 +966,12 @@ FitCheckInput CoreImpl<N, Conditioner>::FitCheck(const BatchSolution<N>& solutio
     // Angular acceleration derived from the gyro behind the filter: its noise is not measured.
     in.motion_noise_measured = !conditioner_.filtering() || (base.robot.empty() && !base.derived_angular_acceleration);
   }
+  if (batch_.samples_used() > static_cast<std::size_t>(N)) {
+    const auto [ratio, mass] = FlippedSpecificForceFit<N>(batch_, solution.theta, solution.channel_sigma);
+    in.have_flipped_fit = true;
+    in.flipped_rss_ratio = ratio;
+    in.flipped_mass = mass;
+  }
   return in;
 }
 
@@ -978,6 +1030,14 @@ class StaticCoreImpl final : public EstimationSession::Core {
     conditioned_.t = s.t;
     conditioned_.F = F;
     RigidRegressor(SensorMotion{specific_force, Vec3::Zero(), Vec3::Zero()}, conditioned_.Y);
+    if constexpr (N == kNumBiasedParams) {
+      Regressor16 Y;
+      Y.template leftCols<kNumInertialParams>() = conditioned_.Y;
+      Y.template rightCols<kNumBiasParams>().setIdentity();
+      trend_.Update(s.t, Y, F);
+    } else {
+      trend_.Update(s.t, conditioned_.Y, F);
+    }
     last_ready_ = true;
   }
 
@@ -996,6 +1056,7 @@ class StaticCoreImpl final : public EstimationSession::Core {
     ar.Value(moving_rows_);
     ar.Value(conditioner_rejects_);
     ar.Value(health_);
+    ar.Value(trend_);
   }
 
  private:
@@ -1012,6 +1073,9 @@ class StaticCoreImpl final : public EstimationSession::Core {
   // Runs, extremes and time steps of the raw readings (stuck, saturation, time). Its period stays 0:
   // the steps between static poses are no leaps.
   LogHealthMonitor health_;
+  // The offset_drift test's time bins, from one row per bin: a log of a few dozen single-row poses
+  // has the bins it needs.
+  ResidualTrend<N> trend_{1};
   RobotData data_;
   JointVector zero_;
   ConditionedSample conditioned_;
@@ -1077,18 +1141,56 @@ EstimationResult StaticCoreImpl<N>::Finish(EstimationResult result, std::size_t 
     ApplyBounds<N>(*options_.bounds, solution.theta, solution.covariance, information, source, options_.wrench_sign,
                    result);
   }
-  // wrench_sign holds for static poses too (a wrong sign gives −φ exactly); the other fit checks
-  // need a moving fit's noise and offset fit, so only that finding is taken from them.
+  // The fit checks of the moving path, on the pose means: wrench_sign (a wrong sign gives −φ
+  // exactly), offset_missing (without offsets: the same poses solved with them) and model_misfit
+  // (against the rows' scatter within their poses, where there are enough rows). The noise is the
+  // within-pose scatter; without it (one row per pose) offset_missing asks the offsets to cut the
+  // residual instead, and model_misfit is not judged (the pose means' residuals are the only
+  // measure of the noise there).
   FitCheckInput check;
   check.parameters = N;
   check.wrench_sign = options_.wrench_sign;
+  check.samples = solution.samples;
   check.phi = solution.theta.template head<kNumInertialParams>();
   check.sigma_mass = have_covariance ? std::sqrt(std::max(solution.covariance(kMass, kMass), 0.0)) : 0.0;
   check.residual_rms = solution.residual_rms;
+  if (solution.within_sigma.maxCoeff() > 0.0) {
+    check.noise = solution.within_sigma;
+    check.have_noise = true;
+    check.motion_noise_measured = true;  // the scatter carries the logged specific force's noise
+    check.noise_source = "from the rows' scatter within their poses";
+  }
+  if constexpr (N == kNumInertialParams) {
+    const StaticPoseSolution<kNumBiasedParams> with = estimator_.SolveWithOffsets();
+    if (with.solved) {
+      check.have_offset_fit = true;
+      check.offset_fit_mass = with.theta[kMass];
+      check.offset_fit_rms = with.residual_rms;
+      for (int c = 0; c < 6; ++c) {
+        const int o = kNumInertialParams + c;
+        check.offsets[c] = with.theta[o];
+        // NaN (no degree of freedom left) counts as unknown: the offset is then not significant.
+        check.offset_std[c] = std::isfinite(with.covariance(o, o)) ? std::sqrt(std::max(with.covariance(o, o), 0.0)) : 0.0;
+      }
+    }
+  }
   EstimationResult findings;
   AddFitDiagnostics(check, findings);
   for (Diagnostic& d : findings.diagnostics) {
-    if (d.code == kDiagnosticWrenchSign) result.diagnostics.push_back(std::move(d));
+    if (d.code == kDiagnosticWrenchSign || d.code == kDiagnosticOffsetMissing || d.code == kDiagnosticModelMisfit) {
+      result.diagnostics.push_back(std::move(d));
+    }
+  }
+  // offset_drift: the residual of the rows against the pose fit, trending over the log (a sensor
+  // warming up between the first poses and the last).
+  for (Diagnostic& d : OffsetDriftDiagnostics(trend_.Analyze(solution.theta), solution.residual_rms,
+                                              /*drift_modelled=*/false, options_.wrench_sign)) {
+    result.diagnostics.push_back(std::move(d));
+  }
+  if (options_.bias_drift) {
+    result.warnings.push_back(
+        "--bias-drift is not applied to static poses: the offsets are estimated as constant (the offset_drift test "
+        "still runs); hold the poses after the sensor has warmed up, or record a moving log for the drift model");
   }
   health_.Report(result, time_rows_skipped);
   return result;
@@ -1396,7 +1498,9 @@ std::string EstimationSession::Fingerprint() const {
   vec6("channel_sigma", options_.channel_sigma);
   number("t_from", t_from_);
   f += options_.detect_changes ? " detect=1" : " detect=0";
-  if (options_.static_poses) f += " static=1";  // only when set, so that older checkpoints load
+  // static=2: the static state holds Σ [F; s] (the offset check) and the residual-trend bins; a
+  // static=1 checkpoint is refused.
+  if (options_.static_poses) f += " static=2";  // only when set, so that older checkpoints load
   if (options_.detect_changes) {
     number("false_alarm_interval", options_.change_detector.false_alarm_interval_s);
     // The detector's state holds its estimate's low-pass and the second differences of its noise
