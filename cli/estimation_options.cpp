@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -49,6 +50,11 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
       ->check(CLI::IsMember({"batch", "rls", "rtls", "kf"}))
       ->capture_default_str();
   cmd->add_flag("--bias", args.bias, "Also estimate the six constant sensor offsets (16 parameters)");
+  cmd->add_flag("--bias-drift", args.bias_drift,
+                "Also estimate the offsets' drift, linear in time (a sensor warming up or creeping: the "
+                "offset_drift diagnostic): b(t) = bias + rate (t - t_ref), 22 parameters; implies --bias; "
+                "--method batch only; not applied to static poses (a warning says so). The JSON's bias then holds "
+                "at bias_drift.t_ref, the samples' mean time");
   cmd->add_option("--forgetting", args.forgetting, "RLS forgetting factor in (0, 1]; 1 = no forgetting")
       ->check(CLI::Range(1e-6, 1.0))
       ->capture_default_str();
@@ -124,6 +130,22 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
                   "Exit with code 3 (after writing the result) when a diagnostic of this severity or above fired: "
                   "warning or error (the result's 'diagnostics', docs/diagnostics.md); default: never")
       ->check(CLI::IsMember({"warning", "error"}));
+  cmd->add_option("--bounds", args.bounds,
+                  "A volume that contains the payload, sensor frame, metres: box:xmin,ymin,zmin,xmax,ymax,zmax or "
+                  "ellipsoid:cx,cy,cz,ax,ay,az (centre and semi-axes along x, y, z). The reported estimate is then "
+                  "the unconstrained one if it is consistent and inside, else the barrier estimate strictly inside "
+                  "the physical set and the bounds (docs/cli.md, --bounds); a centre of mass the data put outside "
+                  "raises the diagnostic bounds_exclude_com")
+      ->check(CLI::Validator(
+          [](std::string& value) -> std::string {
+            try {
+              ParseBounds(value);
+            } catch (const std::invalid_argument& e) {
+              return e.what();
+            }
+            return {};
+          },
+          "box:...|ellipsoid:..."));
   AddRobotOptions(cmd, args.robot,
                   "Robot for joint-space logs: a preset (ur5e, panda), a heft YAML model (.yaml/.yml) or a URDF "
                   "(.urdf); see docs/robot_models.md");
@@ -132,7 +154,8 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
 LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args, const CLI::App* cmd) {
   LogEstimationOptions options;
   options.method = ParseEstimationMethod(args.method);
-  options.bias = args.bias;
+  options.bias = args.bias || args.bias_drift;
+  options.bias_drift = args.bias_drift;
   options.forgetting = args.forgetting;
   options.forgetting_mode = ParseForgettingMode(args.forgetting_mode);
   options.huber_threshold = args.huber;
@@ -167,6 +190,7 @@ LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args, const CL
     options.change_detector.estimate_cutoff_hz = std::stod(args.detector_cutoff);
   }
   if (!args.robot.robot.empty()) options.robot = LoadRobot(args.robot);
+  if (!args.bounds.empty()) options.bounds = ParseBounds(args.bounds);
   return options;
 }
 

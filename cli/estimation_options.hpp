@@ -14,6 +14,7 @@ namespace heft::cli {
 struct EstimationArgs {
   std::string method = "batch";
   bool bias = false;
+  bool bias_drift = false;
   double forgetting = 1.0;
   std::string forgetting_mode = "exponential";
   double huber = 0.0;
@@ -32,6 +33,7 @@ struct EstimationArgs {
   std::string detector_cutoff;  ///< "--detector-cutoff": a frequency in Hz or "none"; empty: the default
   RobotArgs robot;
   std::string fail_on;  ///< "--fail-on": "warning", "error" or empty (never)
+  std::string bounds;   ///< "--bounds": box:… or ellipsoid:… (ParseBounds); empty: none
 };
 
 /// Registers the shared options on `cmd` (`strict_help` describes --strict for this command).

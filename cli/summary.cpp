@@ -114,12 +114,26 @@ void PrintSummary(std::FILE* out, const EstimationResult& r, const std::optional
     if (u.available && u.bias) PrintPlusMinus(out, u.bias->tail<3>(), "N m");
     if (true_bias) PrintVec(out, "  true", true_bias->tail<3>(), "N m");
   }
+  if (r.bias_drift) {
+    std::fprintf(out, "  %-22s the bias above holds at t = %.6g s; offset at t: bias + rate (t - %.6g s)\n",
+                 "bias drift", r.bias_drift->t_ref, r.bias_drift->t_ref);
+    PrintVec(out, "bias force rate", r.bias_drift->rate.head<3>(), "N/s");
+    PrintPlusMinus(out, r.bias_drift->rate_std.head<3>(), "N/s");
+    PrintVec(out, "bias torque rate", r.bias_drift->rate.tail<3>(), "N m/s");
+    PrintPlusMinus(out, r.bias_drift->rate_std.tail<3>(), "N m/s");
+  }
   PrintVec(out, "residual rms force", r.residual_rms.head<3>(), "N");
   PrintVec(out, "residual rms torque", r.residual_rms.tail<3>(), "N m");
   std::fprintf(out, "  %-22s %s\n", "excitation", r.excitation.Summary().c_str());
   std::fprintf(out, "  %-22s %s\n", "identifiability", r.identifiability.summary.c_str());
   const ConsistencyReport reported = p.CheckConsistency();
-  if (r.projection.projected) {
+  if (!r.projection.bounds.empty()) {
+    std::fprintf(out, "  %-22s %s, inside --bounds %s (%s; margin %.3g, bounds margin %.3g, moved %.3g std)\n",
+                 "physically consistent", reported.consistent() ? "yes" : "no", r.projection.bounds.c_str(),
+                 r.projection.projected ? "the barrier estimate strictly inside: the unconstrained one was outside"
+                                        : "the unconstrained estimate, inside already",
+                 r.projection.margin, r.projection.bounds_margin, r.projection.distance);
+  } else if (r.projection.projected) {
     std::fprintf(out, "  %-22s %s (projected: the estimator's own estimate failed %s; moved %.3g in the information "
                  "metric)\n", "physically consistent", reported.consistent() ? "yes" : "no",
                  r.consistency.FailedSummary().c_str(), r.projection.distance);

@@ -212,3 +212,74 @@ def test_diagnostics_are_in_the_result(logs):
     assert isinstance(d["channels"], list)
     fixed = heft.estimate(arrays, robot="ur5e", wrench_sign=-1.0)
     assert [x for x in fixed["diagnostics"] if x["severity"] != "info"] == []
+
+
+def test_bias_drift_equals_cli_and_estimates_the_drift(heft_cli, tmp_path):
+    """bias_drift=True is --bias-drift: a log whose fz offset drifts 0.1 N/s (heft.simulate's
+    sensor_drift, as --sensor-drift) raises offset_drift with bias=True alone; with bias_drift the
+    result has bias_drift (the rate near the truth), no offset_drift, and equals the CLI's."""
+    path = tmp_path / "drift.csv"
+    sim = heft.simulate(path, robot="ur5e", payload="hammer", sensor="nadeau-low", trajectory="stop-and-go",
+                        duration=20.0, sensor_bias=[1.0, 0.5, -0.8, 0.02, 0.01, -0.03],
+                        sensor_drift=[0.0, 0.0, 0.1, 0.0, 0.0, 0.0])
+    plain = heft.estimate(path, robot="ur5e", bias=True)
+    assert "offset_drift" in [d["code"] for d in plain["diagnostics"]], plain["diagnostics"]
+    assert "bias_drift" not in plain
+    drift = heft.estimate(path, robot="ur5e", bias_drift=True)
+    assert_same(drift, cli_estimate(heft_cli, path, tmp_path, ["--robot", "ur5e", "--bias-drift"]), "path")
+    assert "offset_drift" not in [d["code"] for d in drift["diagnostics"]], drift["diagnostics"]
+    rate, rate_std = drift["bias_drift"]["rate"]["force"][2], drift["bias_drift"]["std"]["force"][2]
+    assert abs(rate - 0.1) <= 5 * rate_std + 1e-4, (rate, rate_std)
+    mass = sim["truth"]["mass"]
+    assert abs(drift["mass"] - mass) <= 0.005 * mass
+    arrays = heft.read_log(path, joint_count=6)
+    assert_same(heft.estimate(arrays, robot="ur5e", bias_drift=True), drift, "arrays")
+    with pytest.raises(ValueError, match="--bias-drift applies to --method batch"):
+        heft.estimate(path, robot="ur5e", bias_drift=True, method="rls")
+
+
+def test_static_equals_cli(heft_cli, tmp_path):
+    """static=True is --static: six poses held still, one row each (noise on the wrench), with
+    offsets. heft detects the log as static poses by itself; static=True forces the path (detected:
+    false) with the same estimate, equal to the CLI's --static, for a path and for arrays; mass and
+    centre of mass come back."""
+    rng = np.random.default_rng(4)
+    m, c = 1.2, np.array([0.01, -0.02, 0.05])
+    offsets = np.array([1.5, -2.0, 3.0, 0.05, -0.04, 0.08])
+    directions = np.array([[0, 0, 1], [1, 0, 0], [0, 1, 0], [0, -0.6, -0.8], [-0.8, 0.6, 0], [0.6, 0, -0.8]], float)
+    rows = []
+    for k, u in enumerate(directions):
+        s = 9.81 * u / np.linalg.norm(u)
+        wrench = np.concatenate([m * s, np.cross(m * c, s)]) + offsets
+        wrench += rng.normal(0.0, 1.0, 6) * np.array([0.05, 0.05, 0.05, 0.0025, 0.0025, 0.0025])
+        rows.append([float(k)] + list(wrench) + list(s) + [0.0, 0.0, 0.0])
+    path = tmp_path / "poses.csv"
+    with open(path, "w") as f:
+        f.write("t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n")
+        for r in rows:
+            f.write(",".join("%.17g" % v for v in r) + "\n")
+    detected = heft.estimate(path, bias=True)
+    assert detected["static_poses"]["detected"] is True
+    forced = heft.estimate(path, bias=True, static=True)
+    assert forced["static_poses"]["detected"] is False
+    assert forced["static_poses"]["poses"] == 6
+    assert abs(forced["mass"] - detected["mass"]) <= 1e-12 * m
+    assert_same(forced, cli_estimate(heft_cli, path, tmp_path, ["--bias", "--static"]), "path")
+    assert abs(forced["mass"] - m) <= 0.01 * m
+    assert np.linalg.norm(np.array(forced["com"]) - c) <= 2e-3
+    arrays = heft.read_log(path)
+    assert_same(heft.estimate(arrays, bias=True, static=True), forced, "arrays")
+
+
+def test_bounds_equals_cli_and_names_malformed_fields(heft_cli, logs, tmp_path):
+    """bounds= is --bounds: the same result as the CLI's (the hammer 15 cm out along z, inside the
+    box), its consistency margins present and positive; a malformed field is a ValueError naming it."""
+    log = logs["sensor"]["path"]
+    box = "box:-0.2,-0.2,-0.1,0.2,0.2,0.5"
+    bounded = heft.estimate(log, bounds=box)
+    assert_same(bounded, cli_estimate(heft_cli, log, tmp_path, ["--bounds", box]), "bounds")
+    c = bounded["consistency"]
+    assert c["bounds"].startswith("box:") and c["margin"] > 0 and c["bounds_margin"] > 0, c
+    for spec, field in [("box:0,0,0,1,x,1", "ymax"), ("ellipsoid:0,0,0,1,0,1", "ay"), ("cube:1", "kind")]:
+        with pytest.raises(ValueError, match="field '%s'" % field):
+            heft.estimate(log, bounds=spec)

@@ -180,6 +180,13 @@ std::string ResultToJson(const EstimationResult& r, int indent) {
   if (r.bias) {
     j["bias"] = {{"force", Vector3Json(r.bias->head<3>())}, {"torque", Vector3Json(r.bias->tail<3>())}};
   }
+  if (r.bias_drift) {
+    // --bias-drift: the offset at time t is bias + rate·(t − t_ref).
+    const OffsetDriftEstimate& d = *r.bias_drift;
+    j["bias_drift"] = {{"rate", {{"force", Vector3Json(d.rate.head<3>())}, {"torque", Vector3Json(d.rate.tail<3>())}}},
+                       {"std", {{"force", Vector3Json(d.rate_std.head<3>())}, {"torque", Vector3Json(d.rate_std.tail<3>())}}},
+                       {"t_ref", d.t_ref}};
+  }
   j["samples_used"] = r.samples_used;
   j["samples_rejected"] = r.samples_rejected;
   j["condition_number"] = Number(r.excitation.condition_number);
@@ -194,6 +201,13 @@ std::string ResultToJson(const EstimationResult& r, int indent) {
                       {"checks", ChecksJson(reported)},
                       {"unconstrained_phi", PhiJson(r.phi)},
                       {"unconstrained_checks", ChecksJson(r.consistency)}};
+  if (!r.projection.bounds.empty()) {
+    j["consistency"]["bounds"] = r.projection.bounds;
+    j["consistency"]["margin"] = Number(r.projection.margin);
+    j["consistency"]["bounds_margin"] = Number(r.projection.bounds_margin);
+    j["consistency"]["chi_square"] = Number(r.projection.chi_square);
+    j["consistency"]["riemannian_distance"] = Number(r.projection.riemannian_distance);
+  }
   // null: change detection was not run; [] : it ran and found none.
   j["changes"] = r.change_detection.enabled ? ChangesJson(r.change_detection) : Json(nullptr);
   if (r.change_detection.enabled) {

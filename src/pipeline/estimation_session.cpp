@@ -10,12 +10,15 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "heft/estimation/batch_least_squares.hpp"
+#include "heft/estimation/bounded_estimation.hpp"
 #include "heft/estimation/change_detection.hpp"
 #include "heft/estimation/consistent_estimation.hpp"
 #include "heft/estimation/identifiability.hpp"
+#include "heft/estimation/offset_drift.hpp"
 #include "heft/estimation/parameter_kalman_filter.hpp"
 #include "heft/estimation/parameter_uncertainty.hpp"
 #include "heft/estimation/recursive_least_squares.hpp"
@@ -154,6 +157,51 @@ ParamVector<N> WithInertiaMargin(ParamVector<N> theta) noexcept {
   return theta;
 }
 
+/// The batch fit with the specific force's sign flipped against the motion's: the regressor's
+/// s-columns (the mass in the force rows, the first moment in the torque rows) negated, the ω- and
+/// α-columns kept. A log whose s has the wrong sign (gravity's pull opposite to what the motion
+/// says) fits it as well as a right log fits the plain model; a log with the wrench negated fits −φ
+/// in the plain model, not this one. From the batch's per-channel sums: row c of the flipped model is
+/// D_c·y_c, D_c = diag(±1), so its sums are D_c·A_c·D_c and D_c·b_c. Weighted first by `sigma` (the
+/// plain fit's residuals), then by its own. Returns the geometric mean over the six channels of its
+/// residual sum of squares over the plain fit's (the likelihood ratio of the two models with each
+/// channel's noise fitted: below 1 the flipped model explains the data better), and its mass.
+template <int N>
+std::pair<double, double> FlippedSpecificForceFit(const BatchLeastSquares<N>& batch, const ParamVector<N>& plain,
+                                                  const Vec6& sigma) noexcept {
+  ParamVector<N> d_force = ParamVector<N>::Ones(), d_torque = ParamVector<N>::Ones();
+  d_force[kMass] = -1.0;
+  for (int i = kMcx; i < kMcx + 3; ++i) d_torque[i] = -1.0;
+  const auto rss = [&](const ParamVector<N>& t, int c) {
+    return std::max(0.0, batch.channel_sum_squares()[c] - 2.0 * t.dot(batch.channel_rhs(c)) +
+                             t.dot(batch.channel_information(c) * t));
+  };
+  const double n = std::max(1.0, static_cast<double>(batch.samples_used()));
+  Vec6 weight_sigma = sigma;
+  ParamVector<N> flipped = ParamVector<N>::Zero();
+  Vec6 rss_flipped = Vec6::Zero();
+  for (int round = 0; round < 2; ++round) {
+    ParamMatrix<N> A = ParamMatrix<N>::Zero();
+    ParamVector<N> b = ParamVector<N>::Zero();
+    for (int c = 0; c < 6; ++c) {
+      const double s = std::max(weight_sigma[c], 1e-300);
+      const ParamVector<N>& d = c < 3 ? d_force : d_torque;
+      A += (d.asDiagonal() * batch.channel_information(c) * d.asDiagonal()) / (s * s);
+      b += d.cwiseProduct(batch.channel_rhs(c)) / (s * s);
+    }
+    flipped = SolveNormalEquations<N>(A, b, batch.options().rank_tolerance).theta;
+    for (int c = 0; c < 6; ++c) {
+      rss_flipped[c] = rss((c < 3 ? d_force : d_torque).cwiseProduct(flipped), c);  // as plain parameters of row c
+      weight_sigma[c] = std::sqrt(rss_flipped[c] / n);
+    }
+  }
+  double log_ratio = 0.0;
+  for (int c = 0; c < 6; ++c) {
+    log_ratio += std::log(std::max(rss_flipped[c], 1e-300) / std::max(rss(plain, c), 1e-300)) / 6.0;
+  }
+  return {std::exp(log_ratio), flipped[kMass]};
+}
+
 /// θ without its components along the poorly excited directions of `information` (equilibrated
 /// units, √(λ/λ_max) < weak): the minimum-norm value of what the log does not bound.
 template <int N>
@@ -221,6 +269,109 @@ void AddNotExcitedDiagnostics(EstimationResult& r) {
   }
 }
 
+/// With --bounds: the reported estimate becomes InteriorEstimate's from the unconstrained θ and
+/// the likelihood of its reported covariance (its pseudo-inverse as the information; `information`
+/// where the covariance is not available), with the standard deviations and identifiability of the
+/// new estimate, and bounds_exclude_com when the unconstrained centre of mass lies outside the
+/// bounds by more than 3 std.
+template <int N>
+void ApplyBounds(const BoundingVolume& bounds, const ParamVector<N>& theta, const ParamMatrix<N>& covariance,
+                 const ParamMatrix<N>& information, const std::string& covariance_source, double wrench_sign,
+                 EstimationResult& result) {
+  const bool have_covariance = covariance.allFinite() && covariance.diagonal().maxCoeff() > 0.0;
+  ParamMatrix<N> A = information;
+  if (have_covariance) {
+    A = SolveNormalEquations<N>(covariance, ParamVector<N>::Zero(), kDefaultRankTolerance).inverse;
+    if (!A.allFinite()) A = information;
+  }
+  const InteriorSolution<N> s = InteriorEstimate<N>(theta, A, bounds);
+  ConsistencyProjection& p = result.projection;
+  p.bounds = bounds.ToString();
+  p.projected = !s.unchanged;
+  p.distance = std::sqrt(s.chi_square);
+  p.iterations = s.iterations;
+  p.converged = s.converged;
+  p.regularized = false;
+  p.margin = s.margin;
+  p.bounds_margin = s.bounds_margin;
+  p.chi_square = s.chi_square;
+  p.riemannian_distance = s.riemannian_distance;
+  const Mat4 J_hat = result.phi.PseudoInertia();
+  const double jn = J_hat.norm();
+  const Vector10d phi = s.theta.template head<kNumInertialParams>();
+  p.relative_distance = jn > 0 ? (InertialParameters(phi).PseudoInertia() - J_hat).norm() / jn
+                               : std::numeric_limits<double>::infinity();
+  result.consistent_phi = InertialParameters(phi);
+  if constexpr (N == kNumBiasedParams) result.bias = Vec6(wrench_sign * s.theta.template tail<kNumBiasParams>());
+  if (have_covariance) {
+    result.uncertainty = PropagateUncertainty(s.theta, covariance, covariance_source);
+    result.identifiability = AssessIdentifiability(s.theta, covariance, information);
+  }
+
+  // The centre of mass the data support: the unconstrained one, with its std by the delta method.
+  const double m = theta[kMass];
+  if (!(m > 0.0) || !have_covariance) return;
+  const Vec3 c = theta.template segment<3>(kMcx) / m;
+  Eigen::Matrix<double, 3, N> G = Eigen::Matrix<double, 3, N>::Zero();  // ∂c/∂θ
+  for (int i = 0; i < 3; ++i) {
+    G(i, kMass) = -c[i] / m;
+    G(i, kMcx + i) = 1.0 / m;
+  }
+  const Mat3 Cc = G * covariance * G.transpose();
+  const Vec3 u = (c - bounds.center).cwiseQuotient(bounds.half_extents);
+  // Excess beyond the bounds in normalised units and its std: per axis for a box, radially for an ellipsoid.
+  double excess = 0.0, sigma = 0.0;
+  int axis = -1;
+  if (bounds.kind == BoundingVolume::Kind::kBox) {
+    for (int i = 0; i < 3; ++i) {
+      const double e = std::abs(u[i]) - 1.0;
+      const double si = std::sqrt(std::max(Cc(i, i), 0.0)) / bounds.half_extents[i];
+      if (e > 0.0 && (axis < 0 || e / std::max(si, 1e-300) > excess / std::max(sigma, 1e-300))) {
+        excess = e;
+        sigma = si;
+        axis = i;
+      }
+    }
+  } else {
+    const double r = u.norm();
+    if (r > 1.0) {
+      const Vec3 grad = u.cwiseQuotient(bounds.half_extents) / r;  // ∂r/∂c
+      excess = r - 1.0;
+      sigma = std::sqrt(std::max(grad.dot(Cc * grad), 0.0));
+      axis = 3;
+    }
+  }
+  if (axis < 0 || !(excess > 3.0 * sigma)) return;
+  Diagnostic d;
+  d.code = std::string(kDiagnosticBoundsExcludeCom);
+  d.severity = DiagnosticSeverity::kWarning;
+  d.channels = {"com"};
+  char buf[600];
+  const Vec3 sc = Cc.diagonal().cwiseMax(0.0).cwiseSqrt();
+  if (axis < 3) {
+    const char* names = "xyz";
+    std::snprintf(buf, sizeof buf,
+                  "the centre of mass the data support, (%.4g, %.4g, %.4g) m +- (%.2g, %.2g, %.2g), lies outside the "
+                  "--bounds box along %c by %.3g m (%.1f std): the bounds exclude it, and the reported estimate is "
+                  "held inside them at (%.4g, %.4g, %.4g) m",
+                  c.x(), c.y(), c.z(), sc.x(), sc.y(), sc.z(), names[axis], excess * bounds.half_extents[axis],
+                  excess / std::max(sigma, 1e-300), result.consistent_phi.com().x(), result.consistent_phi.com().y(),
+                  result.consistent_phi.com().z());
+  } else {
+    std::snprintf(buf, sizeof buf,
+                  "the centre of mass the data support, (%.4g, %.4g, %.4g) m +- (%.2g, %.2g, %.2g), lies outside the "
+                  "--bounds ellipsoid (%.3g of its size from the centre, %.1f std beyond its surface): the bounds "
+                  "exclude it, and the reported estimate is held inside them at (%.4g, %.4g, %.4g) m",
+                  c.x(), c.y(), c.z(), sc.x(), sc.y(), sc.z(), 1.0 + excess, excess / std::max(sigma, 1e-300),
+                  result.consistent_phi.com().x(), result.consistent_phi.com().y(), result.consistent_phi.com().z());
+  }
+  d.message = buf;
+  d.remedy = "check --bounds against the payload's placement (sensor frame, metres: " + bounds.ToString() +
+             "), or estimate without --bounds";
+  result.diagnostics.push_back(std::move(d));
+}
+
+
 }  // namespace
 
 /// The estimator chain behind the session (type-erased over N and the conditioner).
@@ -251,8 +402,13 @@ class CoreImpl final : public EstimationSession::Core {
       : options_(options),
         conditioner_(std::forward<ConditionerArgs>(conditioner_args)...),
         batch_(BatchOptions(options)),
-        blocks_(static_cast<std::size_t>(std::max(16, kBlocksPerFilterLength * conditioner_.filter_length()))) {
+        blocks_(static_cast<std::size_t>(std::max(16, kBlocksPerFilterLength * conditioner_.filter_length()))),
+        trend_(static_cast<std::size_t>(std::max(16, kBlocksPerFilterLength * conditioner_.filter_length()))) {
     base = std::move(base_result);
+    if (N == kNumBiasedParams && options.bias_drift) {
+      drift_ = std::make_unique<LinearOffsetDrift>(
+          BatchOptions(options), static_cast<std::size_t>(std::max(16, kBlocksPerFilterLength * conditioner_.filter_length())));
+    }
     health_.period = base.sample_rate_hz > 0 ? 1.0 / base.sample_rate_hz : 0.0;
     base.filtered = conditioner_.filtering();
     base.filter_length = conditioner_.filter_length();
@@ -363,6 +519,10 @@ class CoreImpl final : public EstimationSession::Core {
     const UpdateStatus batch_status = batch_.Update(Y, F);
     if (batch_status == UpdateStatus::kOk) {
       blocks_.Update(Y, F);
+      trend_.Update(t, Y, F);
+      if constexpr (N == kNumBiasedParams) {
+        if (drift_) (void)drift_->Update(t, Y, F);  // same checks as batch_: it takes what batch_ took
+      }
       if constexpr (N == kNumInertialParams) {
         sum_Y_ += Y;
         sum_F_ += F;
@@ -399,6 +559,8 @@ class CoreImpl final : public EstimationSession::Core {
   void RestartAt(const ChangeDetectorStep& step) noexcept {
     batch_.Reset();
     blocks_.Reset();
+    trend_.Reset();
+    if (drift_) drift_->Reset();
     sum_Y_.setZero();
     sum_F_.setZero();
     if (rls_) rls_->Reset();
@@ -480,6 +642,8 @@ class CoreImpl final : public EstimationSession::Core {
     if (detector_) ar.Value(*detector_);
     ar.Value(batch_);
     ar.Value(blocks_);
+    ar.Value(trend_);
+    if (drift_) ar.Value(*drift_);  // only with bias_drift, which the fingerprint names
     if (rls_) ar.Value(*rls_);
     if (rtls_) ar.Value(*rtls_);
     if (kf_) ar.Value(*kf_);
@@ -520,6 +684,10 @@ class CoreImpl final : public EstimationSession::Core {
   // Blocks for the sandwich covariance: several times the filter's length, over which the residuals
   // are correlated (parameter_uncertainty.hpp).
   BlockCovariance<N> blocks_;
+  // Time bins of the residual sums for the offset_drift test (offset_drift.hpp).
+  ResidualTrend<N> trend_;
+  // --bias-drift (N = 16, batch): the 22-parameter model with the offsets linear in time.
+  std::unique_ptr<LinearOffsetDrift> drift_;
   std::unique_ptr<RecursiveLeastSquares<N>> rls_;
   std::unique_ptr<RecursiveTotalLeastSquares<N>> rtls_;
   std::unique_ptr<ParameterKalmanFilter<N>> kf_;
@@ -578,11 +746,13 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
   ParamMatrix<N> information;   // the metric of the consistency projection
   double information_unit = 1.0;  // information is in units of 1/information_unit²
   std::string covariance_source;
+  Vec6 drift_rate = Vec6::Zero();  // --bias-drift: ḃ, heft's sign
   const bool enough_blocks = blocks_.blocks() >= BlockCovariance<N>::kMinBlocks;
   const auto block_sandwich = [&](const ParamVector<N>& th, const Vec6& sigma) {
-    covariance = blocks_.Covariance(th, sigma, batch_.options().rank_tolerance);
+    SandwichReport sandwich;
+    covariance = blocks_.Covariance(th, sigma, batch_.options().rank_tolerance, &sandwich);
     covariance_source = "block sandwich (" + std::to_string(blocks_.blocks()) + " blocks of " +
-                        std::to_string(blocks_.block_samples()) + " samples)";
+                        std::to_string(blocks_.block_samples()) + " samples" + sandwich.Describe() + ")";
   };
   const auto inverse_of = [&](const ParamMatrix<N>& P) {
     return SolveNormalEquations<N>(P, ParamVector<N>::Zero(), batch_.options().rank_tolerance).inverse;
@@ -614,6 +784,20 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
                                : " covariance x reduced chi-square of the residuals");
       information = rls_ ? rls_->information() : kf_->information();
     }
+  } else if (drift_) {
+    if constexpr (N == kNumBiasedParams) {
+      const LinearOffsetDrift::Solution d = drift_->Solve();
+      theta = d.theta;
+      covariance = d.covariance;
+      covariance_source = d.covariance_source;
+      information = d.information;
+      information_unit = d.information_unit;
+      result.samples_used = d.samples;
+      result.channel_sigma = d.channel_sigma;
+      result.residual_rms = d.residual_rms;
+      drift_rate = d.rate;
+      result.bias_drift = OffsetDriftEstimate{options.wrench_sign * d.rate, d.rate_std, d.t_ref};
+    }
   } else {
     theta = solution.theta;
     result.samples_used = batch_.samples_used();
@@ -643,6 +827,7 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
   }
   result.covariance = covariance;
   result.excitation = solution.excitation;
+  if (drift_) result.excitation = AnalyzeExcitation<N>(information / (information_unit * information_unit));
   result.phi = InertialParameters(theta.template head<kNumInertialParams>());
   const ConsistentSolution<N> consistent = ProjectToConsistent<N>(theta, information);
   result.projection.projected = consistent.projected;
@@ -687,8 +872,22 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
       result.identifiability = check;
     }
   }
-  AddFitDiagnostics(FitCheck(solution), result);
+  if (options.bounds) {
+    ApplyBounds<N>(*options.bounds, theta, covariance, information, covariance_source, options.wrench_sign, result);
+  }
+  FitCheckInput fit = FitCheck(solution);
+  if (drift_) {  // --bias-drift: the fit the result reports is the drift model's, not the constant offsets'
+    fit.phi = theta.template head<kNumInertialParams>();
+    fit.sigma_mass = std::sqrt(std::max(0.0, covariance(kMass, kMass)));
+    fit.residual_rms = result.residual_rms;
+  }
+  AddFitDiagnostics(fit, result);
   health_.Report(result, time_rows_skipped);
+  const double t_ref = result.bias_drift ? result.bias_drift->t_ref : 0.0;
+  for (Diagnostic& d : OffsetDriftDiagnostics(trend_.Analyze(theta, drift_rate, t_ref), result.residual_rms,
+                                              drift_ != nullptr, options.wrench_sign)) {
+    result.diagnostics.push_back(std::move(d));
+  }
   return result;
 }
 
@@ -767,6 +966,12 @@ FitCheckInput CoreImpl<N, Conditioner>::FitCheck(const BatchSolution<N>& solutio
     // Angular acceleration derived from the gyro behind the filter: its noise is not measured.
     in.motion_noise_measured = !conditioner_.filtering() || (base.robot.empty() && !base.derived_angular_acceleration);
   }
+  if (batch_.samples_used() > static_cast<std::size_t>(N)) {
+    const auto [ratio, mass] = FlippedSpecificForceFit<N>(batch_, solution.theta, solution.channel_sigma);
+    in.have_flipped_fit = true;
+    in.flipped_rss_ratio = ratio;
+    in.flipped_mass = mass;
+  }
   return in;
 }
 
@@ -825,6 +1030,14 @@ class StaticCoreImpl final : public EstimationSession::Core {
     conditioned_.t = s.t;
     conditioned_.F = F;
     RigidRegressor(SensorMotion{specific_force, Vec3::Zero(), Vec3::Zero()}, conditioned_.Y);
+    if constexpr (N == kNumBiasedParams) {
+      Regressor16 Y;
+      Y.template leftCols<kNumInertialParams>() = conditioned_.Y;
+      Y.template rightCols<kNumBiasParams>().setIdentity();
+      trend_.Update(s.t, Y, F);
+    } else {
+      trend_.Update(s.t, conditioned_.Y, F);
+    }
     last_ready_ = true;
   }
 
@@ -843,6 +1056,7 @@ class StaticCoreImpl final : public EstimationSession::Core {
     ar.Value(moving_rows_);
     ar.Value(conditioner_rejects_);
     ar.Value(health_);
+    ar.Value(trend_);
   }
 
  private:
@@ -859,6 +1073,9 @@ class StaticCoreImpl final : public EstimationSession::Core {
   // Runs, extremes and time steps of the raw readings (stuck, saturation, time). Its period stays 0:
   // the steps between static poses are no leaps.
   LogHealthMonitor health_;
+  // The offset_drift test's time bins, from one row per bin: a log of a few dozen single-row poses
+  // has the bins it needs.
+  ResidualTrend<N> trend_{1};
   RobotData data_;
   JointVector zero_;
   ConditionedSample conditioned_;
@@ -920,18 +1137,60 @@ EstimationResult StaticCoreImpl<N>::Finish(EstimationResult result, std::size_t 
   } else {
     result.identifiability.summary = "identifiability not available: " + report.noise;
   }
-  // wrench_sign holds for static poses too (a wrong sign gives −φ exactly); the other fit checks
-  // need a moving fit's noise and offset fit, so only that finding is taken from them.
+  if (options_.bounds) {
+    ApplyBounds<N>(*options_.bounds, solution.theta, solution.covariance, information, source, options_.wrench_sign,
+                   result);
+  }
+  // The fit checks of the moving path, on the pose means: wrench_sign (a wrong sign gives −φ
+  // exactly), offset_missing (without offsets: the same poses solved with them) and model_misfit
+  // (against the rows' scatter within their poses, where there are enough rows). The noise is the
+  // within-pose scatter; without it (one row per pose) offset_missing asks the offsets to cut the
+  // residual instead, and model_misfit is not judged (the pose means' residuals are the only
+  // measure of the noise there).
   FitCheckInput check;
   check.parameters = N;
   check.wrench_sign = options_.wrench_sign;
+  check.samples = solution.samples;
   check.phi = solution.theta.template head<kNumInertialParams>();
   check.sigma_mass = have_covariance ? std::sqrt(std::max(solution.covariance(kMass, kMass), 0.0)) : 0.0;
   check.residual_rms = solution.residual_rms;
+  if (solution.within_sigma.maxCoeff() > 0.0) {
+    check.noise = solution.within_sigma;
+    check.have_noise = true;
+    check.motion_noise_measured = true;  // the scatter carries the logged specific force's noise
+    check.noise_source = "from the rows' scatter within their poses";
+  }
+  if constexpr (N == kNumInertialParams) {
+    const StaticPoseSolution<kNumBiasedParams> with = estimator_.SolveWithOffsets();
+    if (with.solved) {
+      check.have_offset_fit = true;
+      check.offset_fit_mass = with.theta[kMass];
+      check.offset_fit_rms = with.residual_rms;
+      for (int c = 0; c < 6; ++c) {
+        const int o = kNumInertialParams + c;
+        check.offsets[c] = with.theta[o];
+        // NaN (no degree of freedom left) counts as unknown: the offset is then not significant.
+        check.offset_std[c] = std::isfinite(with.covariance(o, o)) ? std::sqrt(std::max(with.covariance(o, o), 0.0)) : 0.0;
+      }
+    }
+  }
   EstimationResult findings;
   AddFitDiagnostics(check, findings);
   for (Diagnostic& d : findings.diagnostics) {
-    if (d.code == kDiagnosticWrenchSign) result.diagnostics.push_back(std::move(d));
+    if (d.code == kDiagnosticWrenchSign || d.code == kDiagnosticOffsetMissing || d.code == kDiagnosticModelMisfit) {
+      result.diagnostics.push_back(std::move(d));
+    }
+  }
+  // offset_drift: the residual of the rows against the pose fit, trending over the log (a sensor
+  // warming up between the first poses and the last).
+  for (Diagnostic& d : OffsetDriftDiagnostics(trend_.Analyze(solution.theta), solution.residual_rms,
+                                              /*drift_modelled=*/false, options_.wrench_sign)) {
+    result.diagnostics.push_back(std::move(d));
+  }
+  if (options_.bias_drift) {
+    result.warnings.push_back(
+        "--bias-drift is not applied to static poses: the offsets are estimated as constant (the offset_drift test "
+        "still runs); hold the poses after the sensor has warmed up, or record a moving log for the drift model");
   }
   health_.Report(result, time_rows_skipped);
   return result;
@@ -1204,7 +1463,8 @@ std::string EstimationSession::Fingerprint() const {
   // /2: the RTLS state holds its row products (the residual sandwich); a /1 checkpoint is refused.
   // /3: the state holds the log-health monitor (runs, extremes, time steps, noise) and the sums of
   // the offset check; a /2 checkpoint is refused.
-  std::string f = "heft-estimation-session/3";
+  // /4: and the residual-trend bins of the offset_drift test; a /3 checkpoint is refused.
+  std::string f = "heft-estimation-session/4";
   char buf[64];
   const auto number = [&](const char* key, double v) {
     std::snprintf(buf, sizeof buf, " %s=%a", key, v);
@@ -1219,6 +1479,7 @@ std::string EstimationSession::Fingerprint() const {
   };
   f += std::string(" method=") + ToString(options_.method);
   f += options_.bias ? " bias=1" : " bias=0";
+  if (options_.bias_drift) f += " bias_drift=1";
   number("forgetting", options_.forgetting);
   // Only when set, so that checkpoints written before these options existed still load.
   if (options_.forgetting_mode != ForgettingMode::kExponential) {
@@ -1237,7 +1498,9 @@ std::string EstimationSession::Fingerprint() const {
   vec6("channel_sigma", options_.channel_sigma);
   number("t_from", t_from_);
   f += options_.detect_changes ? " detect=1" : " detect=0";
-  if (options_.static_poses) f += " static=1";  // only when set, so that older checkpoints load
+  // static=2: the static state holds Σ [F; s] (the offset check) and the residual-trend bins; a
+  // static=1 checkpoint is refused.
+  if (options_.static_poses) f += " static=2";  // only when set, so that older checkpoints load
   if (options_.detect_changes) {
     number("false_alarm_interval", options_.change_detector.false_alarm_interval_s);
     // The detector's state holds its estimate's low-pass and the second differences of its noise

@@ -344,7 +344,31 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
   const double mass = in.phi[kMass];
   const bool negative = mass < 0.0 && in.sigma_mass > 0.0 && -mass > kSignificant * in.sigma_mass;
   const bool negative_with_offsets = !in.have_offset_fit || in.offset_fit_mass < 0.0;
-  if (negative && negative_with_offsets) {
+  // Gravity's pull in the force opposite to the motion's: the fit with the specific force's sign
+  // flipped against the rotation's terms leaves far less residual than the plain one. The plain
+  // fit's mass sign then says nothing about the wrench's (with s negated a right wrench gives a
+  // negative mass, a negated one a positive mass); the flipped fit's mass does.
+  constexpr double kFlippedFitsBetter = 0.25;  // its residual sums of squares over the plain fit's (geometric mean)
+  if (in.have_flipped_fit && in.flipped_rss_ratio < kFlippedFitsBetter) {
+    const bool wrench_too = in.flipped_mass < 0.0;
+    Diagnostic d;
+    d.code = std::string(kDiagnosticWrenchSign);
+    d.severity = DiagnosticSeverity::kError;
+    d.channels = {"fx", "fy", "fz", "tx", "ty", "tz"};
+    char buf[600];
+    std::snprintf(buf, sizeof buf,
+                  "gravity's pull in the force has the opposite sign to the motion's: the same fit with the specific "
+                  "force (a - g) negated against the rotation's terms leaves %.3g times less residual variance (its mass "
+                  "%.4g kg, the plain fit's %.4g kg); the specific force or gravity in the log has the wrong sign%s "
+                  "(the reported payload means nothing)",
+                  1.0 / std::max(in.flipped_rss_ratio, 1e-300), in.flipped_mass, mass,
+                  wrench_too ? ", and so has the wrench" : ", the wrench's sign is right");
+    d.message = buf;
+    d.remedy = std::string("negate the specific force: s* = a - g reads +9.81 m/s^2 upward at rest, g* is gravity "
+                           "pointing down (docs/log_format.md); a joint-space log: the robot model's gravity") +
+               (wrench_too ? std::string(", and --wrench-sign ") + (in.wrench_sign > 0 ? "-1" : "1") : "");
+    result.diagnostics.push_back(std::move(d));
+  } else if (negative && negative_with_offsets) {
     Diagnostic d;
     d.code = std::string(kDiagnosticWrenchSign);
     d.severity = DiagnosticSeverity::kError;
@@ -365,6 +389,7 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
   // than the whole noise the log shows there, and the offset is significant.
   constexpr double kOffsetExplains = 4.0;  // of the noise variance: the residual is then √5 x the noise
   constexpr double kOffsetRatio = 2.5;
+  constexpr double kOffsetShare = 0.5;  // of the residual variance without offsets
   bool offsets_fired = false;
   if (in.parameters == kNumInertialParams && in.have_offset_fit) {
     Diagnostic d;
@@ -375,8 +400,12 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
       const bool significant = in.offset_std[c] > 0.0 && std::abs(in.offsets[c]) > kSignificant * in.offset_std[c];
       // Without a noise level (too few rows, e.g. a few static poses): the offsets must explain
       // most of the residual (rms at least kOffsetRatio times that with offsets).
-      const bool material = in.have_noise ? explained > kOffsetExplains * in.noise[c] * in.noise[c]
-                                          : without > kOffsetRatio * with;
+      // And either way most of the residual: where the fit misses far more than offsets (a wrong
+      // sign of gravity, a cable), a few per cent of a large residual exceed the noise, and --bias
+      // would be the wrong remedy (model_misfit names the channels then).
+      const bool material = (in.have_noise ? explained > kOffsetExplains * in.noise[c] * in.noise[c]
+                                           : without > kOffsetRatio * with) &&
+                            explained >= kOffsetShare * without * without;
       if (!(significant && material)) continue;
       d.channels.push_back(kChannelNames[c]);
       char one[200];
@@ -423,7 +452,7 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
     if (!d.channels.empty()) {
       d.code = std::string(kDiagnosticModelMisfit);
       d.severity = DiagnosticSeverity::kWarning;
-      d.message = "the residuals are far above the noise the log itself shows (from its second differences): " +
+      d.message = std::string("the residuals are far above the noise the log itself shows (") + in.noise_source + "): " +
                   detail + (offsets_fired ? " (after fitting offsets)" : "") +
                   "; the rigid-payload model does not explain the data, and the std understate the error";
       d.remedy = "check the wrench sign (--wrench-sign), the sensor frame and mounting (docs/conventions.md), the "
@@ -443,16 +472,27 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
     d.severity = DiagnosticSeverity::kWarning;
     d.channels = {"mass", "com", "inertia"};
     char buf[800];
-    std::snprintf(buf, sizeof buf,
-                  "the estimator's own estimate is not physically consistent (it fails: %s) and its consistent "
-                  "projection had to "
-                  "move %.3g std (Mahalanobis distance in the reported covariance; %.3g in the information metric, "
-                  "%.3g relative): far more than noise explains",
-                  result.phi.CheckConsistency().FailedSummary().c_str(), moved, result.projection.distance,
-                  result.projection.relative_distance);
+    if (!result.projection.bounds.empty()) {
+      std::snprintf(buf, sizeof buf,
+                    "the estimator's own estimate lies outside the physical set or the --bounds %s, and the "
+                    "estimate inside them had to move %.3g std (Mahalanobis distance in the reported covariance; "
+                    "%.3g relative): far more than noise explains",
+                    result.projection.bounds.c_str(), moved, result.projection.relative_distance);
+    } else {
+      std::snprintf(buf, sizeof buf,
+                    "the estimator's own estimate is not physically consistent (it fails: %s) and its consistent "
+                    "projection had to "
+                    "move %.3g std (Mahalanobis distance in the reported covariance; %.3g in the information metric, "
+                    "%.3g relative): far more than noise explains",
+                    result.phi.CheckConsistency().FailedSummary().c_str(), moved, result.projection.distance,
+                    result.projection.relative_distance);
+    }
     d.message = buf;
-    d.remedy = "usually a sign, frame or offset problem: check --wrench-sign, the sensor frame and mounting "
-               "(docs/conventions.md) and --bias; otherwise excite the motion more (heft excite)";
+    d.remedy = result.projection.bounds.empty()
+                   ? "usually a sign, frame or offset problem: check --wrench-sign, the sensor frame and mounting "
+                     "(docs/conventions.md) and --bias; otherwise excite the motion more (heft excite)"
+                   : "check --bounds against the payload (sensor frame, metres), then --wrench-sign, the sensor "
+                     "frame and --bias (docs/conventions.md)";
     result.diagnostics.push_back(std::move(d));
   }
 }

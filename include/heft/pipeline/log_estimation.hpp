@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 
+#include "heft/estimation/bounded_estimation.hpp"
 #include "heft/estimation/change_detection.hpp"
 #include "heft/estimation/estimation_result.hpp"
 #include "heft/estimation/parameter_kalman_filter.hpp"
@@ -28,6 +29,10 @@ const char* ToString(EstimationMethod method) noexcept;
 struct LogEstimationOptions {
   EstimationMethod method = EstimationMethod::kBatch;
   bool bias = false;             ///< estimate the six sensor offsets too (16 parameters)
+  /// With `bias`: the offsets drift linearly in time, b(t) = b + ḃ·(t − t_ref) (a sensor warming up
+  /// or creeping; offset_drift.hpp): 22 parameters in the least squares, the result's `bias` at
+  /// t_ref and `bias_drift` with ḃ. Method batch only, without detect_changes.
+  bool bias_drift = false;
   double forgetting = 1.0;       ///< RLS / RTLS forgetting factor λ ∈ (0, 1]
   /// rls: how λ < 1 forgets (recursive_least_squares.hpp); kDirectional keeps what a still robot
   /// does not re-measure, so the covariance does not climb to the prior's during still periods.
@@ -76,6 +81,11 @@ struct LogEstimationOptions {
   SampleLimits limits;
   /// The robot, for joint-space logs (q1 … qN): the sensor's motion then comes from its kinematics.
   std::optional<RobotModel> robot;
+  /// `--bounds`: a volume that contains the payload (sensor frame). The reported estimate is then
+  /// InteriorEstimate's (bounded_estimation.hpp): the estimate itself when it is consistent and
+  /// inside the bounds, else the barrier estimate strictly inside both, with the likelihood of the
+  /// estimate's own covariance; `projection` reports its margins. Unset: the default projection.
+  std::optional<BoundingVolume> bounds;
   /// Run the change detector (change_detection.hpp) beside the estimator. When it finds a change,
   /// the log is read a second time and the estimator fed only the samples from the last change's
   /// time on, so the estimate describes the payload after the last change (behind the automatic
