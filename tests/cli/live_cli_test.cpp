@@ -540,14 +540,20 @@ TEST(LiveCli, DroppedOutputLinesAreLostOutputAndExitOne) {
 // socket's buffer (8 MiB at most here) and the pipe (1 MiB) hold, and many times what the estimator
 // takes meanwhile.
 TEST(LiveCli, InputDroppedBehindTheEstimatorIsCountedWarnedAndWithCompensateLostOutput) {
-  const std::vector<std::string> lines = LogLines(WriteLog("live_drop_in.csv", 100.0, 1000.0));
-  std::size_t longest = 0;
-  for (std::size_t i = 1; i < lines.size(); ++i) longest = std::max(longest, lines[i].size());
+  // The datagrams are read from the log as they are sent, and only the output's last line is read
+  // back: this test keeps its own memory small (the CLI tests measure heft's peak RSS, which a
+  // forked child inherits from this process).
+  const std::string log = WriteLog("live_drop_in.csv", 100.0, 1000.0);
+  std::size_t longest = 0, rows = 0;
+  std::string header;
+  {
+    std::ifstream in(log);
+    std::getline(in, header);
+    for (std::string line; std::getline(in, line); ++rows) longest = std::max(longest, line.size() + 1);
+  }
   const std::size_t kPerDatagram = 60000 / longest;  // as many lines as fit a 60 KB datagram
   constexpr std::size_t kDatagrams = 600;
-  ASSERT_GE((lines.size() - 1) / kPerDatagram, kDatagrams);
-  std::string header = lines[0];
-  header.pop_back();
+  ASSERT_GE(rows / kPerDatagram, kDatagrams);
   for (const bool compensate : {false, true}) {
     SCOPED_TRACE(compensate ? "--compensate" : "estimate only");
     const int port = FreeUdpPort();
@@ -568,9 +574,12 @@ TEST(LiveCli, InputDroppedBehindTheEstimatorIsCountedWarnedAndWithCompensateLost
     a.sin_family = AF_INET;
     a.sin_port = htons(static_cast<std::uint16_t>(port));
     a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    std::ifstream in(log);
+    std::string line;
+    std::getline(in, line);  // the header, given with --header
     for (std::size_t d = 0; d < kDatagrams; ++d) {
       std::string datagram;
-      for (std::size_t k = 1 + d * kPerDatagram; k < 1 + (d + 1) * kPerDatagram; ++k) datagram += lines[k];
+      for (std::size_t k = 0; k < kPerDatagram && std::getline(in, line); ++k) datagram += line + "\n";
       ASSERT_GT(::sendto(s, datagram.data(), datagram.size(), 0, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
       std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
@@ -583,7 +592,15 @@ TEST(LiveCli, InputDroppedBehindTheEstimatorIsCountedWarnedAndWithCompensateLost
     }
     live.Signal(SIGTERM);
     const int code = live.Wait();
-    const std::string text = ReadFile(out);
+    std::string text;  // the output's tail, which holds the final line
+    {
+      std::ifstream tail(out, std::ios::binary | std::ios::ate);
+      const std::streamoff size = tail.tellg();
+      const std::streamoff from = std::max<std::streamoff>(0, size - (1 << 20));
+      tail.seekg(from);
+      text.assign(static_cast<std::size_t>(size - from), '\0');
+      tail.read(text.data(), size - from);
+    }
     ASSERT_GT(text.size(), 1u);
     const Json final_line = Json::parse(text.substr(text.rfind('\n', text.size() - 2) + 1));
     ASSERT_EQ(final_line["type"], "final");
