@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cli/cli_support.hpp"
+#include "live_support.hpp"
 #include "heft/model/synthetic_log.hpp"
 
 namespace {
@@ -140,6 +141,33 @@ TEST(BoundsCli, ABoxThatExcludesTheComRaisesADiagnostic) {
   const nlohmann::json p = ReadJson(plain);
   EXPECT_FALSE(HasDiagnostic(p, "bounds_exclude_com"));
   EXPECT_FALSE(p.at("consistency").contains("bounds"));
+}
+
+/// The recursive methods and heft live report the bounded estimate too: rls through heft estimate,
+/// and every heft live line (its final one inside the bounds, with a positive margin).
+TEST(BoundsCli, RlsAndLiveReportTheBoundedEstimate) {
+  const std::string log = BoxLog();
+  const std::string spec = "box:-0.06,-0.035,-0.015,0.16,0.035,0.055";
+  const std::string json = Tmp("bounds_rls.json");
+  ASSERT_EQ(Heft("estimate " + log + " -q --method rls --bounds " + spec + " -o " + json).code, 0);
+  const nlohmann::json r = ReadJson(json);
+  EXPECT_TRUE(r.at("consistency").contains("bounds"));
+  EXPECT_GT(r.at("consistency").at("margin").get<double>(), 0.0);
+
+  const std::string out = Tmp("bounds_live.jsonl"), err = Tmp("bounds_live.err");
+  heft_cli_test::LiveProcess live({"--report-every", "2", "--bounds", spec, "-o", out}, out + ".stdout", err);
+  ASSERT_TRUE(live.Write(heft_cli_test::ReadFile(log)));
+  live.CloseInput();
+  EXPECT_EQ(live.Wait(), 0) << heft_cli_test::ReadFile(err);
+  const std::vector<heft_cli_test::Json> lines = heft_cli_test::ReadLines(out);
+  ASSERT_GE(lines.size(), 2u);
+  for (const auto& line : lines) {
+    if (!line.contains("consistency")) continue;
+    EXPECT_EQ(line["consistency"]["bounds"].get<std::string>().rfind("box:", 0), 0u) << line.dump().substr(0, 300);
+  }
+  EXPECT_EQ(lines.back()["type"], "final");
+  EXPECT_GT(lines.back()["consistency"]["margin"].get<double>(), 0.0);
+  EXPECT_NEAR(lines.back()["mass"].get<double>(), 0.5, 0.01);
 }
 
 }  // namespace
