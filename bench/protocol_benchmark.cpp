@@ -223,6 +223,8 @@ int main(int argc, char** argv) {
   std::map<std::string, std::map<std::string, std::vector<Metrics>>> metrics;
   std::map<std::string, std::map<std::string, std::vector<double>>> projected, margins, solve_ms, total_ms;
   int truth_outside = 0;
+  int box_warnings = 0;  // heft+box runs with any warning or error diagnostic
+  std::string box_codes;
   for (const Tool& tool : tools) {
     const InertialParameters truth =
         InertialParameters::FromMassComInertia(tool.payload.mass, tool.payload.p_SoCm_S, tool.payload.I_Cm_S);
@@ -251,6 +253,13 @@ int main(int argc, char** argv) {
       auto t2 = std::chrono::steady_clock::now();
       const EstimationResult r_box = EstimateFromLog(path, box);
       auto t3 = std::chrono::steady_clock::now();
+      bool warned = false;
+      for (const Diagnostic& d : r_box.diagnostics) {
+        if (d.severity == DiagnosticSeverity::kInfo) continue;
+        warned = true;
+        box_codes += " " + tool.name + "/" + level.name + ":" + d.code;
+      }
+      box_warnings += warned ? 1 : 0;
       // The interior estimate without bounds, from the default run's own estimate and covariance.
       ParamMatrix<10> cov = r_def.covariance;
       const ParamMatrix<10> info = SolveNormalEquations<10>(cov, Vector10d::Zero(), kDefaultRankTolerance).inverse;
@@ -343,6 +352,8 @@ int main(int argc, char** argv) {
                   Median(solve_ms[config][level.name]), Median(total_ms[config][level.name]));
     }
   }
+  std::printf("\nheft+box: %d of %zu runs raised a warning or error diagnostic%s%s.\n", box_warnings, 3 * tools.size(),
+              box_codes.empty() ? "" : ":", box_codes.c_str());
   std::printf("\nAnchors (Nadeau et al. 2023, medians over the same 20 tools, low / moderate / high): inertia HPS "
               "8.8 / 9.8 / 11.6 %%, GEO 52 / 52 / 50 %%, OLS 73 / 153 / 294 %%; mass HPS 0.24 / 0.26 / 0.93 %%, OLS "
               "0.03 / 0.05 / 0.23 %%; Riemannian HPS 0.60, GEO 0.99.\n");
