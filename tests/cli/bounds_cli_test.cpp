@@ -2,7 +2,9 @@
 // the result, and the diagnostic when the bounds exclude the centre of mass the data support.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <fstream>
+#include <random>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -168,6 +170,45 @@ TEST(BoundsCli, RlsAndLiveReportTheBoundedEstimate) {
   EXPECT_EQ(lines.back()["type"], "final");
   EXPECT_GT(lines.back()["consistency"]["margin"].get<double>(), 0.0);
   EXPECT_NEAR(lines.back()["mass"].get<double>(), 0.5, 0.01);
+}
+
+/// Static poses with --bounds: mass and centre of mass from the poses, the undetermined inertia
+/// held strictly inside the box (the barrier's centre along the directions the poses leave free).
+TEST(BoundsCli, StaticPosesWithBoundsStayInside) {
+  const std::string path = Tmp("bounds_static.csv");
+  {
+    std::ofstream f(path);
+    f << "t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n";
+    const double m = 1.2;
+    const heft::Vec3 c(0.01, -0.02, 0.05);
+    const heft::Vec3 dirs[6] = {{0, 0, 1}, {1, 0, 0}, {0, 1, 0}, {0, -0.6, -0.8}, {-0.8, 0.6, 0}, {0.6, 0, -0.8}};
+    std::mt19937_64 rng(4);
+    std::normal_distribution<double> n;
+    double t = 0.0;
+    for (const heft::Vec3& u : dirs) {
+      const heft::Vec3 sf = 9.81 * u.normalized();
+      for (int k = 0; k < 20; ++k, t += 0.01) {
+        const heft::Vec3 force = m * sf + 0.05 * heft::Vec3(n(rng), n(rng), n(rng));
+        const heft::Vec3 torque = (m * c).cross(sf) + 0.0025 * heft::Vec3(n(rng), n(rng), n(rng));
+        char row[512];
+        std::snprintf(row, sizeof row, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,0,0,0\n", t,
+                      force.x(), force.y(), force.z(), torque.x(), torque.y(), torque.z(), sf.x(), sf.y(), sf.z());
+        f << row;
+      }
+      t += 1.0;
+    }
+  }
+  const std::string json = Tmp("bounds_static.json");
+  const CliRun r = Heft("estimate " + path + " -q --bounds box:-0.05,-0.06,0,0.07,0.02,0.1 -o " + json);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json j = ReadJson(json);
+  EXPECT_FALSE(j.at("static_poses").is_null());
+  EXPECT_TRUE(j.at("consistency").contains("bounds"));
+  EXPECT_GT(j.at("consistency").at("margin").get<double>(), 0.0);
+  EXPECT_GT(j.at("consistency").at("bounds_margin").get<double>(), 0.0);
+  EXPECT_NEAR(j.at("mass").get<double>(), 1.2, 0.01);
+  EXPECT_NEAR(j.at("com").at(2).get<double>(), 0.05, 0.003);
+  EXPECT_FALSE(HasDiagnostic(j, "bounds_exclude_com")) << j.at("diagnostics").dump();
 }
 
 }  // namespace
