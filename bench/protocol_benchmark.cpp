@@ -22,6 +22,7 @@
 // prints a Markdown section for docs/accuracy.md.
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -224,6 +225,24 @@ int main(int argc, char** argv) {
   std::map<std::string, std::map<std::string, std::vector<double>>> projected, margins, solve_ms, total_ms;
   int truth_outside = 0;
   int box_warnings = 0;  // heft+box runs with any warning or error diagnostic
+  // 95 % interval coverage of the reported std (mass, COM, six inertia elements about the COM),
+  // [config][constrained?] = {covered, total}.
+  std::map<std::string, std::array<std::array<int, 2>, 2>> coverage;
+  auto count_coverage = [&](const std::string& config, const EstimationResult& r, const RigidPayload& truth) {
+    if (!r.uncertainty.available) return;
+    const InertialParameters& e = r.consistent_phi;
+    const int k = r.projection.projected ? 1 : 0;
+    auto add = [&](double est, double tru, double sd) {
+      coverage[config][k][0] += std::abs(est - tru) <= 1.96 * sd ? 1 : 0;
+      coverage[config][k][1] += 1;
+    };
+    add(e.mass(), truth.mass, r.uncertainty.mass);
+    for (int i = 0; i < 3; ++i) add(e.com()[i], truth.p_SoCm_S[i], r.uncertainty.com[i]);
+    const Mat3 I = e.inertia_com();
+    for (int i = 0; i < 3; ++i) {
+      for (int j = i; j < 3; ++j) add(I(i, j), truth.I_Cm_S(i, j), r.uncertainty.inertia_com(i, j));
+    }
+  };
   std::string box_codes;
   for (const Tool& tool : tools) {
     const InertialParameters truth =
@@ -260,6 +279,8 @@ int main(int argc, char** argv) {
         box_codes += " " + tool.name + "/" + level.name + ":" + d.code;
       }
       box_warnings += warned ? 1 : 0;
+      count_coverage("heft", r_def, tool.payload);
+      count_coverage("heft+box", r_box, tool.payload);
       // The interior estimate without bounds, from the default run's own estimate and covariance.
       ParamMatrix<10> cov = r_def.covariance;
       const ParamMatrix<10> info = SolveNormalEquations<10>(cov, Vector10d::Zero(), kDefaultRankTolerance).inverse;
@@ -352,6 +373,15 @@ int main(int argc, char** argv) {
                   Median(solve_ms[config][level.name]), Median(total_ms[config][level.name]));
     }
   }
+  for (const char* config : {"heft", "heft+box"}) {
+    const auto& c = coverage[config];
+    std::printf("\n%s: 95 %% intervals (mass, COM, six inertia elements about the COM) cover the truth in %.1f %% "
+                "(%d of %d) where the reported estimate is the estimator's own, %.1f %% (%d of %d) where it is "
+                "constrained.",
+                config, 100.0 * c[0][0] / std::max(1, c[0][1]), c[0][0], c[0][1], 100.0 * c[1][0] / std::max(1, c[1][1]),
+                c[1][0], c[1][1]);
+  }
+  std::printf("\n");
   std::printf("\nheft+box: %d of %zu runs raised a warning or error diagnostic%s%s.\n", box_warnings, 3 * tools.size(),
               box_codes.empty() ? "" : ":", box_codes.c_str());
   std::printf("\nAnchors (Nadeau et al. 2023, medians over the same 20 tools, low / moderate / high): inertia HPS "
