@@ -36,6 +36,7 @@ add_library(heft
   src/signal/spectrum.cpp
   src/signal/zero_phase_filter.cpp
   src/io/csv_log.cpp
+  src/io/column_map.cpp
   src/io/line_reader.cpp
   src/io/result_json.cpp
   src/io/output_file.cpp

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "estimation_options.hpp"
 #include "heft/io/csv_log.hpp"
 #include "heft/io/output_file.hpp"
 #include "heft/pipeline/compensation.hpp"
@@ -24,6 +25,7 @@ struct CompensateArgs {
   double wrench_sign = 1.0;
   double cutoff_hz = 0.0;
   bool strict = false;
+  std::string columns;
   bool quiet = false;
   RobotArgs robot;
 };
@@ -64,6 +66,7 @@ Runner AddCompensateCommand(CLI::App& app) {
                   "derivatives, 10 Hz when they are derived")
       ->check(CLI::PositiveNumber);
   cmd->add_flag("--strict", args->strict, "Make any malformed row fatal instead of skipping it");
+  AddColumnsOption(cmd, "--columns", args->columns, "the log");
   AddRobotOptions(cmd, args->robot,
                   "Robot for joint-space logs: a preset (ur5e, panda), a heft YAML model or a URDF; see "
                   "docs/robot_models.md");
@@ -77,6 +80,7 @@ Runner AddCompensateCommand(CLI::App& app) {
       options.subtract_bias = args->bias;
       options.wrench_sign = cmd->count("--wrench-sign") > 0 ? args->wrench_sign : payload.estimate_wrench_sign;
       options.strict = args->strict;
+      options.columns = ToColumnMap(args->columns);
       if (cmd->count("--cutoff") > 0) options.cutoff_hz = args->cutoff_hz;
       if (!args->robot.robot.empty()) options.robot = LoadRobot(args->robot);
       const LogCompensationReport r = CompensateLog(args->log, payload, options, args->output);

@@ -41,6 +41,28 @@ std::string FormatHz(double hz) {
 
 }  // namespace
 
+void AddColumnsOption(CLI::App* cmd, const std::string& name, std::string& spec, const std::string& what) {
+  std::string presets;
+  for (const ColumnPresetInfo& p : ColumnPresets()) presets += std::string(" ") + p.name + ": " + p.description + ".";
+  cmd->add_option(name, spec,
+                  "How the columns of " + what +
+                      " map to heft's: HEFT=SOURCE items, comma-separated (SOURCE a column name or #K, the K-th field; "
+                      "optionally *FACTOR, and several terms joined by +, e.g. t=sec+nanosec*1e-9), and/or one "
+                      "preset. Presets:" + presets + " See docs/log_format.md, 'Foreign CSVs'")
+      ->check(CLI::Validator(
+          [](std::string& value) -> std::string {
+            try {
+              (void)ParseColumnMap(value);
+            } catch (const ColumnMapError& error) {
+              return error.what();
+            }
+            return {};
+          },
+          "SPEC"));
+}
+
+ColumnMap ToColumnMap(const std::string& spec) { return spec.empty() ? ColumnMap{} : ParseColumnMap(spec); }
+
 void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string& strict_help) {
   cmd->add_option("--method", args.method,
                   "Estimator: batch (weighted least squares), rls (recursive least squares), rtls (recursive total "
@@ -124,6 +146,7 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
                   "Exit with code 3 (after writing the result) when a diagnostic of this severity or above fired: "
                   "warning or error (the result's 'diagnostics', docs/diagnostics.md); default: never")
       ->check(CLI::IsMember({"warning", "error"}));
+  AddColumnsOption(cmd, "--columns", args.columns, "the log");
   AddRobotOptions(cmd, args.robot,
                   "Robot for joint-space logs: a preset (ur5e, panda), a heft YAML model (.yaml/.yml) or a URDF "
                   "(.urdf); see docs/robot_models.md");
@@ -138,6 +161,7 @@ LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args, const CL
   options.huber_threshold = args.huber;
   options.wrench_sign = args.wrench_sign;
   options.strict = args.strict;
+  options.columns = ToColumnMap(args.columns);
   if (cmd->count("--cutoff") == 0) {
     options.auto_cutoff_by_default = true;  // heft estimate's default; EstimationSession (heft live) ignores it
   } else if (args.cutoff == "auto") {

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "heft/estimation/change_detection.hpp"
+#include "heft/io/column_map.hpp"
 #include "heft/pipeline/log_estimation.hpp"
 #include "robot_option.hpp"
 
@@ -32,7 +33,15 @@ struct EstimationArgs {
   std::string detector_cutoff;  ///< "--detector-cutoff": a frequency in Hz or "none"; empty: the default
   RobotArgs robot;
   std::string fail_on;  ///< "--fail-on": "warning", "error" or empty (never)
+  std::string columns;  ///< "--columns": a column map (heft/io/column_map.hpp) or empty
 };
+
+/// Registers a column-map option (`--columns` or e.g. `--wrench-columns`) storing its SPEC in `spec`;
+/// a malformed SPEC is a usage error (exit 2) naming the bad item. `what` names the file it maps.
+void AddColumnsOption(CLI::App* cmd, const std::string& name, std::string& spec, const std::string& what);
+
+/// The parsed map of a SPEC the option's check accepted (empty SPEC: an empty map).
+ColumnMap ToColumnMap(const std::string& spec);
 
 /// Registers the shared options on `cmd` (`strict_help` describes --strict for this command).
 void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string& strict_help);

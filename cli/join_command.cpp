@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "estimation_options.hpp"
 #include "heft/io/csv_log.hpp"
 #include "heft/io/output_file.hpp"
 #include "heft/pipeline/synchronizer.hpp"
@@ -29,6 +30,7 @@ struct JoinArgs {
   bool bias = false;
   bool no_dq = false;
   std::string curve;
+  std::string wrench_columns, joint_columns;
   RobotArgs robot;
 };
 
@@ -93,6 +95,8 @@ Runner AddJoinCommand(CLI::App& app) {
   cmd->add_flag("--no-dq", args->no_dq, "Ignore the joint file's dq/ddq columns (linear interpolation, none written)");
   cmd->add_option("--curve", args->curve, "--estimate-offset: write the residual curve (offset_s, residual, samples) here")
       ->needs(estimate);
+  AddColumnsOption(cmd, "--wrench-columns", args->wrench_columns, "the wrench file (to t, fx ... tz)");
+  AddColumnsOption(cmd, "--joint-columns", args->joint_columns, "the joint file (to t, q1 ..., dq1 ..., ddq1 ...)");
   AddRobotOptions(cmd, args->robot,
                   "Robot (preset ur5e, panda, a heft YAML or a URDF): checks the joint count; needed for "
                   "--estimate-offset");
@@ -110,6 +114,8 @@ Runner AddJoinCommand(CLI::App& app) {
       jo.offset_s = args->offset;
       jo.max_gap_s = args->max_gap;
       jo.use_dq = !args->no_dq;
+      jo.wrench_columns = ToColumnMap(args->wrench_columns);
+      jo.joint_columns = ToColumnMap(args->joint_columns);
       if (!args->robot.robot.empty()) {
         const RobotModel model = LoadRobot(args->robot);
         jo.expected_joints = model.dof();
@@ -120,6 +126,8 @@ Runner AddJoinCommand(CLI::App& app) {
           oo.use_dq = jo.use_dq;
           oo.bias = args->bias;
           oo.wrench_sign = args->wrench_sign;
+          oo.wrench_columns = jo.wrench_columns;
+          oo.joint_columns = jo.joint_columns;
           const OffsetEstimate e = EstimateTimeOffset(args->wrench, args->joints, model, oo);
           jo.offset_s = e.offset_s;
           std::fprintf(stderr,

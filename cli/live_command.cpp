@@ -556,6 +556,7 @@ int LiveRun::Run() {
   ro.strict = options_.strict;
   ro.stop = &g_stop;
   if (options_.robot) ro.joint_count = options_.robot->dof();
+  ro.columns = options_.columns;
   std::unique_ptr<LogReader> reader;
   try {
     OpenReader(ro, reader);

@@ -10,45 +10,12 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "heft/core/closest_name.hpp"
 #include "heft/version.hpp"
 
 namespace {
 
-/// Levenshtein distance (insertions, deletions, substitutions), for "did you mean".
-std::size_t EditDistance(std::string_view a, std::string_view b) {
-  std::vector<std::size_t> row(b.size() + 1);
-  for (std::size_t k = 0; k <= b.size(); ++k) row[k] = k;
-  for (std::size_t i = 1; i <= a.size(); ++i) {
-    std::size_t diagonal = row[0];
-    row[0] = i;
-    for (std::size_t k = 1; k <= b.size(); ++k) {
-      const std::size_t above = row[k];
-      row[k] = std::min({row[k] + 1, row[k - 1] + 1, diagonal + (a[i - 1] == b[k - 1] ? 0 : 1)});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
-}
-
-/// The candidate closest to `word`, or "" when none is close enough to be a likely typo (at most a
-/// third of the word's letters wrong, at least 2 allowed; or `word` a prefix of exactly one candidate).
-std::string Closest(std::string_view word, const std::vector<std::string>& candidates) {
-  std::string best;
-  std::size_t best_distance = std::max<std::size_t>(2, word.size() / 3) + 1;
-  for (const std::string& c : candidates) {
-    const std::size_t d = EditDistance(word, c);
-    if (d < best_distance) {
-      best_distance = d;
-      best = c;
-    }
-  }
-  if (!best.empty()) return best;
-  std::vector<std::string> prefixed;
-  for (const std::string& c : candidates) {
-    if (word.size() >= 3 && c.compare(0, word.size(), word) == 0) prefixed.push_back(c);
-  }
-  return prefixed.size() == 1 ? prefixed.front() : std::string();
-}
+using heft::ClosestName;
 
 std::vector<std::string> SubcommandNames(const CLI::App& app) {
   std::vector<std::string> names;
@@ -81,7 +48,7 @@ void SuggestOptions(const CLI::App& app, int argc, char** argv) {
     if (arg.size() < 2 || arg[0] != '-' || arg == "--" || (arg[1] >= '0' && arg[1] <= '9') || arg[1] == '.') continue;
     arg = arg.substr(0, arg.find('='));
     if (std::find(known.begin(), known.end(), arg) != known.end()) continue;
-    const std::string hint = Closest(arg, known);
+    const std::string hint = ClosestName(arg, known);
     if (!hint.empty()) {
       std::fprintf(stderr, "heft %s: unknown option '%s'; did you mean '%s'?\n", command->get_name().c_str(), arg.c_str(),
                    hint.c_str());
@@ -140,7 +107,7 @@ int main(int argc, char** argv) {
   if (argc > 1 && argv[1][0] != '-') {
     const std::vector<std::string> commands = SubcommandNames(app);
     if (std::find(commands.begin(), commands.end(), argv[1]) == commands.end()) {
-      const std::string hint = Closest(argv[1], commands);
+      const std::string hint = ClosestName(argv[1], commands);
       std::fprintf(stderr, "heft: '%s' is not a heft command%s (heft --help lists them)\n", argv[1],
                    hint.empty() ? "" : ("; did you mean '" + hint + "'?").c_str());
       return heft::cli::kExitUsage;

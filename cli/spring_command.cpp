@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "estimation_options.hpp"
 #include "heft/io/output_file.hpp"
 #include "heft/io/number_list.hpp"
 #include "heft/compliant/spring_identification.hpp"
@@ -31,6 +32,7 @@ struct SpringArgs {
   bool diagonal = false;
   int wrench_sign = 1;
   bool strict = false;
+  std::string columns;
   bool quiet = false;
 };
 
@@ -77,6 +79,7 @@ Runner AddSpringCommand(CLI::App& app) {
       ->check(CLI::IsMember({-1, 1}))
       ->capture_default_str();
   cmd->add_flag("--strict", args->strict, "Stop at the first bad row of the log");
+  AddColumnsOption(cmd, "--columns", args->columns, "the log");
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");
 
   return [args]() -> int {
@@ -89,7 +92,7 @@ Runner AddSpringCommand(CLI::App& app) {
       o.max_frequency_hz = args->max_frequency;
       o.max_relative_std = args->max_relative_std;
       o.diagonal = args->diagonal;
-      const std::vector<SpringSample> samples = ReadSpringLog(args->log, args->wrench_sign, args->strict);
+      const std::vector<SpringSample> samples = ReadSpringLog(args->log, args->wrench_sign, args->strict, ToColumnMap(args->columns));
       const SpringEstimate e = args->method == "sine"    ? IdentifySpringSine(samples, o)
                                : args->method == "sweep" ? IdentifySpringSweep(samples, o)
                                                          : IdentifySpringTime(samples, o);

@@ -15,6 +15,7 @@ add_executable(heft_unit_tests
   signal/spectrum_test.cpp
   signal/zero_phase_filter_test.cpp
   io/csv_log_test.cpp
+  io/column_map_test.cpp
   io/line_reader_test.cpp
   pipeline/log_estimation_test.cpp
   pipeline/joint_log_estimation_test.cpp
@@ -96,7 +97,7 @@ if(HEFT_BUILD_CLI)
     cli/compensate_cli_test.cpp cli/export_cli_test.cpp cli/join_cli_test.cpp cli/live_cli_test.cpp
     cli/report_cli_test.cpp support/fake_netft.cpp cli/faults_cli_test.cpp cli/live_durability_test.cpp
     cli/real_data_cli_test.cpp cli/output_cli_test.cpp cli/diagnostics_cli_test.cpp cli/static_cli_test.cpp
-    cli/hostile_input_cli_test.cpp
+    cli/hostile_input_cli_test.cpp cli/columns_cli_test.cpp
     ${PROJECT_SOURCE_DIR}/cli/live_io.cpp)  # live_io: UdpLineFeeder tested on its own (live_cli_test.cpp)
   target_include_directories(heft_cli_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/cli)
   target_link_libraries(heft_cli_tests PRIVATE heft GTest::gtest_main nlohmann_json::nlohmann_json Threads::Threads)

@@ -54,7 +54,7 @@ def _array(value, name):
     return a
 
 
-def read_log(path, strict=False, joint_count=0):
+def read_log(path, strict=False, joint_count=0, columns=""):
     """A log file (CSV, docs/log_format.md) as numpy arrays, read by heft's C++ reader.
 
     Returns a dict: ``t`` (n,), ``wrench`` (n, 6), then ``specific_force``, ``w`` and (if logged)
@@ -62,8 +62,11 @@ def read_log(path, strict=False, joint_count=0):
     (n, dof), for a joint-space log; and ``info`` (header, rows_read, rows_skipped, errors, ...).
     Bad rows are skipped and counted (``strict``: the first raises LogFormatError). The arrays
     own the reader's buffers: no copy is made. The dict can be passed to :func:`estimate`.
+    ``columns`` maps a foreign CSV's columns to heft's, as the CLI's ``--columns`` (e.g.
+    ``"plotjuggler"`` or ``"fx=Fx,fy=Fy,t=stamp*1e-9"``; docs/log_format.md, "Foreign CSVs"); a
+    malformed map raises ValueError.
     """
-    return _heft.read_log(_os.fspath(path), bool(strict), int(joint_count))
+    return _heft.read_log(_os.fspath(path), bool(strict), int(joint_count), str(columns))
 
 
 def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0, wrench_sign=1.0,

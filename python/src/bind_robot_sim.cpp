@@ -230,10 +230,15 @@ std::string EstimateArrays(const std::optional<Array>& t, const std::optional<Ar
 }
 
 /// A log file as numpy arrays (each column block one array, built without a second copy).
-py::dict ReadLog(const std::string& path, bool strict, int joint_count) {
+py::dict ReadLog(const std::string& path, bool strict, int joint_count, const std::string& columns) {
   LogReaderOptions ro;
   ro.strict = strict;
   ro.joint_count = joint_count;
+  try {
+    if (!columns.empty()) ro.columns = ParseColumnMap(columns);
+  } catch (const ColumnMapError& error) {
+    throw py::value_error(error.what());
+  }
   LogReader reader(path, ro);
   const int J = reader.joint_count();
   std::vector<double> t, wrench, s, w, dw, q, dq, ddq;
@@ -568,6 +573,7 @@ void InitRobotSimIo(py::module_& m) {
 
   // ---- logs and the whole estimation
   m.def("read_log", &ReadLog, py::arg("path"), py::arg("strict") = false, py::arg("joint_count") = 0,
+        py::arg("columns") = "",
         "A log file as numpy arrays: t, wrench, then specific_force, w[, dw] or q[, dq][, ddq]; plus 'info'.");
   m.def(
       "_estimate_path",

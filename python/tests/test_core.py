@@ -170,3 +170,19 @@ def test_version_matches_the_cli(heft_cli):
     assert re.fullmatch(r"\d+\.\d+\.\d+", heft.__version__)
     out = subprocess.run([heft_cli, "--version"], capture_output=True, text=True, check=True).stdout
     assert out == "heft " + heft.__version__ + "\n"
+
+
+def test_read_log_maps_foreign_columns(tmp_path):
+    """read_log(columns=...) reads a foreign CSV as the CLI's --columns does; a bad map is a ValueError."""
+    own = tmp_path / "own.csv"
+    heft.simulate(own, "ur5e", "hammer", duration=0.2, rate=200.0, frame="sensor")
+    lines = own.read_text().splitlines()
+    names = lines[0].split(",")
+    foreign = tmp_path / "foreign.csv"
+    foreign.write_text("\n".join([",".join('"%s_raw"' % n for n in names)] + lines[1:]) + "\n")
+    spec = ",".join("%s=%s_raw" % (n, n) for n in names)
+    a, b = heft.read_log(own), heft.read_log(foreign, columns=spec)
+    for key in ("t", "wrench", "specific_force", "w", "dw"):
+        assert np.array_equal(a[key], b[key]), key
+    with pytest.raises(ValueError, match="did you mean 'plotjuggler'"):
+        heft.read_log(foreign, columns="plotjugler")

@@ -368,9 +368,11 @@ CompliantPayload SpringEstimate::ToPayload(const RigidPayload& tool, const Vec3&
   return p;
 }
 
-std::vector<SpringSample> ReadSpringLog(const std::string& path, double wrench_sign, bool strict) {
+std::vector<SpringSample> ReadSpringLog(const std::string& path, double wrench_sign, bool strict,
+                                        const ColumnMap& columns) {
   LogReaderOptions ro;
   ro.strict = strict;
+  ro.columns = columns;
   LogReader reader(path, ro);
   if (reader.joint_count() > 0) {
     throw LogFormatError(path, 0, 0, "", path + ": a joint-space log; heft spring needs a sensor-frame log (s or a and g, w, optionally dw)");

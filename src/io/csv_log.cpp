@@ -9,6 +9,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <charconv>
@@ -45,6 +46,8 @@ enum Slot : int {
 };
 // clang-format on
 constexpr int kNoSlot = -1;
+/// Column-map terms that are scaled or summed are parsed into these extra value slots first.
+constexpr int kMaxScratchSlots = 16;
 
 const std::array<std::string, kNumSlots>& SlotNames() {
   static const std::array<std::string, kNumSlots> names = [] {
@@ -168,10 +171,30 @@ struct LogReader::Impl {
   bool has_held = false, has_pending = false;
   LogSample held, pending;
   std::size_t held_line = 0, pending_line = 0;
-  std::array<double, kNumSlots> values{};
+  std::array<double, kNumSlots + kMaxScratchSlots> values{};
+  /// A heft column computed from scaled or summed file fields (a column map): values[slot] = Σ factor·values[scratch].
+  struct Combination {
+    int slot = 0;
+    int first_scratch = 0, scratch_count = 0;
+  };
+  std::vector<Combination> combinations;
+  std::array<double, kMaxScratchSlots> scratch_factor{};
+  // A headerless file's first line, read to count its fields, is handed out again as the first row.
+  bool has_replay = false;
+  std::string replay;
+  std::size_t replay_line = 0;
+  bool replay_terminated = true;
 
   /// Next physical line. False at the end.
   bool NextLine(const char*& line_begin, const char*& line_end, bool& terminated) {
+    if (has_replay) {
+      has_replay = false;
+      line_begin = replay.data();
+      line_end = replay.data() + replay.size();
+      terminated = replay_terminated;
+      line_number = replay_line;
+      return true;
+    }
     TextLine line;
     if (!lines->Next(line)) return false;
     line_begin = line.text.data();
@@ -234,12 +257,18 @@ void LogReader::ReadHeader() {
                              "'); a log is a UTF-8 (or ASCII) CSV file");
   }
 
-  std::string_view rest(b, static_cast<std::size_t>(e - b));
-  for (;;) {
-    const std::size_t comma = rest.find(',');
-    header_.emplace_back(Trim(rest.substr(0, comma)));
-    if (comma == std::string_view::npos) break;
-    rest.remove_prefix(comma + 1);
+  const std::string_view header_text(b, static_cast<std::size_t>(e - b));
+  const ColumnMap& map = options_.columns;
+  if (map.headerless()) {
+    // No header: the fields are named by position, and this line is the first row.
+    const std::size_t fields = 1 + static_cast<std::size_t>(std::count(header_text.begin(), header_text.end(), ','));
+    for (std::size_t i = 1; i <= fields; ++i) header_.push_back("#" + std::to_string(i));
+    im.replay.assign(header_text);
+    im.replay_line = header_line;
+    im.replay_terminated = terminated;
+    im.has_replay = true;
+  } else {
+    header_ = SplitHeaderLine(header_text);
   }
 
   // Map known names to fields; a known name given twice is ambiguous.
@@ -247,9 +276,41 @@ void LogReader::ReadHeader() {
   std::array<int, kNumSlots> field_of_slot;
   field_of_slot.fill(-1);
   im.slot_of_field.assign(header_.size(), kNoSlot);
+  std::array<bool, kNumSlots> mapped{};
+  if (!map.empty()) {
+    std::vector<ResolvedColumn> resolved;
+    try {
+      resolved = ResolveColumnMap(map, header_, path_, header_line);
+    } catch (const ColumnMapError& error) {
+      throw LogFormatError(path_, header_line, 0, "", error.what());
+    }
+    int scratch = 0;
+    for (const ResolvedColumn& r : resolved) {
+      const int slot = SlotOf(r.heft);
+      field_of_slot[slot] = static_cast<int>(r.terms.front().field);
+      mapped[static_cast<std::size_t>(slot)] = true;
+      if (r.terms.size() == 1 && r.terms.front().factor == 1.0) {
+        im.slot_of_field[r.terms.front().field] = slot;
+        continue;
+      }
+      if (scratch + static_cast<int>(r.terms.size()) > kMaxScratchSlots) {
+        throw LogFormatError(path_, header_line, 0, r.heft,
+                             path_ + ":" + std::to_string(header_line) + ": --columns: more than " +
+                                 std::to_string(kMaxScratchSlots) + " scaled or summed terms");
+      }
+      im.combinations.push_back({slot, scratch, static_cast<int>(r.terms.size())});
+      for (const ResolvedTerm& term : r.terms) {
+        im.slot_of_field[term.field] = kNumSlots + scratch;
+        im.scratch_factor[static_cast<std::size_t>(scratch)] = term.factor;
+        ++scratch;
+      }
+    }
+  }
   for (std::size_t i = 0; i < header_.size(); ++i) {
+    if (im.slot_of_field[i] != kNoSlot) continue;  // fed by the column map
     const int slot = SlotOf(header_[i]);
     if (slot == kNoSlot) continue;
+    if (mapped[static_cast<std::size_t>(slot)]) continue;  // the map gives it from elsewhere: this column is ignored
     if (field_of_slot[slot] >= 0) {
       throw LogFormatError(path_, header_line, i + 1, header_[i],
                            path_ + ":" + std::to_string(header_line) + ":" + std::to_string(i + 1) +
@@ -305,7 +366,8 @@ void LogReader::ReadHeader() {
   if (partial_dw) add_missing(kDwx, kDwz);
   if (!missing.empty()) {
     throw LogFormatError(path_, header_line, 0, missing.front(),
-                         MissingColumnsMessage(path_, header_line, missing, required_missing, partial_dw));
+                         MissingColumnsMessage(path_, header_line, missing, required_missing, partial_dw) + "; " +
+                             DescribeColumnsFound(header_, missing));
   }
   has_dw_ = missing_dw == 0;
 
@@ -355,7 +417,7 @@ void LogReader::ReadJointHeader(const std::array<int, kLogSlotCount>& field_of_s
     std::string m = path_ + ":" + std::to_string(header_line) + ": missing column(s): ";
     for (std::size_t i = 0; i < missing.size(); ++i) m += (i ? ", " : "") + missing[i];
     m += " (a joint-space log needs t, fx..tz and q1..q" + std::to_string(n) +
-         "; dq1..dqN and ddq1..ddqN are optional, all or none)";
+         "; dq1..dqN and ddq1..ddqN are optional, all or none); " + DescribeColumnsFound(header_, missing);
     throw LogFormatError(path_, header_line, 0, missing.front(), m);
   }
   joint_count_ = n;
@@ -365,7 +427,7 @@ void LogReader::ReadJointHeader(const std::array<int, kLogSlotCount>& field_of_s
   // Only the columns used are parsed: the sensor-frame motion and joints beyond N are ignored.
   for (std::size_t i = 0; i < im.slot_of_field.size(); ++i) {
     const int slot = im.slot_of_field[i];
-    if (slot == kNoSlot) continue;
+    if (slot == kNoSlot || slot >= kNumSlots) continue;  // scratch slots feed a mapped column
     const bool wrench_or_t = slot <= kTz;
     const bool q = slot >= kQ1 && slot < kQ1 + n;
     const bool dq = has_dq_ && slot >= kDq1 && slot < kDq1 + n;
@@ -485,6 +547,13 @@ bool LogReader::ParseRow(LogSample& sample, std::size_t& line) {
       continue;
     }
 
+    for (const Impl::Combination& c : im.combinations) {
+      double sum = 0.0;
+      for (int k = c.first_scratch; k < c.first_scratch + c.scratch_count; ++k) {
+        sum += im.scratch_factor[static_cast<std::size_t>(k)] * values[kNumSlots + k];
+      }
+      values[c.slot] = sum;
+    }
     line = im.line_number;
     sample.t = values[kT];
     sample.wrench << values[kFx], values[kFy], values[kFz], values[kTx], values[kTy], values[kTz];

@@ -250,6 +250,7 @@ LogCompensationReport CompensateLog(const std::string& log_path, const Compensat
   LogReaderOptions reader_options;
   reader_options.strict = options.strict;
   if (options.robot) reader_options.joint_count = options.robot->dof();
+  reader_options.columns = options.columns;
   LogReader reader(log_path, reader_options);
   std::vector<LogSample> lookahead;
   lookahead.reserve(kLookahead);

@@ -142,17 +142,22 @@ class ReopenableLog {
   int fd_ = -1;
 };
 
+LogReaderOptions ReaderOptionsFor(const LogEstimationOptions& options, const std::string& name) {
+  LogReaderOptions reader_options;
+  reader_options.strict = options.strict;
+  if (options.robot) reader_options.joint_count = options.robot->dof();
+  reader_options.display_name = name;
+  reader_options.columns = options.columns;
+  return reader_options;
+}
+
 /// One pass over the file through an EstimationSession; `detect` runs the change detector. Samples
 /// before t_from are not estimated from (used without a filter, where each sample is conditioned on
 /// its own, so the cut is exact).
 EstimationResult EstimatePass(const ReopenableLog& log, const LogEstimationOptions& options, double t_from,
                               bool detect, bool skip_before) {
   const std::string& path = log.name();
-  LogReaderOptions reader_options;
-  reader_options.strict = options.strict;
-  if (options.robot) reader_options.joint_count = options.robot->dof();
-  reader_options.display_name = path;
-  LogReader reader(log.open_path(), reader_options);
+  LogReader reader(log.open_path(), ReaderOptionsFor(options, path));
   LogEstimationOptions pass_options = options;
   pass_options.detect_changes = detect;
   pass_options.restart_on_change = false;  // the second pass over the file does it (the trace stays whole)
@@ -308,14 +313,6 @@ std::optional<AutoCutoffChoice> TryAutoCutoff(const std::string& source, const S
 // unfiltered), and its motion is usually the encoders' and exact enough not to need it.
 bool AutoCutoffByDefaultApplies(const StreamLayout& layout) noexcept {
   return layout.joint_count == 0 && layout.has_angular_acceleration;
-}
-
-LogReaderOptions ReaderOptionsFor(const LogEstimationOptions& options, const std::string& name) {
-  LogReaderOptions reader_options;
-  reader_options.strict = options.strict;
-  if (options.robot) reader_options.joint_count = options.robot->dof();
-  reader_options.display_name = name;
-  return reader_options;
 }
 
 }  // namespace

@@ -234,86 +234,145 @@ bool NextTextLine(LineReader& in, const std::string& path, std::size_t& line_no,
 
 }  // namespace
 
-CsvColumnReader::CsvColumnReader(const std::string& path) : path_(path) {
+CsvColumnReader::CsvColumnReader(const std::string& path, const ColumnMap& columns) : path_(path) {
   in_ = std::make_unique<LineReader>(path);
   std::string_view text;
-  if (NextTextLine(*in_, path_, line_, text)) {
-    std::string_view rest(text);
-    while (true) {
-      const std::size_t comma = rest.find(',');
-      header_.emplace_back(Trim(rest.substr(0, comma)));
-      if (comma == std::string_view::npos) break;
-      rest.remove_prefix(comma + 1);
-    }
-    return;
+  if (!NextTextLine(*in_, path_, line_, text)) Fail(path_, 0, 0, "", "empty file (no header)");
+  if (columns.headerless()) {
+    const std::size_t fields = 1 + static_cast<std::size_t>(std::count(text.begin(), text.end(), ','));
+    for (std::size_t i = 1; i <= fields; ++i) header_.push_back("#" + std::to_string(i));
+    replay_.assign(text);
+    replay_line_ = line_;
+    has_replay_ = true;
+  } else {
+    header_ = SplitHeaderLine(text);
   }
-  Fail(path_, 0, 0, "", "empty file (no header)");
+  if (!columns.empty()) {
+    try {
+      mapped_ = ResolveColumnMap(columns, header_, path_, line_);
+    } catch (const ColumnMapError& error) {
+      throw LogFormatError(path_, line_, 0, "", error.what());
+    }
+  }
 }
 
 int CsvColumnReader::Find(const std::string& name) const noexcept {
+  for (const ResolvedColumn& m : mapped_) {
+    if (m.heft == name) return static_cast<int>(m.terms.front().field);
+  }
   for (std::size_t i = 0; i < header_.size(); ++i) {
-    if (header_[i] == name) return static_cast<int>(i);
+    if (header_[i] != name) continue;
+    bool taken = false;  // a field the map feeds elsewhere, or a name the map gives from elsewhere
+    for (const ResolvedColumn& m : mapped_) {
+      for (const ResolvedTerm& t : m.terms) taken = taken || t.field == i;
+    }
+    if (!taken) return static_cast<int>(i);
   }
   return -1;
 }
 
 void CsvColumnReader::Select(const std::vector<std::string>& names) {
-  std::string missing;
-  field_.clear();
+  std::vector<std::string> missing;
+  source_.clear();
   for (const std::string& name : names) {
+    const ResolvedColumn* m = nullptr;
+    for (const ResolvedColumn& r : mapped_) {
+      if (r.heft == name) m = &r;
+    }
+    if (m != nullptr) {
+      source_.push_back(m->terms);
+      continue;
+    }
     const int f = Find(name);
-    if (f < 0) missing += (missing.empty() ? "'" : ", '") + name + "'";
-    field_.push_back(f);
+    if (f < 0) missing.push_back(name);
+    source_.push_back({ResolvedTerm{static_cast<std::size_t>(std::max(f, 0)), 1.0}});
   }
-  if (!missing.empty()) Fail(path_, 1, 0, "", "missing column(s) " + missing);
+  if (!missing.empty()) {
+    std::string list;
+    for (const std::string& m : missing) list += (list.empty() ? "'" : ", '") + m + "'";
+    Fail(path_, line_, 0, missing.front(), "missing column(s) " + list + "; " + DescribeColumnsFound(header_, missing));
+  }
   selected_ = names;
+  needed_.assign(header_.size(), 0);
+  max_field_ = 0;
+  for (const auto& terms : source_) {
+    for (const ResolvedTerm& t : terms) {
+      needed_[t.field] = 1;
+      max_field_ = std::max(max_field_, t.field);
+    }
+  }
+  row_.assign(header_.size(), 0.0);
 }
 
 bool CsvColumnReader::Next(std::vector<double>& values) {
-  values.resize(field_.size());
-  const int max_field = field_.empty() ? -1 : *std::max_element(field_.begin(), field_.end());
+  values.resize(source_.size());
   std::string_view text;
-  while (NextTextLine(*in_, path_, line_, text)) {
-    // Split into fields; keep the text of each selected field.
+  const auto next_line = [&] {
+    if (has_replay_) {
+      has_replay_ = false;
+      line_ = replay_line_;
+      text = replay_;
+      return true;
+    }
+    return NextTextLine(*in_, path_, line_, text);
+  };
+  // The name of a field for messages: the selected column it feeds.
+  const auto field_name = [&](std::size_t field) {
+    for (std::size_t k = 0; k < source_.size(); ++k) {
+      for (const ResolvedTerm& t : source_[k]) {
+        if (t.field == field) return selected_[k];
+      }
+    }
+    return header_[field];
+  };
+  while (next_line()) {
+    // Split into fields; parse each field a selected column needs.
     std::string_view rest(text);
-    int index = 0;
-    while (index <= max_field) {
+    std::size_t index = 0;
+    bool reached = source_.empty();
+    while (true) {
       const std::size_t comma = rest.find(',');
-      const std::string_view field = Trim(rest.substr(0, comma));
-      for (std::size_t k = 0; k < field_.size(); ++k) {
-        if (field_[k] != index) continue;
+      if (index < needed_.size() && needed_[index] != 0) {
+        const std::string_view field = Trim(rest.substr(0, comma));
         double v = 0.0;
         const auto [ptr, ec] = std::from_chars(field.data(), field.data() + field.size(), v);
         if (field.empty() || ec != std::errc() || ptr != field.data() + field.size() || !std::isfinite(v)) {
-          Fail(path_, line_, static_cast<std::size_t>(index) + 1, selected_[k],
-               "column '" + selected_[k] + "': " + (field.empty() ? std::string("empty field")
-                                                                  : "not a finite number: '" + PrintableText(field) + "'"));
+          const std::string name = field_name(index);
+          Fail(path_, line_, index + 1, name,
+               "column '" + name + "': " + (field.empty() ? std::string("empty field")
+                                                          : "not a finite number: '" + PrintableText(field) + "'"));
         }
-        values[k] = v;
+        row_[index] = v;
       }
+      if (index == max_field_) reached = true;
       ++index;
-      if (comma == std::string_view::npos) break;
+      if (comma == std::string_view::npos || index > max_field_) break;
       rest.remove_prefix(comma + 1);
     }
-    if (index <= max_field) {  // the row ended before a selected column: name the first missing one
-      std::size_t k_min = 0;
-      int f_min = std::numeric_limits<int>::max();
-      for (std::size_t k = 0; k < field_.size(); ++k) {
-        if (field_[k] >= index && field_[k] < f_min) {
-          f_min = field_[k];
-          k_min = k;
+    if (!reached) {  // the row ended before a selected column: name the first missing one
+      std::size_t first = max_field_;
+      for (std::size_t f = index; f <= max_field_; ++f) {
+        if (needed_[f] != 0) {
+          first = f;
+          break;
         }
       }
-      Fail(path_, line_, static_cast<std::size_t>(f_min) + 1, selected_[k_min],
-           "column '" + selected_[k_min] + "': missing (the row has " + std::to_string(index) +
-               " field(s), the header " + std::to_string(header_.size()) + ")");
+      const std::string name = field_name(first);
+      Fail(path_, line_, first + 1, name,
+           "column '" + name + "': missing (the row has " + std::to_string(index) + " field(s), the header " +
+               std::to_string(header_.size()) + ")");
+    }
+    for (std::size_t k = 0; k < source_.size(); ++k) {
+      double sum = 0.0;
+      for (const ResolvedTerm& t : source_[k]) sum += t.factor * row_[t.field];
+      values[k] = sum;
     }
     return true;
   }
   return false;
 }
 
-WrenchCsvReader::WrenchCsvReader(const std::string& path) : csv_(path) {
+WrenchCsvReader::WrenchCsvReader(const std::string& path, const ColumnMap& columns) : csv_(path, columns) {
   csv_.Select({"t", "fx", "fy", "fz", "tx", "ty", "tz"});
 }
 
@@ -324,7 +383,8 @@ bool WrenchCsvReader::Next(double& t, Vec6& wrench) {
   return true;
 }
 
-JointCsvReader::JointCsvReader(const std::string& path, int expected_joints) : csv_(path) {
+JointCsvReader::JointCsvReader(const std::string& path, int expected_joints, const ColumnMap& columns)
+    : csv_(path, columns) {
   while (n_ < kMaxJoints && csv_.Find(ColumnName("q", n_ + 1)) >= 0) ++n_;
   if (n_ == 0) Fail(path, 1, 0, "", "missing column(s) 'q1' (a joint file has t, q1 … qN [, dq…] [, ddq…])");
   if (expected_joints > 0 && n_ != expected_joints) {
@@ -371,8 +431,8 @@ bool JointCsvReader::Next(double& t, JointVector& q, JointVector& dq, JointVecto
 
 JoinReport JoinCsvStreams(const std::string& wrench_path, const std::string& joint_path, const JoinOptions& options,
                           const std::function<void(const LogSample&)>& sink) {
-  WrenchCsvReader wrenches(wrench_path);
-  JointCsvReader joints(joint_path, options.expected_joints);
+  WrenchCsvReader wrenches(wrench_path, options.wrench_columns);
+  JointCsvReader joints(joint_path, options.expected_joints, options.joint_columns);
   JoinReport report;
   report.joint_count = joints.joint_count();
   report.has_dq = options.use_dq && joints.has_dq();
@@ -418,7 +478,7 @@ JoinReport JoinCsvStreams(const std::string& wrench_path, const std::string& joi
 JoinReport JoinCsvToLog(const std::string& wrench_path, const std::string& joint_path, const JoinOptions& options,
                         const std::string& log_path) {
   // Read the joint header first to know the columns of the output.
-  const JointCsvReader probe(joint_path, options.expected_joints);
+  const JointCsvReader probe(joint_path, options.expected_joints, options.joint_columns);
   LogWriterOptions wo;
   wo.joint_count = probe.joint_count();
   wo.joint_velocities = options.use_dq && probe.has_dq();
@@ -438,8 +498,8 @@ JoinReport JoinCsvToLog(const std::string& wrench_path, const std::string& joint
 namespace {
 
 /// Median sample rate of the first rows of the wrench file (Hz), 1000 if it cannot tell.
-double WrenchRate(const std::string& wrench_path) {
-  WrenchCsvReader reader(wrench_path);
+double WrenchRate(const std::string& wrench_path, const ColumnMap& columns) {
+  WrenchCsvReader reader(wrench_path, columns);
   std::vector<double> dt;
   double t = 0.0, last = 0.0;
   Vec6 w;
@@ -462,7 +522,9 @@ OffsetResidual Residual(const std::string& wrench_path, const std::string& joint
   jo.max_gap_s = options.max_gap_s;
   jo.expected_joints = robot.model().dof();
   jo.use_dq = options.use_dq;
-  const JointCsvReader probe(joint_path, jo.expected_joints);
+  jo.wrench_columns = options.wrench_columns;
+  jo.joint_columns = options.joint_columns;
+  const JointCsvReader probe(joint_path, jo.expected_joints, jo.joint_columns);
   JointConditionerOptions co;
   co.wrench_sign = options.wrench_sign;
   co.have_dq = options.use_dq && probe.has_dq();
@@ -525,14 +587,14 @@ OffsetResidual TimeOffsetResidual(const std::string& wrench_path, const std::str
                                   const RobotModel& robot, double offset_s, const OffsetEstimationOptions& options) {
   Validate(options);
   const Robot compiled(robot);
-  return ResidualAt(wrench_path, joint_path, compiled, offset_s, options, WrenchRate(wrench_path));
+  return ResidualAt(wrench_path, joint_path, compiled, offset_s, options, WrenchRate(wrench_path, options.wrench_columns));
 }
 
 OffsetEstimate EstimateTimeOffset(const std::string& wrench_path, const std::string& joint_path,
                                   const RobotModel& robot, const OffsetEstimationOptions& options) {
   Validate(options);
   const Robot compiled(robot);
-  const double rate = WrenchRate(wrench_path);
+  const double rate = WrenchRate(wrench_path, options.wrench_columns);
   const auto f = [&](double offset) { return ResidualAt(wrench_path, joint_path, compiled, offset, options, rate); };
 
   OffsetEstimate e;

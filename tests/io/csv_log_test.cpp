@@ -147,14 +147,21 @@ void CheckRoundTrip(const LogWriterOptions& options, const std::string& expected
   }
 }
 
-/// Asserts that constructing a reader on `path` throws LogFormatError with exactly `message`.
+/// Asserts that constructing a reader on `path` throws LogFormatError whose message is `message`,
+/// followed, for a missing column, by "; the file's columns are: …" (column_map.hpp's list).
 void ExpectHeaderError(const std::string& path, const std::string& message, std::size_t line, std::size_t column,
                        const std::string& field) {
   try {
     LogReader reader(path);
     ADD_FAILURE() << "no exception for " << path;
   } catch (const LogFormatError& e) {
-    EXPECT_EQ(std::string(e.what()), message);
+    const std::string what = e.what();
+    if (message.find("missing column") != std::string::npos) {
+      EXPECT_EQ(what.substr(0, message.size()), message) << what;
+      EXPECT_EQ(what.substr(message.size(), 26), "; the file's columns are: ") << what;
+    } else {
+      EXPECT_EQ(what, message);
+    }
     EXPECT_EQ(e.file(), path);
     EXPECT_EQ(e.line(), line);
     EXPECT_EQ(e.column(), column);

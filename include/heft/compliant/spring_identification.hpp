@@ -46,6 +46,7 @@
 #include <vector>
 
 #include "heft/core/types.hpp"
+#include "heft/io/column_map.hpp"
 #include "heft/model/rigid_payload.hpp"
 #include "heft/model/sensor_motion.hpp"
 #include "heft/sim/compliant_payload.hpp"
@@ -139,7 +140,8 @@ SpringEstimate IdentifySpringSweep(const std::vector<SpringSample>& samples, con
 /// Reads a sensor-frame log (heft/io/csv_log.hpp) into samples; `wrench_sign` −1 flips the wrench.
 /// Without `dw*` columns the angular acceleration is the central difference of the gyro.
 /// @throws LogFormatError as LogReader (a joint-space log is refused with a message saying so).
-std::vector<SpringSample> ReadSpringLog(const std::string& path, double wrench_sign = 1.0, bool strict = false);
+std::vector<SpringSample> ReadSpringLog(const std::string& path, double wrench_sign = 1.0, bool strict = false,
+                                        const ColumnMap& columns = {});
 
 /// The result JSON: `method`, `pivot`, `stiffness` and `damping` (scalar or 3×3), `natural_frequency_hz`,
 /// `quality_factor`, `item` {`mass`, `com`, `inertia_pivot` ([ixx, ixy, ixz, iyy, iyz, izz], or null

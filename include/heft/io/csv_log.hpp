@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "heft/core/types.hpp"
+#include "heft/io/column_map.hpp"
 #include "heft/io/line_reader.hpp"
 #include "heft/io/output_file.hpp"
 
@@ -84,6 +85,8 @@ struct LogReaderOptions {
   /// If not empty: the name of the input in messages and path(), instead of the path opened (a
   /// spooled copy of a pipe names the pipe).
   std::string display_name;
+  /// How the file's columns feed heft's (heft/io/column_map.hpp); empty: by heft's own names.
+  ColumnMap columns;
 };
 
 /// The first row, and a row whose time jumps ahead by more than this many times the previous step,

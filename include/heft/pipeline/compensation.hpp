@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "heft/core/types.hpp"
+#include "heft/io/column_map.hpp"
 #include "heft/inertia/inertial_parameters.hpp"
 #include "heft/pipeline/sample_conditioner.hpp"
 #include "heft/robot/robot_model.hpp"
@@ -97,6 +98,7 @@ struct LogCompensationOptions {
   double wrench_sign = 1.0;      ///< of the log (as LogEstimationOptions::wrench_sign)
   bool subtract_bias = false;    ///< subtract the payload's bias (error if it has none)
   bool strict = false;           ///< a malformed row is fatal instead of skipped
+  ColumnMap columns;             ///< how the log's columns map to heft's (heft/io/column_map.hpp)
   /// Low-pass cutoff (Hz), as for `heft estimate`. Unset: no filter when the log has its motion
   /// derivatives (dw*, or dq and ddq), kDefaultDerivativeCutoffHz when they must be derived. With a
   /// filter the contact is low-passed too, at this cutoff (docs/compensation.md).

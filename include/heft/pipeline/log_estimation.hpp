@@ -13,6 +13,7 @@
 #include "heft/estimation/parameter_kalman_filter.hpp"
 #include "heft/estimation/recursive_least_squares.hpp"
 #include "heft/estimation/sample_check.hpp"
+#include "heft/io/column_map.hpp"
 #include "heft/robot/robot_model.hpp"
 
 namespace heft {
@@ -44,6 +45,7 @@ struct LogEstimationOptions {
   ParameterProcessNoise process_noise;
   double wrench_sign = 1.0;      ///< −1 for sensors that report the wrench the payload exerts
   bool strict = false;           ///< a malformed row is fatal instead of skipped
+  ColumnMap columns;             ///< how the log's columns map to heft's (heft/io/column_map.hpp)
   /// Low-pass cutoff (Hz) applied to wrench and regressor. Unset: no filter when the log has dw*,
   /// kDefaultDerivativeCutoffHz when α must be derived from the gyro.
   std::optional<double> cutoff_hz;

@@ -19,6 +19,7 @@
 
 #include "heft/core/types.hpp"
 #include "heft/estimation/sample_check.hpp"
+#include "heft/io/column_map.hpp"
 #include "heft/io/csv_log.hpp"
 #include "heft/robot/robot_model.hpp"
 
@@ -126,11 +127,14 @@ class StreamSynchronizer {
 /// line beyond kDefaultMaxLineBytes throws LineTooLongError (line_reader.hpp).
 class CsvColumnReader {
  public:
-  /// Opens `path` and reads the header. @throws LogFormatError if it cannot be opened or is empty.
-  explicit CsvColumnReader(const std::string& path);
-  /// Field index of a header name, or -1.
+  /// Opens `path` and reads the header (quoted names allowed). `columns` maps the file's columns to
+  /// the names Select asks for (heft/io/column_map.hpp; a headerless preset reads the first line as
+  /// a row). @throws LogFormatError if it cannot be opened, is empty, or the map does not fit.
+  explicit CsvColumnReader(const std::string& path, const ColumnMap& columns = {});
+  /// Field index of a name (through the column map: its first term), or -1.
   int Find(const std::string& name) const noexcept;
-  /// The columns Next returns, in this order. @throws LogFormatError naming every missing column.
+  /// The columns Next returns, in this order. @throws LogFormatError naming every missing column
+  /// and listing the file's columns.
   void Select(const std::vector<std::string>& names);
   /// Reads the next row's selected values into `values` (size() == selected count). Returns false
   /// at the end of the file. @throws LogFormatError for too few fields or a field that is not a
@@ -144,17 +148,23 @@ class CsvColumnReader {
   std::string path_;
   std::unique_ptr<LineReader> in_;
   std::vector<std::string> header_;
-  std::vector<int> field_;           // header field of each selected column
+  std::vector<ResolvedColumn> mapped_;          // the column map against the header
+  std::vector<std::vector<ResolvedTerm>> source_;  // per selected column: the fields and factors summed
   std::vector<std::string> selected_;
-  std::vector<double> row_;          // every field of the current row that is selected, by field
+  std::vector<char> needed_;                     // per field: parsed
+  std::vector<double> row_;                      // per field: the parsed value
+  std::size_t max_field_ = 0;
   std::size_t line_ = 0;
+  bool has_replay_ = false;                      // headerless: the first line is handed out again
+  std::string replay_;
+  std::size_t replay_line_ = 0;
 };
 
 /// A wrench stream file: columns `t fx fy fz tx ty tz` (s, N, N·m).
 class WrenchCsvReader {
  public:
   /// @throws LogFormatError (see CsvColumnReader).
-  explicit WrenchCsvReader(const std::string& path);
+  explicit WrenchCsvReader(const std::string& path, const ColumnMap& columns = {});
   bool Next(double& t, Vec6& wrench);
   const CsvColumnReader& csv() const noexcept { return csv_; }
 
@@ -169,7 +179,7 @@ class JointCsvReader {
  public:
   /// `expected_joints` > 0: the file must have exactly that many q columns (else LogFormatError
   /// naming the count found). @throws LogFormatError.
-  explicit JointCsvReader(const std::string& path, int expected_joints = 0);
+  explicit JointCsvReader(const std::string& path, int expected_joints = 0, const ColumnMap& columns = {});
   bool Next(double& t, JointVector& q, JointVector& dq, JointVector& ddq);
   int joint_count() const noexcept { return n_; }
   bool has_dq() const noexcept { return has_dq_; }
@@ -191,6 +201,8 @@ struct JoinOptions {
   double max_gap_s = 0.05;      ///< as SynchronizerOptions::max_gap_s
   int expected_joints = 0;      ///< > 0: the joint file must have this many joints (the robot's)
   bool use_dq = true;           ///< interpolate with the file's dq (Hermite) when it has them
+  ColumnMap wrench_columns;     ///< how the wrench file's columns map to t, fx … tz (column_map.hpp)
+  ColumnMap joint_columns;      ///< how the joint file's columns map to t, q1 …, dq1 …, ddq1 …
 };
 
 /// What a join did.
@@ -228,6 +240,8 @@ struct OffsetEstimationOptions {
   double cutoff_hz = 10.0;
   /// The residual is Σ_c rms_c² / channel_sigma_c² over the six channels (dimensionless).
   Vec6 channel_sigma = DefaultChannelSigma();
+  ColumnMap wrench_columns;     ///< as JoinOptions
+  ColumnMap joint_columns;
 };
 
 /// One evaluation of the objective.
