@@ -1,9 +1,12 @@
 // libFuzzer target: sensor-frame and joint-space CSV logs read from a file by heft::LogReader
 // (the path `heft estimate` takes), and the same file through heft::LineReader with a short line
 // limit. The first byte selects the options: bit 0 strict, bits 1-2 the joint count the reader is
-// told to expect (0: from the header, 6, 7, 12), bits 3-4 the LineReader's limit (16, 64, 256, 4096 bytes).
+// told to expect (0: from the header, 6, 7, 12), bits 3-4 the LineReader's limit (16, 64, 256, 4096 bytes),
+// bits 5-6 a column map (none, the plotjuggler preset, the headerless ros2-wrench preset, explicit
+// items with factors and sums); bit 7: the input's first line is also parsed as a --columns SPEC.
 #include <cmath>
 #include <cstdio>
+#include <string_view>
 
 #include "fuzz_util.hpp"
 #include "heft/io/csv_log.hpp"
@@ -16,6 +19,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   options.max_stored_errors = 8;
   static constexpr int kJoints[4] = {0, 6, 7, 12};
   options.joint_count = kJoints[(sel >> 1) & 3];
+  static const char* const kMaps[4] = {"", "plotjuggler", "ros2-wrench",
+                                       "t=a+b*1e-9,fx=\"f, x\"*-2,fy=#3,q1=#2*0.5,wx=w+#4"};
+  options.columns = heft::ParseColumnMap(kMaps[(sel >> 5) & 3]);
+  if ((sel & 0x80) != 0) {
+    std::size_t end = 0;
+    while (end < size && data[end] != '\n') ++end;
+    try {
+      const heft::ColumnMap m = heft::ParseColumnMap(std::string_view(reinterpret_cast<const char*>(data), end));
+      (void)m.headerless();
+    } catch (const heft::ColumnMapError& e) {
+      (void)e.what();
+    }
+  }
   try {
     heft::LogReader reader(path, options);
     heft::LogSample sample;
