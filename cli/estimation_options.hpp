@@ -35,6 +35,7 @@ struct EstimationArgs {
   RobotArgs robot;
   std::string fail_on;  ///< "--fail-on": "warning", "error" or empty (never)
   std::string columns;  ///< "--columns": a column map (heft/io/column_map.hpp) or empty
+  std::string bounds;   ///< "--bounds": box:… or ellipsoid:… (ParseBounds); empty: none
 };
 
 /// Registers a column-map option (`--columns` or e.g. `--wrench-columns`) storing its SPEC in `spec`;
