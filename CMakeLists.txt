@@ -74,6 +74,7 @@ add_library(heft
   src/estimation/change_detection.cpp
   src/pipeline/compensation.cpp
   src/io/export.cpp
+  src/io/model_export.cpp
   src/io/netft.cpp
   src/pipeline/synchronizer.cpp
   src/io/state_archive.cpp

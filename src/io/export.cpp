@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "heft/inertia/converters.hpp"
+#include "heft/io/model_export.hpp"
 #include "heft/sim/payload_source.hpp"
 #include "heft/spatial/so3.hpp"
 #include "json_fields.hpp"
@@ -343,8 +344,8 @@ std::string ExportYaml(const ExportPayload& p) {
 
 std::string ExportText(const ExportPayload& p, ExportTarget target) {
   switch (target) {
-    case ExportTarget::kUrdf: return ExportUrdf(p);
-    case ExportTarget::kMujoco: return ExportMujoco(p);
+    case ExportTarget::kUrdf: return ExportUrdfLink(p);
+    case ExportTarget::kMujoco: return ExportMujocoBody(p);
     case ExportTarget::kPinocchio: return ExportPinocchio(p);
     case ExportTarget::kUr: return ExportUrScript(p);
     case ExportTarget::kFranka: return ExportFranka(p);

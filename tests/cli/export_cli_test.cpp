@@ -93,7 +93,7 @@ TEST(ExportCli, FramePoseMovesTheUrdfInertialWrittenToAFile) {
 TEST(ExportCli, EveryTargetWritesItsForm) {
   const std::string in = PayloadJson("all.json");
   const std::vector<std::pair<std::string, std::string>> targets = {
-      {"urdf", "<inertia ixx="}, {"mujoco", "fullinertia="}, {"pinocchio", "\"dynamic_parameters\""},
+      {"urdf", "<inertia ixx="}, {"mujoco", "diaginertia="}, {"pinocchio", "\"dynamic_parameters\""},
       {"ur", "set_target_payload("}, {"franka", "\"F_x_Cload\""}, {"yaml", "inertia_origin:"}};
   for (const auto& [target, marker] : targets) {
     const CliRun r = Heft("export " + in + " --to " + target);
@@ -186,6 +186,59 @@ TEST(ExportCli, ACovarianceWithANegativeVarianceIsRefused) {
   const CliRun ns = Heft("export " + negstd + " --to yaml");
   EXPECT_EQ(ns.code, 1) << ns.out;
   EXPECT_NE(ns.out.find(negstd + ": field 'std.mass': negative"), std::string::npos) << ns.out;
+}
+
+
+TEST(ExportCli, IntoAModelWritesTheWholeModelWithThePayloadAttached) {
+  const std::string in = PayloadJson("into.json");
+  const std::string urdf = Tmp("export_arm.urdf"), mjcf = Tmp("export_arm.xml");
+  {
+    std::ofstream(urdf) << "<robot name=\"arm\">\n  <link name=\"base_link\"/>\n  <link name=\"tool0\"/>\n"
+                           "  <joint name=\"j\" type=\"fixed\"><parent link=\"base_link\"/><child link=\"tool0\"/></joint>\n"
+                           "</robot>\n";
+    std::ofstream(mjcf) << "<mujoco model=\"arm\">\n  <worldbody>\n    <body name=\"flange\" pos=\"0 0 0.4\"/>\n"
+                           "  </worldbody>\n</mujoco>\n";
+  }
+  const std::string out_urdf = Tmp("export_arm_with_payload.urdf");
+  const CliRun u = Heft("export " + in + " --to urdf --into " + urdf + " --parent tool0 --name gripper -o " + out_urdf);
+  ASSERT_EQ(u.code, 0) << u.out;
+  const std::string text = Slurp(out_urdf);
+  EXPECT_NE(text.find("<robot name=\"arm\">"), std::string::npos) << text;
+  EXPECT_NE(text.find("<link name=\"gripper\">"), std::string::npos) << text;
+  EXPECT_NE(text.find("<parent link=\"tool0\"/>"), std::string::npos) << text;
+  EXPECT_EQ(heft::ParseUrdfInertialXml(text).mass, kMass);
+  // The model file itself is not changed.
+  EXPECT_EQ(Slurp(urdf).find("gripper"), std::string::npos);
+
+  const CliRun m = Heft("export " + in + " --to mujoco --into " + mjcf + " --parent flange");
+  ASSERT_EQ(m.code, 0) << m.out;
+  EXPECT_NE(m.out.find("<body name=\"flange\" pos=\"0 0 0.4\">\n<!-- heft export"), std::string::npos) << m.out;
+  EXPECT_NE(m.out.find("<body name=\"payload\">"), std::string::npos) << m.out;
+  EXPECT_NE(m.out.find("</body>\n  </worldbody>"), std::string::npos) << m.out;
+}
+
+TEST(ExportCli, ModelOptionsAreCheckedAndAMissingParentNamesTheFile) {
+  const std::string in = PayloadJson("into_bad.json");
+  const std::string mjcf = Tmp("export_bad.xml");
+  std::ofstream(mjcf) << "<mujoco><worldbody><body name=\"flange\"/></worldbody></mujoco>\n";
+  struct Case {
+    std::string args, says;
+    int code;
+  };
+  const std::vector<Case> cases = {
+      {"--to ur --into " + mjcf, "--into, --parent and --name are for --to urdf or mujoco", 2},
+      {"--to mujoco --into " + mjcf, "--into needs --parent", 2},
+      {"--to mujoco --parent flange", "--parent needs --into", 2},
+      {"--to mujoco --into " + mjcf + " --parent wrist", mjcf + ": no body named 'wrist'", 1},
+      {"--to mujoco --into " + mjcf + " --parent flange --name flange", "a body named 'flange' exists already", 1},
+      {"--to urdf --into " + Tmp("no_such.urdf") + " --parent tool0", "cannot open (--into)", 1},
+      {"--to mujoco --into " + mjcf + " --parent flange -o " + mjcf, "is the input", 1},
+  };
+  for (const Case& c : cases) {
+    const CliRun r = Heft("export " + in + " " + c.args);
+    EXPECT_EQ(r.code, c.code) << c.args << ": " << r.out;
+    EXPECT_NE(r.out.find(c.says), std::string::npos) << c.args << ": " << r.out;
+  }
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 // export's own formula.
 
 #include "heft/io/export.hpp"
+#include "heft/io/model_export.hpp"
 
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
@@ -443,6 +444,189 @@ TEST(ExportLoad, BadInputNamesTheFileAndTheField) {
                   "std.mass");
   ExpectLoadError("bad_cov.json",
                   R"({"mass": 1.0, "com": [0, 0, 0.1], )" + inertia + R"(, "covariance": [[1, 2], [3, 4]]})", "covariance");
+}
+
+
+// ---- The payload in a whole model (heft/io/model_export.hpp): loaded back by urdfdom and MuJoCo.
+
+const char* kTwoLinkUrdf = R"(<?xml version="1.0"?>
+<robot name="arm">
+  <!-- <link name="tool0"/> in a comment is not a link -->
+  <link name="base_link"/>
+  <link name="tool0"/>
+  <joint name="flange" type="fixed">
+    <parent link="base_link"/>
+    <child link="tool0"/>
+    <origin xyz="0 0 0.5" rpy="0 0 0"/>
+  </joint>
+</robot>
+)";
+
+TEST(ExportModel, UrdfdomLoadsTheRobotWithThePayloadLinkOnAFixedJoint) {
+  const ExportPayload p = TestPayload().Transformed(TestFramePose());
+  ModelPlacement where;
+  where.name = "gripper_payload";
+  where.parent = "tool0";
+  const std::string out = AttachToUrdf(kTwoLinkUrdf, "arm.urdf", p, where);
+  const urdf::ModelInterfaceSharedPtr model = urdf::parseURDF(out);
+  ASSERT_TRUE(model);
+  const urdf::LinkConstSharedPtr link = model->getLink("gripper_payload");
+  ASSERT_TRUE(link && link->inertial);
+  const urdf::JointConstSharedPtr joint = model->getJoint("gripper_payload_joint");
+  ASSERT_TRUE(joint);
+  EXPECT_EQ(joint->type, urdf::Joint::FIXED);
+  EXPECT_EQ(joint->parent_link_name, "tool0");
+  EXPECT_EQ(joint->child_link_name, "gripper_payload");
+  EXPECT_EQ(joint->parent_to_joint_origin_transform.position.x, 0.0);
+  EXPECT_EQ(joint->parent_to_joint_origin_transform.position.z, 0.0);
+  const urdf::Inertial& u = *link->inertial;
+  EXPECT_EQ(u.mass, p.mass);
+  EXPECT_NEAR(u.origin.position.x, p.com.x(), 1e-15);
+  EXPECT_NEAR(u.origin.position.y, p.com.y(), 1e-15);
+  EXPECT_NEAR(u.origin.position.z, p.com.z(), 1e-15);
+  const Mat3& I = p.inertia_com;
+  const double tol = 1e-15 * Scale(I);
+  EXPECT_NEAR(u.ixx, I(0, 0), tol);
+  EXPECT_NEAR(u.ixy, I(0, 1), tol);
+  EXPECT_NEAR(u.ixz, I(0, 2), tol);
+  EXPECT_NEAR(u.iyy, I(1, 1), tol);
+  EXPECT_NEAR(u.iyz, I(1, 2), tol);
+  EXPECT_NEAR(u.izz, I(2, 2), tol);
+  // The rest of the robot is as it was.
+  EXPECT_TRUE(model->getLink("base_link"));
+  EXPECT_TRUE(model->getJoint("flange"));
+}
+
+TEST(ExportModel, UrdfAttachRefusesAMissingParentAndATakenName) {
+  const ExportPayload p = TestPayload();
+  ModelPlacement where;
+  where.parent = "flange_link";
+  try {
+    (void)AttachToUrdf(kTwoLinkUrdf, "arm.urdf", p, where);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("arm.urdf: no link 'flange_link'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("tool0"), std::string::npos) << e.what();
+  }
+  where.parent = "tool0";
+  where.name = "base_link";
+  EXPECT_THROW((void)AttachToUrdf(kTwoLinkUrdf, "arm.urdf", p, where), std::invalid_argument);
+  where.name = "a\"b";
+  EXPECT_THROW((void)AttachToUrdf(kTwoLinkUrdf, "arm.urdf", p, where), std::invalid_argument);
+  EXPECT_THROW((void)AttachToUrdf("<robot name='x'>", "bad.urdf", p, ModelPlacement{}), std::invalid_argument);
+}
+
+/// The MuJoCo model `xml` compiled: the body `name`'s parent body name, mass, COM in its frame and
+/// inertia about the COM (R·diag·Rᵀ from body_iquat, body_inertia).
+struct MujocoBody {
+  std::string parent;
+  double mass = 0.0;
+  Vec3 ipos = Vec3::Zero();
+  Mat3 inertia = Mat3::Zero();
+  Vec3 pos = Vec3::Zero();
+};
+bool CompileMujocoBody(const std::string& xml, const std::string& file, const std::string& name, MujocoBody& out,
+                       std::string& error) {
+  const std::string path = Tmp(file);
+  Write(path, xml);
+  char err[1000] = "";
+  mjModel* m = mj_loadXML(path.c_str(), nullptr, err, sizeof err);
+  if (!m) {
+    error = err;
+    return false;
+  }
+  const int b = mj_name2id(m, mjOBJ_BODY, name.c_str());
+  if (b < 0) {
+    error = "no body " + name;
+    mj_deleteModel(m);
+    return false;
+  }
+  const char* parent = mj_id2name(m, mjOBJ_BODY, m->body_parentid[b]);
+  out.parent = parent ? parent : "world";
+  out.mass = m->body_mass[b];
+  out.ipos = Vec3(m->body_ipos[3 * b], m->body_ipos[3 * b + 1], m->body_ipos[3 * b + 2]);
+  out.pos = Vec3(m->body_pos[3 * b], m->body_pos[3 * b + 1], m->body_pos[3 * b + 2]);
+  mjtNum R[9];
+  mju_quat2Mat(R, m->body_iquat + 4 * b);
+  Mat3 Rm;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) Rm(r, c) = R[3 * r + c];
+  }
+  out.inertia = Rm * Vec3(m->body_inertia[3 * b], m->body_inertia[3 * b + 1], m->body_inertia[3 * b + 2]).asDiagonal() *
+                Rm.transpose();
+  mj_deleteModel(m);
+  return true;
+}
+
+TEST(ExportModel, MujocoCompilesTheAttachedBodyToTheSameInertiaTo1e9) {
+  const ExportPayload p = TestPayload().Transformed(TestFramePose());
+  const std::string model = R"(<mujoco model="arm">
+  <!-- <body name="flange"> in a comment is not a body -->
+  <worldbody>
+    <body name="link1" pos="0 0 0.3">
+      <joint type="hinge" axis="0 0 1"/>
+      <geom type="capsule" size="0.03 0.1" mass="1"/>
+      <body name="flange" pos="0 0 0.2"/>
+    </body>
+  </worldbody>
+</mujoco>
+)";
+  for (const std::string parent : {"flange", "link1", "world"}) {
+    ModelPlacement where;
+    where.parent = parent;
+    const std::string out = AttachToMujoco(model, "arm.xml", p, where);
+    MujocoBody body;
+    std::string error;
+    ASSERT_TRUE(CompileMujocoBody(out, "attached_" + parent + ".xml", "payload", body, error)) << error << "\n" << out;
+    EXPECT_EQ(body.parent, parent);
+    EXPECT_EQ(body.mass, p.mass);
+    EXPECT_LT((body.ipos - p.com).norm(), 1e-15);
+    EXPECT_EQ(body.pos, Vec3::Zero());
+    const double err = (body.inertia - p.inertia_com).cwiseAbs().maxCoeff() / Scale(p.inertia_com);
+    EXPECT_LT(err, 1e-9) << "MuJoCo's inertia\n" << body.inertia << "\nexpected\n" << p.inertia_com;
+    RecordProperty("mujoco_attached_inertia_rel_error_" + parent, Sci(err));
+  }
+}
+
+TEST(ExportModel, MujocoAttachRefusesAMissingParentATakenNameAndAnUnendedTag) {
+  const ExportPayload p = TestPayload();
+  const std::string model = "<mujoco><worldbody><body name=\"a\"/></worldbody></mujoco>";
+  ModelPlacement where;
+  where.parent = "flange";
+  try {
+    (void)AttachToMujoco(model, "m.xml", p, where);
+    FAIL() << "no throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("m.xml: no body named 'flange'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("named bodies: a"), std::string::npos) << e.what();
+  }
+  where.parent = "a";
+  where.name = "a";
+  EXPECT_THROW((void)AttachToMujoco(model, "m.xml", p, where), std::invalid_argument);
+  where.name = "payload";
+  EXPECT_THROW((void)AttachToMujoco("<mujoco><worldbody><body name=\"a\"", "m.xml", p, where), std::invalid_argument);
+  // Self-closing parent: becomes an element holding the payload.
+  const std::string out = AttachToMujoco(model, "m.xml", p, where);
+  MujocoBody body;
+  std::string error;
+  ASSERT_TRUE(CompileMujocoBody(out, "selfclosing.xml", "payload", body, error)) << error << "\n" << out;
+  EXPECT_EQ(body.parent, "a");
+}
+
+TEST(ExportModel, TheBodyFragmentsPrincipalAxesAreAProperRotation) {
+  // A payload whose inertia has two equal moments and one whose eigenvectors come out left-handed.
+  for (const Vec3& d : {Vec3(0.01, 0.01, 0.02), Vec3(0.03, 0.02, 0.01), Vec3(0.02, 0.02, 0.02)}) {
+    ExportPayload p = TestPayload();
+    const Mat3 R = RotationFromRpy(Vec3(-1.2, 0.7, 2.9));
+    p.inertia_com = R * d.asDiagonal() * R.transpose();
+    const std::string model = "<mujoco><worldbody><body name=\"f\"/></worldbody></mujoco>";
+    ModelPlacement where;
+    where.parent = "f";
+    MujocoBody body;
+    std::string error;
+    ASSERT_TRUE(CompileMujocoBody(AttachToMujoco(model, "m.xml", p, where), "axes.xml", "payload", body, error)) << error;
+    EXPECT_LT((body.inertia - p.inertia_com).cwiseAbs().maxCoeff() / Scale(p.inertia_com), 1e-12) << d.transpose();
+  }
 }
 
 }  // namespace

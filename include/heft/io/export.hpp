@@ -5,8 +5,8 @@
 ///
 /// | target    | form                                                                   | inertia about |
 /// | --------- | ---------------------------------------------------------------------- | ------------- |
-/// | urdf      | `<inertial><origin xyz rpy/><mass/><inertia ixx ixy ixz iyy iyz izz/>` | COM           |
-/// | mujoco    | `<inertial pos mass fullinertia="Ixx Iyy Izz Ixy Ixz Iyz"/>`           | COM           |
+/// | urdf      | `<link>` with `<inertial><origin xyz/><mass/><inertia ixx … izz/>`, fixed `<joint>` | COM |
+/// | mujoco    | `<body>` with `<inertial pos mass quat diaginertia/>` (principal axes)  | COM           |
 /// | pinocchio | `[m, mcx, mcy, mcz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]` (toDynamicParameters) | frame origin  |
 /// | ur        | `set_target_payload(m, [cx, cy, cz], [Ixx, Iyy, Izz, Ixy, Ixz, Iyz])`   | COM           |
 /// | franka    | libfranka `Robot::setLoad` arguments and the Desk end-effector fields   | COM           |
@@ -105,13 +105,16 @@ struct FrankaLoad {
 FrankaLoad ToFrankaLoad(const ExportPayload& p);
 
 /// The export text of `p` for `target` (numbers %.17g):
-/// urdf and mujoco an XML element, pinocchio a JSON object {"dynamic_parameters", "order", "frame"},
+/// urdf a link with its fixed joint from `tool0`, mujoco a body (heft/io/model_export.hpp, with the
+/// default ModelPlacement), pinocchio a JSON object {"dynamic_parameters", "order", "frame"},
 /// ur a URScript line, franka a JSON object {"setLoad": {...}, "desk": {...}, "frame"}, yaml YAML.
 /// @throws std::domain_error when the mass is not positive, or (ur) beyond UR's limits.
 std::string ExportText(const ExportPayload& p, ExportTarget target);
 
-std::string ExportUrdf(const ExportPayload& p);       ///< ExportText(p, kUrdf)
-std::string ExportMujoco(const ExportPayload& p);     ///< ExportText(p, kMujoco)
+/// The `<inertial>` element alone (URDF: origin xyz = COM, mass, inertia about the COM).
+std::string ExportUrdf(const ExportPayload& p);
+/// The `<inertial pos mass fullinertia>` element alone (MJCF).
+std::string ExportMujoco(const ExportPayload& p);
 std::string ExportPinocchio(const ExportPayload& p);  ///< ExportText(p, kPinocchio)
 std::string ExportUrScript(const ExportPayload& p);   ///< ExportText(p, kUr)
 std::string ExportFranka(const ExportPayload& p);     ///< ExportText(p, kFranka)
