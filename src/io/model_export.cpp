@@ -148,7 +148,22 @@ std::string ExportMujocoBody(const ExportPayload& p, const ModelPlacement& where
   Eigen::Quaterniond q(R);
   q.normalize();
   if (q.w() < 0.0) q.coeffs() = -q.coeffs();
-  const Vec3 d = eig.eigenvalues();
+  Vec3 d = eig.eigenvalues();  // ascending
+  // MuJoCo's compiler refuses principal moments that break A + B >= C even by rounding; a payload on
+  // the boundary of the physical set (a flat body, or an estimate projected onto it) has A + B = C up
+  // to rounding. Within 1e-12 of the largest moment, C is set to A + B (a change far below any
+  // estimate's std); beyond that the payload is not physically consistent and is refused.
+  if (!(d[0] > 0.0)) {
+    throw std::domain_error("mujoco export: a principal moment of inertia is not positive (" + Num(d[0]) +
+                            " kg·m²): not a physical body");
+  }
+  if (d[0] + d[1] < d[2]) {
+    if (d[2] - (d[0] + d[1]) > 1e-12 * d[2]) {
+      throw std::domain_error("mujoco export: the principal moments " + Triple(d) +
+                              " break the triangle inequality A + B >= C: not a physical body");
+    }
+    d[2] = d[0] + d[1];
+  }
   return "<!-- heft export: " + p.frame + " -->\n<body name=\"" + where.name + "\">\n  <inertial pos=\"" + Triple(p.com) +
          "\" mass=\"" + Num(p.mass) + "\" quat=\"" + Num(q.w()) + " " + Num(q.x()) + " " + Num(q.y()) + " " +
          Num(q.z()) + "\" diaginertia=\"" + Triple(d) + "\"/>\n</body>\n";

@@ -614,7 +614,8 @@ TEST(ExportModel, MujocoAttachRefusesAMissingParentATakenNameAndAnUnendedTag) {
 }
 
 TEST(ExportModel, TheBodyFragmentsPrincipalAxesAreAProperRotation) {
-  // A payload whose inertia has two equal moments and one whose eigenvectors come out left-handed.
+  // A payload whose inertia has two equal moments, one on the physical set's boundary (A + B = C, a
+  // flat disk: MuJoCo refuses it if rounding breaks the equality), a sphere.
   for (const Vec3& d : {Vec3(0.01, 0.01, 0.02), Vec3(0.03, 0.02, 0.01), Vec3(0.02, 0.02, 0.02)}) {
     ExportPayload p = TestPayload();
     const Mat3 R = RotationFromRpy(Vec3(-1.2, 0.7, 2.9));
@@ -627,6 +628,10 @@ TEST(ExportModel, TheBodyFragmentsPrincipalAxesAreAProperRotation) {
     ASSERT_TRUE(CompileMujocoBody(AttachToMujoco(model, "m.xml", p, where), "axes.xml", "payload", body, error)) << error;
     EXPECT_LT((body.inertia - p.inertia_com).cwiseAbs().maxCoeff() / Scale(p.inertia_com), 1e-12) << d.transpose();
   }
+  // Off the physical set: refused, not written for MuJoCo to refuse.
+  ExportPayload bad = TestPayload();
+  bad.inertia_com = Vec3(0.01, 0.01, 0.03).asDiagonal();
+  EXPECT_THROW((void)ExportMujocoBody(bad), std::domain_error);
 }
 
 }  // namespace

@@ -36,8 +36,11 @@ struct ModelPlacement {
 /// is not a valid XML attribute value.
 std::string ExportUrdfLink(const ExportPayload& p, const ModelPlacement& where = {});
 
-/// An MJCF fragment: `<body name>` with the payload's `<inertial>` (quat + diaginertia).
-/// @throws as ExportUrdfLink.
+/// An MJCF fragment: `<body name>` with the payload's `<inertial>` (quat + diaginertia). Principal
+/// moments within 1e-12 (relative) of breaking A + B >= C (a body on the physical set's boundary)
+/// are written with C = A + B, which MuJoCo's compiler accepts.
+/// @throws as ExportUrdfLink; std::domain_error for a moment that is not positive or moments that
+/// break the triangle inequality by more.
 std::string ExportMujocoBody(const ExportPayload& p, const ModelPlacement& where = {});
 
 /// `urdf` (the text of a whole URDF, named `source` in messages) with the payload's link and fixed
