@@ -414,7 +414,7 @@ SpringEstimate IdentifySpringTime(const std::vector<SpringSample>& samples, cons
       throw SpringIdentificationError(
           "time method: the fitted item does not follow the log: the residual of " + std::string(kChannels[worst]) + " is " +
           Num(rms[worst], 3) + (worst < 3 ? " N" : " N·m") + ", " + Num(ratio, 3) + "× the log's noise (" +
-          Num(noise[worst], 3) + "), with the item swinging up to " + Num(max_swing, 3) +
+          Num(noise[worst], 3) + "), with the fitted item swinging up to " + Num(max_swing, 3) +
           " rad. The fit found no item that swings like the logged one; a smaller swing (slower or smaller "
           "motion), a shorter log or --diagonal may fit, or the item is not a body on a ball-joint spring");
     }

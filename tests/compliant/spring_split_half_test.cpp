@@ -10,6 +10,7 @@
 #include <random>
 #include <string>
 #include <vector>
+#include <utility>
 
 #include "heft/compliant/spring_identification.hpp"
 #include "heft/spatial/so3.hpp"
@@ -60,7 +61,7 @@ SensorMotion Motion(double scale, double phase, double t) {
 }
 
 std::vector<SpringSample> Simulate(const CompliantPayload& p, double scale, double phase, double duration, double rate,
-                                   std::uint64_t seed, bool motion_noise) {
+                                   std::uint64_t seed, bool motion_noise, std::vector<double>* swing = nullptr) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   std::vector<SpringSample> out;
@@ -80,6 +81,7 @@ std::vector<SpringSample> Simulate(const CompliantPayload& p, double scale, doub
       s.motion.alpha_WS_S[c] += 0.25 * n01(rng);
     }
     out.push_back(s);
+    if (swing != nullptr) swing->push_back(RotationVector(x.q_SI).norm());
     x = StepCompliantItemRk4(p, x, m, Motion(scale, phase, t + 0.5 * h), Motion(scale, phase, t + h), h);
   }
   return out;
@@ -96,15 +98,17 @@ double Z(double a, double sa, double b, double sb) { return std::abs(a - b) / st
 
 TEST(SpringSplitHalf, TimeMethodHalvesAgreeWithinTheirIntervalsOnSwingsUpToOneRadian) {
   // 8 logs of 12 s at 500 Hz, wrench noise at Nadeau's low level, exact motion (as from kinematics),
-  // the motion scaled so that the item swings from about 0.1 to 0.85 rad; each half estimated alone.
+  // the motion scaled so that the item swings from about 0.08 to 1.4 rad (the fitted swing of each
+  // half; at least one log swings beyond 1 rad in both halves); each half estimated alone.
   // A half may be refused (the fit does not follow it): loud, not counted, but at most two logs.
+  // k, λ, m and each COM coordinate of the halves must agree within 1.96·√(σa² + σb²) in 90 %.
   const CompliantPayload p = SplitItem();
   const SpringOptions o = OptionsFor(p);
   constexpr int kLogs = 8;
-  int answered = 0, pass_k = 0, pass_l = 0, pass_m = 0;
-  double max_swing = 0.0, max_inflation = 0.0;
+  int answered = 0, pass_k = 0, pass_l = 0, pass_m = 0, pass_c = 0;
+  double max_swing = 0.0, max_both_halves = 0.0, max_inflation = 0.0;
   for (int l = 0; l < kLogs; ++l) {
-    const double scale = 1.5 + 10.5 * l / (kLogs - 1.0);
+    const double scale = 1.5 + 16.5 * l / (kLogs - 1.0);
     const auto all = Simulate(p, scale, 0.7 * l, 12.0, 500.0, 200 + static_cast<std::uint64_t>(l), false);
     const std::vector<SpringSample> a(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2));
     const std::vector<SpringSample> b(all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2), all.end());
@@ -117,13 +121,20 @@ TEST(SpringSplitHalf, TimeMethodHalvesAgreeWithinTheirIntervalsOnSwingsUpToOneRa
       pass_k += zk <= 1.96;
       pass_l += zl <= 1.96;
       pass_m += zm <= 1.96;
+      double zc_max = 0.0;
+      for (int j = 0; j < 3; ++j) {
+        const double zc = Z(ea.com[j], ea.std_com[j], eb.com[j], eb.std_com[j]);
+        pass_c += zc <= 1.96;
+        zc_max = std::max(zc_max, zc);
+      }
       max_swing = std::max({max_swing, ea.swing_amplitude, eb.swing_amplitude});
+      max_both_halves = std::max(max_both_halves, std::min(ea.swing_amplitude, eb.swing_amplitude));
       max_inflation = std::max({max_inflation, ea.std_inflation, eb.std_inflation});
       std::printf("[ split half %d ] scale %.1f, swing %.3f / %.3f rad: k %.4f ± %.2g | %.4f ± %.2g (z %.2f), "
-                  "λ %.5f ± %.2g | %.5f ± %.2g (z %.2f), m z %.2f, std inflation %.2f / %.2f\n",
+                  "λ %.5f ± %.2g | %.5f ± %.2g (z %.2f), m z %.2f, COM z ≤ %.2f, std inflation %.2f / %.2f\n",
                   l, scale, ea.swing_amplitude, eb.swing_amplitude, ea.stiffness(0, 0), ea.std_stiffness[0],
                   eb.stiffness(0, 0), eb.std_stiffness[0], zk, ea.damping(0, 0), ea.std_damping[0], eb.damping(0, 0),
-                  eb.std_damping[0], zl, zm, ea.std_inflation, eb.std_inflation);
+                  eb.std_damping[0], zl, zm, zc_max, ea.std_inflation, eb.std_inflation);
     } catch (const SpringIdentificationError& err) {
       std::printf("[ split half %d ] scale %.1f refused: %s\n", l, scale, err.what());
       const std::string what = err.what();
@@ -131,13 +142,15 @@ TEST(SpringSplitHalf, TimeMethodHalvesAgreeWithinTheirIntervalsOnSwingsUpToOneRa
           << what;
     }
   }
-  std::printf("[ split half ] %d of %d logs answered; within 1.96σ: k %d, λ %d, m %d; swing up to %.3f rad; "
-              "largest std inflation %.2f\n",
-              answered, kLogs, pass_k, pass_l, pass_m, max_swing, max_inflation);
+  std::printf("[ split half ] %d of %d logs answered; within 1.96σ: k %d, λ %d, m %d, COM %d of %d; swing up to "
+              "%.3f rad (%.3f in both halves of one log); largest std inflation %.2f\n",
+              answered, kLogs, pass_k, pass_l, pass_m, pass_c, 3 * answered, max_swing, max_both_halves, max_inflation);
   ASSERT_GE(answered, kLogs - 2);
+  EXPECT_GE(max_both_halves, 1.0) << "the answered logs must include a swing of at least 1 rad in both halves";
   EXPECT_GE(pass_k, 0.9 * answered);
   EXPECT_GE(pass_l, 0.9 * answered);
   EXPECT_GE(pass_m, 0.9 * answered);
+  EXPECT_GE(pass_c, 0.9 * 3 * answered);
 }
 
 TEST(SpringSplitHalf, AFitThatDoesNotFollowTheSwingIsRefusedNotGivenANoiseSizedStd) {
@@ -154,6 +167,40 @@ TEST(SpringSplitHalf, AFitThatDoesNotFollowTheSwingIsRefusedNotGivenANoiseSizedS
     std::printf("[ wrong minimum ] %s\n", err.what());
     EXPECT_NE(std::string(err.what()).find("does not follow the log"), std::string::npos) << err.what();
   }
+}
+
+TEST(SpringSplitHalf, SwingsBeyondWhatTheFitFollowsAreRefusedNotGivenANoiseSizedStd) {
+  // Halves of 12 s logs with the motion of the split-half test scaled far up: the simulated item
+  // swings by 1.8–2.3 rad. On the first halves (item starting at rest) the fits are right; on the
+  // second halves (item already swinging) the search ends in wrong minima. Each half is refused with
+  // a message that says the fit does not follow the log, or its k and m are within 3σ of the truth.
+  const CompliantPayload p = SplitItem();
+  int refused = 0, halves = 0;
+  for (const auto& [scale, phase] : {std::pair{30.0, 1.4}, std::pair{35.0, 2.1}}) {
+    std::vector<double> swing;
+    const auto all = Simulate(p, scale, phase, 12.0, 500.0, 300 + static_cast<std::uint64_t>(scale), false, &swing);
+    const std::ptrdiff_t half = static_cast<std::ptrdiff_t>(all.size() / 2);
+    for (const bool second : {false, true}) {
+      const std::vector<SpringSample> h(all.begin() + (second ? half : 0), second ? all.end() : all.begin() + half);
+      const double true_swing = *std::max_element(swing.begin() + (second ? half : 0), second ? swing.end() : swing.begin() + half);
+      EXPECT_GT(true_swing, 1.5);
+      ++halves;
+      try {
+        const SpringEstimate e = IdentifySpringTime(h, OptionsFor(p));
+        std::printf("[ beyond ] scale %.0f, half %d, swing %.3f rad (fitted %.3f): k %.4f ± %.2g, m %.4f ± %.2g\n", scale,
+                    second ? 2 : 1, true_swing, e.swing_amplitude, e.stiffness(0, 0), e.std_stiffness[0], e.mass, e.std_mass);
+        EXPECT_LT(std::abs(e.stiffness(0, 0) - 1.5), 3.0 * e.std_stiffness[0])
+            << "scale " << scale << ": k " << e.stiffness(0, 0) << " ± " << e.std_stiffness[0] << " for 1.5";
+        EXPECT_LT(std::abs(e.mass - 0.9), 3.0 * e.std_mass) << "scale " << scale << ": m " << e.mass << " ± " << e.std_mass;
+      } catch (const SpringIdentificationError& err) {
+        ++refused;
+        std::printf("[ beyond ] scale %.0f, half %d, swing %.3f rad refused: %s\n", scale, second ? 2 : 1, true_swing,
+                    err.what());
+        EXPECT_NE(std::string(err.what()).find("does not follow the log"), std::string::npos) << err.what();
+      }
+    }
+  }
+  std::printf("[ beyond ] %d of %d halves refused\n", refused, halves);
 }
 
 }  // namespace
