@@ -11,6 +11,7 @@
 /// lag by L seconds (FtSensorSpec::latency_s = L: "a reading at t holds the wrench of t − L") on the
 /// same clock as the joints has offset_s = +L.
 
+#include <csignal>
 #include <cstddef>
 #include <functional>
 #include <memory>
@@ -129,8 +130,11 @@ class CsvColumnReader {
  public:
   /// Opens `path` and reads the header (quoted names allowed). `columns` maps the file's columns to
   /// the names Select asks for (heft/io/column_map.hpp; a headerless preset reads the first line as
-  /// a row). @throws LogFormatError if it cannot be opened, is empty, or the map does not fit.
-  explicit CsvColumnReader(const std::string& path, const ColumnMap& columns = {});
+  /// a row). `stop`: for live streams, as LineReaderOptions::stop (the input ends once *stop is
+  /// non-zero, also while the header is awaited). @throws LogFormatError if it cannot be opened, is
+  /// empty, or the map does not fit.
+  explicit CsvColumnReader(const std::string& path, const ColumnMap& columns = {},
+                           const volatile std::sig_atomic_t* stop = nullptr);
   /// Field index of a name (through the column map: its first term), or -1.
   int Find(const std::string& name) const noexcept;
   /// The columns Next returns, in this order. @throws LogFormatError naming every missing column
@@ -178,8 +182,9 @@ class WrenchCsvReader {
 class JointCsvReader {
  public:
   /// `expected_joints` > 0: the file must have exactly that many q columns (else LogFormatError
-  /// naming the count found). @throws LogFormatError.
-  explicit JointCsvReader(const std::string& path, int expected_joints = 0, const ColumnMap& columns = {});
+  /// naming the count found). `columns`, `stop`: as CsvColumnReader's. @throws LogFormatError.
+  explicit JointCsvReader(const std::string& path, int expected_joints = 0, const ColumnMap& columns = {},
+                          const volatile std::sig_atomic_t* stop = nullptr);
   bool Next(double& t, JointVector& q, JointVector& dq, JointVector& ddq);
   int joint_count() const noexcept { return n_; }
   bool has_dq() const noexcept { return has_dq_; }
