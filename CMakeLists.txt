@@ -36,6 +36,7 @@ add_library(heft
   src/signal/spectrum.cpp
   src/signal/zero_phase_filter.cpp
   src/io/csv_log.cpp
+  src/io/column_map.cpp
   src/io/line_reader.cpp
   src/io/result_json.cpp
   src/io/output_file.cpp
@@ -74,6 +75,7 @@ add_library(heft
   src/estimation/change_detection.cpp
   src/pipeline/compensation.cpp
   src/io/export.cpp
+  src/io/model_export.cpp
   src/io/netft.cpp
   src/pipeline/synchronizer.cpp
   src/io/state_archive.cpp

@@ -578,7 +578,7 @@ int LiveRun::Run() {
     // clock (CLOCK_MONOTONIC, as the Net F/T client stamps the wrenches).
     std::optional<JointCsvReader> header_read;
     try {
-      header_read.emplace("/dev/stdin", options_.robot->dof(), &g_stop);
+      header_read.emplace("/dev/stdin", options_.robot->dof(), options_.columns, &g_stop);
     } catch (const LogFormatError&) {
       if (g_stop) return StoppedBeforeAnySample();  // the signal ended the input before its header
       throw;
@@ -692,6 +692,7 @@ int LiveRun::Run() {
   ro.strict = options_.strict;
   ro.stop = &g_stop;
   if (options_.robot) ro.joint_count = options_.robot->dof();
+  ro.columns = options_.columns;
   std::unique_ptr<LogReader> reader;
   try {
     OpenReader(ro, reader);
