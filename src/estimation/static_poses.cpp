@@ -258,28 +258,34 @@ template <int N>
 StaticPoseSolution<kNumBiasedParams> StaticPoseEstimator<N>::SolveWithOffsets() const
   requires(N == kNumInertialParams)
 {
-  const Sums sums = ClosedSums();
-  // The row of channel c with offsets is [y_c(s); e_c], y_c linear in s: Σ n_k·y_c(s̄_k) = y_c(Σ s).
-  StaticPoseSums<kNumBiasedParams> biased;
-  const RegressorMatrix<kNumInertialParams> Y_total = StaticRegressor<kNumInertialParams>(sums.total.template tail<3>());
-  for (int c = 0; c < 6; ++c) {
-    const int o = kNumInertialParams + c;
-    biased.A[c].setZero();
-    biased.A[c].template topLeftCorner<kNumInertialParams, kNumInertialParams>() = sums.A[c];
-    biased.A[c].template block<kNumInertialParams, 1>(0, o) = Y_total.row(c).transpose();
-    biased.A[c].template block<1, kNumInertialParams>(o, 0) = Y_total.row(c);
-    biased.A[c](o, o) = static_cast<double>(sums.rows);
-    biased.b[c].setZero();
-    biased.b[c].template head<kNumInertialParams>() = sums.b[c];
-    biased.b[c][o] = sums.total[c];
-    biased.e[c] = sums.e[c];
+  // clang 14 instantiates a constrained member in an explicit instantiation of the class whatever its
+  // constraint (the fuzz build); the body is compiled only where the constraint holds.
+  if constexpr (N != kNumInertialParams) {
+    return {};
+  } else {
+    const Sums sums = ClosedSums();
+    // The row of channel c with offsets is [y_c(s); e_c], y_c linear in s: Σ n_k·y_c(s̄_k) = y_c(Σ s).
+    StaticPoseSums<kNumBiasedParams> biased;
+    const RegressorMatrix<kNumInertialParams> Y_total = StaticRegressor<kNumInertialParams>(sums.total.template tail<3>());
+    for (int c = 0; c < 6; ++c) {
+      const int o = kNumInertialParams + c;
+      biased.A[c].setZero();
+      biased.A[c].template topLeftCorner<kNumInertialParams, kNumInertialParams>() = sums.A[c];
+      biased.A[c].template block<kNumInertialParams, 1>(0, o) = Y_total.row(c).transpose();
+      biased.A[c].template block<1, kNumInertialParams>(o, 0) = Y_total.row(c);
+      biased.A[c](o, o) = static_cast<double>(sums.rows);
+      biased.b[c].setZero();
+      biased.b[c].template head<kNumInertialParams>() = sums.b[c];
+      biased.b[c][o] = sums.total[c];
+      biased.e[c] = sums.e[c];
+    }
+    biased.total = sums.total;
+    biased.within = sums.within;
+    biased.rows = sums.rows;
+    biased.within_dof = sums.within_dof;
+    biased.poses = sums.poses;
+    return SolveSums<kNumBiasedParams>(biased, options_);
   }
-  biased.total = sums.total;
-  biased.within = sums.within;
-  biased.rows = sums.rows;
-  biased.within_dof = sums.within_dof;
-  biased.poses = sums.poses;
-  return SolveSums<kNumBiasedParams>(biased, options_);
 }
 
 template <int N>

@@ -233,7 +233,9 @@ TEST(StreamCsv, ErrorsNameFileLineColumnAndField) {
     WrenchCsvReader r(w);
     FAIL() << "no error";
   } catch (const LogFormatError& e) {
-    EXPECT_EQ(std::string(e.what()), w + ":1: missing column(s) 'tz'");
+    EXPECT_EQ(std::string(e.what()).rfind(w + ":1: missing column(s) 'tz'; the file's columns are: t, fx, fy, fz, tx, ty.", 0),
+              0u)
+        << e.what();
   }
   WriteText(w, "t,fx,fy,fz,tx,ty,tz\n0,1,2,3,4,5,6\n0.001,1,2,3\n");
   WrenchCsvReader r(w);
