@@ -24,7 +24,7 @@ LIB_SRCS := io/csv_log.cpp io/column_map.cpp io/line_reader.cpp io/output_file.c
   estimation/batch_least_squares.cpp estimation/recursive_least_squares.cpp \
   estimation/recursive_least_squares_biased.cpp estimation/recursive_total_least_squares.cpp \
   estimation/recursive_total_least_squares_biased.cpp estimation/parameter_kalman_filter.cpp \
-  estimation/parameter_uncertainty.cpp estimation/excitation.cpp estimation/consistent_estimation.cpp estimation/bounded_estimation.cpp estimation/change_detection.cpp estimation/identifiability.cpp estimation/static_poses.cpp \
+  estimation/parameter_uncertainty.cpp estimation/excitation.cpp estimation/consistent_estimation.cpp estimation/bounded_estimation.cpp estimation/change_detection.cpp estimation/identifiability.cpp estimation/static_poses.cpp estimation/offset_drift.cpp \
   inertia/inertial_parameters.cpp inertia/converters.cpp model/regressor.cpp model/rigid_payload.cpp \
   signal/spectrum.cpp signal/zero_phase_filter.cpp sim/payload_source.cpp sim/workshop_tools_data.cpp
 
