@@ -82,15 +82,6 @@ Eigen::MatrixXd ReadCovariance(const nlohmann::json& root, const std::string& pa
   return P;
 }
 
-double MedianRate(const std::vector<LogSample>& samples) {
-  std::vector<double> dt;
-  for (std::size_t i = 1; i < samples.size(); ++i) dt.push_back(samples[i].t - samples[i - 1].t);
-  if (dt.empty()) return 0.0;
-  std::nth_element(dt.begin(), dt.begin() + static_cast<long>(dt.size() / 2), dt.end());
-  const double median = dt[dt.size() / 2];
-  return median > 0 ? 1.0 / median : 0.0;
-}
-
 constexpr std::size_t kLookahead = 256;  // rows read ahead to measure the sample rate (as EstimateFromLog)
 
 /// The output CSV (an OutputFile: put in place by Close, never if the run fails).
@@ -264,19 +255,8 @@ LogCompensationReport CompensateLog(const std::string& log_path, const Compensat
     throw std::runtime_error(msg);
   }
   LogCompensationReport report;
-  report.sample_rate_hz = MedianRate(lookahead);
+  report.sample_rate_hz = MedianSampleRate(lookahead);
   const double rate = report.sample_rate_hz > 0 ? report.sample_rate_hz : 1000.0;
-  const auto cutoff_for = [&](bool filter) {
-    double cutoff = options.cutoff_hz.value_or(kDefaultDerivativeCutoffHz);
-    if (filter && cutoff >= 0.5 * rate) {
-      if (options.cutoff_hz) {
-        throw std::invalid_argument("--cutoff " + std::to_string(cutoff) + " Hz is not below the Nyquist frequency (" +
-                                    std::to_string(0.5 * rate) + " Hz) of the log");
-      }
-      cutoff = 0.2 * rate;
-    }
-    return cutoff;
-  };
 
   report.std_written = compensator.has_std();
   report.std_includes_bias = compensator.std_includes_bias();
@@ -310,22 +290,14 @@ LogCompensationReport CompensateLog(const std::string& log_path, const Compensat
                                   std::to_string(reader.joint_count()) + ") needs a robot model (--robot)");
     }
     const Robot robot(*options.robot);
-    JointConditionerOptions jo;
-    jo.wrench_sign = options.wrench_sign;
-    jo.have_dq = reader.has_joint_velocities();
-    jo.have_ddq = reader.has_joint_accelerations() && jo.have_dq;
-    jo.filter = options.cutoff_hz.has_value() || !(jo.have_dq && jo.have_ddq);
-    jo.cutoff_hz = cutoff_for(jo.filter);
-    jo.rate_hz = rate;
+    const JointConditionerOptions jo =
+        JointConditionerOptionsFor(options.wrench_sign, reader.has_joint_velocities(), reader.has_joint_accelerations(),
+                                   options.cutoff_hz, rate, "the log");
     JointSampleConditioner conditioner(robot, jo);
     run(conditioner);
   } else {
-    SampleConditionerOptions so;
-    so.wrench_sign = options.wrench_sign;
-    so.derive_angular_acceleration = !reader.has_angular_acceleration();
-    so.filter = options.cutoff_hz.has_value() || so.derive_angular_acceleration;
-    so.cutoff_hz = cutoff_for(so.filter);
-    so.rate_hz = rate;
+    const SampleConditionerOptions so = SampleConditionerOptionsFor(
+        options.wrench_sign, reader.has_angular_acceleration(), options.cutoff_hz, rate, "the log");
     SampleConditioner conditioner(so);
     run(conditioner);
   }

@@ -57,15 +57,6 @@ namespace {
 constexpr int kBlocksPerFilterLength = 5;  // block length of the sandwich covariance, in filter lengths
 
 
-double MedianRate(const std::vector<LogSample>& samples) {
-  std::vector<double> dt;
-  for (std::size_t i = 1; i < samples.size(); ++i) dt.push_back(samples[i].t - samples[i - 1].t);
-  if (dt.empty()) return 0.0;
-  std::nth_element(dt.begin(), dt.begin() + static_cast<long>(dt.size() / 2), dt.end());
-  const double median = dt[dt.size() / 2];
-  return median > 0 ? 1.0 / median : 0.0;
-}
-
 /// Writes the estimate over time as CSV.
 class TraceWriter {
  public:
@@ -1307,24 +1298,11 @@ std::unique_ptr<EstimationSession::Core> EstimationSession::MakeCore(double meas
     return std::make_unique<StaticCoreImpl<kNumInertialParams>>(options_, layout_, std::move(base), robot_.get());
   }
   const double rate = measured_rate > 0 ? measured_rate : 1000.0;
-  const bool filter = NeedsFilter(options_, layout_);
-  double cutoff = options_.cutoff_hz.value_or(kDefaultDerivativeCutoffHz);
-  if (filter && cutoff >= 0.5 * rate) {
-    if (options_.cutoff_hz) {
-      throw std::invalid_argument("--cutoff " + std::to_string(cutoff) + " Hz is not below the Nyquist frequency (" +
-                                  std::to_string(0.5 * rate) + " Hz) of " + source_);
-    }
-    cutoff = 0.2 * rate;
-  }
   const bool detect = options_.detect_changes;
   if (layout_.joint_count > 0) {
-    JointConditionerOptions jo;
-    jo.wrench_sign = options_.wrench_sign;
-    jo.have_dq = layout_.has_joint_velocities;
-    jo.have_ddq = layout_.has_joint_accelerations && jo.have_dq;
-    jo.filter = filter;
-    jo.cutoff_hz = cutoff;
-    jo.rate_hz = rate;
+    const JointConditionerOptions jo =
+        JointConditionerOptionsFor(options_.wrench_sign, layout_.has_joint_velocities, layout_.has_joint_accelerations,
+                                   options_.cutoff_hz, rate, source_);
     base.robot = options_.robot->name;
     base.derived_joint_velocity = !jo.have_dq;
     base.derived_joint_acceleration = !(jo.have_dq && jo.have_ddq);
@@ -1335,12 +1313,8 @@ std::unique_ptr<EstimationSession::Core> EstimationSession::MakeCore(double meas
     return std::make_unique<CoreImpl<kNumInertialParams, JointSampleConditioner>>(options_, std::move(base), detect, trace,
                                                                                    *robot_, jo);
   }
-  SampleConditionerOptions co;
-  co.wrench_sign = options_.wrench_sign;
-  co.derive_angular_acceleration = !layout_.has_angular_acceleration;
-  co.filter = filter;
-  co.cutoff_hz = cutoff;
-  co.rate_hz = rate;
+  const SampleConditionerOptions co = SampleConditionerOptionsFor(
+      options_.wrench_sign, layout_.has_angular_acceleration, options_.cutoff_hz, rate, source_);
   base.derived_angular_acceleration = co.derive_angular_acceleration;
   if (options_.bias) {
     return std::make_unique<CoreImpl<kNumBiasedParams, SampleConditioner>>(options_, std::move(base), detect, trace, co);
@@ -1349,7 +1323,7 @@ std::unique_ptr<EstimationSession::Core> EstimationSession::MakeCore(double meas
 }
 
 void EstimationSession::Start() {
-  core_ = MakeCore(MedianRate(held_), true);
+  core_ = MakeCore(MedianSampleRate(held_), true);
   for (const LogSample& s : held_) {
     if (s.t >= t_from_) core_->Feed(s);
   }
@@ -1382,7 +1356,7 @@ EstimationResult EstimationSession::Result(const StreamCounts& counts) const {
   std::unique_ptr<Core> temporary;
   const Core* core = core_.get();
   if (!core) {
-    temporary = MakeCore(MedianRate(held_), false);
+    temporary = MakeCore(MedianSampleRate(held_), false);
     for (const LogSample& s : held_) {
       if (s.t >= t_from_) temporary->Feed(s);
     }

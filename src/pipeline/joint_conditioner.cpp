@@ -108,4 +108,17 @@ ConditionerStatus JointSampleConditioner::Push(const LogSample& in, ConditionedS
   return ConditionerStatus::kReady;
 }
 
+JointConditionerOptions JointConditionerOptionsFor(double wrench_sign, bool has_dq, bool has_ddq,
+                                                   const std::optional<double>& cutoff_hz, double rate_hz,
+                                                   const std::string& source) {
+  JointConditionerOptions o;
+  o.wrench_sign = wrench_sign;
+  o.have_dq = has_dq;
+  o.have_ddq = has_ddq && o.have_dq;
+  o.filter = cutoff_hz.has_value() || !(o.have_dq && o.have_ddq);
+  o.cutoff_hz = ConditionerCutoffHz(cutoff_hz, o.filter, rate_hz, source);
+  o.rate_hz = rate_hz;
+  return o;
+}
+
 }  // namespace heft

@@ -1,11 +1,13 @@
 #include "heft/pipeline/sample_conditioner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
 
 #include "heft/inertia/inertial_parameters.hpp"
 #include "heft/model/regressor.hpp"
+#include "heft/pipeline/estimation_options.hpp"
 #include "heft/spatial/so3.hpp"
 
 namespace heft {
@@ -104,6 +106,40 @@ ConditionerStatus SampleConditioner::Push(const LogSample& in, ConditionedSample
   out.Y = Eigen::Map<const Regressor10>(center.segment<60>(kY).data());
   AddAngularAccelerationTerms(alpha, out.Y);
   return ConditionerStatus::kReady;
+}
+
+double MedianSampleRate(const std::vector<LogSample>& samples) {
+  std::vector<double> dt;
+  for (std::size_t i = 1; i < samples.size(); ++i) dt.push_back(samples[i].t - samples[i - 1].t);
+  if (dt.empty()) return 0.0;
+  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
+  const double median = dt[dt.size() / 2];
+  return median > 0 ? 1.0 / median : 0.0;
+}
+
+double ConditionerCutoffHz(const std::optional<double>& asked_hz, bool filter, double rate_hz,
+                           const std::string& source) {
+  double cutoff = asked_hz.value_or(kDefaultDerivativeCutoffHz);
+  if (filter && cutoff >= 0.5 * rate_hz) {
+    if (asked_hz) {
+      throw std::invalid_argument("--cutoff " + std::to_string(cutoff) + " Hz is not below the Nyquist frequency (" +
+                                  std::to_string(0.5 * rate_hz) + " Hz) of " + source);
+    }
+    cutoff = 0.2 * rate_hz;
+  }
+  return cutoff;
+}
+
+SampleConditionerOptions SampleConditionerOptionsFor(double wrench_sign, bool has_angular_acceleration,
+                                                     const std::optional<double>& cutoff_hz, double rate_hz,
+                                                     const std::string& source) {
+  SampleConditionerOptions o;
+  o.wrench_sign = wrench_sign;
+  o.derive_angular_acceleration = !has_angular_acceleration;
+  o.filter = cutoff_hz.has_value() || o.derive_angular_acceleration;
+  o.cutoff_hz = ConditionerCutoffHz(cutoff_hz, o.filter, rate_hz, source);
+  o.rate_hz = rate_hz;
+  return o;
 }
 
 }  // namespace heft

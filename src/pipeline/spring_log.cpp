@@ -1,7 +1,6 @@
 // ReadSpringSamples (heft/pipeline/spring_log.hpp).
 #include "heft/pipeline/spring_log.hpp"
 
-#include <algorithm>
 #include <stdexcept>
 
 #include "heft/io/csv_log.hpp"
@@ -10,19 +9,6 @@
 #include "heft/robot/robot.hpp"
 
 namespace heft {
-
-namespace {
-
-double MedianStepRate(const std::vector<LogSample>& rows) {
-  std::vector<double> dt;
-  for (std::size_t i = 1; i < rows.size(); ++i) dt.push_back(rows[i].t - rows[i - 1].t);
-  if (dt.empty()) return 0.0;
-  std::nth_element(dt.begin(), dt.begin() + static_cast<std::ptrdiff_t>(dt.size() / 2), dt.end());
-  const double d = dt[dt.size() / 2];
-  return d > 0.0 ? 1.0 / d : 0.0;
-}
-
-}  // namespace
 
 SpringLog ReadSpringSamples(const std::string& path, const SpringLogOptions& options) {
   SpringLog out;
@@ -54,24 +40,12 @@ SpringLog ReadSpringSamples(const std::string& path, const SpringLogOptions& opt
     if (!reader.errors().empty()) msg += " (first: " + reader.errors().front().message + ")";
     throw std::runtime_error(msg);
   }
-  const double measured = MedianStepRate(rows);
+  const double measured = MedianSampleRate(rows);
   const double rate = measured > 0.0 ? measured : 1000.0;
   const Robot robot(*options.robot);
-  JointConditionerOptions jo;
-  jo.wrench_sign = options.wrench_sign;
-  jo.have_dq = reader.has_joint_velocities();
-  jo.have_ddq = reader.has_joint_accelerations() && jo.have_dq;
-  jo.filter = options.cutoff_hz.has_value() || !(jo.have_dq && jo.have_ddq);
-  double cutoff = options.cutoff_hz.value_or(kDefaultDerivativeCutoffHz);
-  if (jo.filter && cutoff >= 0.5 * rate) {
-    if (options.cutoff_hz) {
-      throw std::invalid_argument("--cutoff " + std::to_string(cutoff) + " Hz is not below the Nyquist frequency (" +
-                                  std::to_string(0.5 * rate) + " Hz) of " + path);
-    }
-    cutoff = 0.2 * rate;
-  }
-  jo.cutoff_hz = cutoff;
-  jo.rate_hz = rate;
+  const JointConditionerOptions jo =
+      JointConditionerOptionsFor(options.wrench_sign, reader.has_joint_velocities(), reader.has_joint_accelerations(),
+                                 options.cutoff_hz, rate, path);
   JointSampleConditioner conditioner(robot, jo);
   out.joint_space = true;
   out.filtered = conditioner.filtering();

@@ -12,6 +12,8 @@
 /// the motion's band, which a cutoff well above the motion keeps small (docs/log_format.md).
 
 #include <cstddef>
+#include <optional>
+#include <string>
 
 #include "heft/core/log_sample.hpp"
 #include "heft/pipeline/sample_conditioner.hpp"
@@ -29,6 +31,14 @@ struct JointConditionerOptions {
   double rate_hz = 1000.0;
   double gap_factor = 5.0;
 };
+
+/// The options for a joint-space log with these columns: q̇ derived when the log has no dq*, q̈ when
+/// it has no ddq* or q̇ is derived; the filter on when a cutoff is asked for or anything is derived,
+/// its cutoff by ConditionerCutoffHz (sample_conditioner.hpp).
+/// @throws std::invalid_argument as ConditionerCutoffHz.
+JointConditionerOptions JointConditionerOptionsFor(double wrench_sign, bool has_dq, bool has_ddq,
+                                                   const std::optional<double>& cutoff_hz, double rate_hz,
+                                                   const std::string& source);
 
 class JointSampleConditioner {
  public:

@@ -13,6 +13,9 @@
 /// and bias the inertia; here the noise is cut with everything above the cutoff.
 
 #include <cstddef>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include "heft/core/types.hpp"
 #include "heft/core/log_sample.hpp"
@@ -28,6 +31,25 @@ struct SampleConditionerOptions {
   double rate_hz = 1000.0;         ///< nominal sample rate (sets the filter length and gap test)
   double gap_factor = 5.0;         ///< a time step above gap_factor/rate restarts the filter
 };
+
+/// The sample rate of the first rows of a log: 1 / their median time step (Hz); 0 when there are
+/// fewer than two rows or the median step is not positive.
+double MedianSampleRate(const std::vector<LogSample>& samples);
+
+/// The low-pass cutoff (Hz) for a log at `rate_hz`: `asked_hz` (--cutoff) when given, else
+/// kDefaultDerivativeCutoffHz (estimation_options.hpp); a default that is not below the Nyquist
+/// frequency becomes 0.2·rate. Checked only when `filter` is on.
+/// @throws std::invalid_argument when an asked cutoff is not below the Nyquist frequency, naming
+/// `source` ("--cutoff … Hz is not below the Nyquist frequency (… Hz) of <source>").
+double ConditionerCutoffHz(const std::optional<double>& asked_hz, bool filter, double rate_hz,
+                           const std::string& source);
+
+/// The options for a sensor-frame log: α derived from the gyro when the log has no dw*, the filter
+/// on when a cutoff is asked for or α is derived, its cutoff by ConditionerCutoffHz.
+/// @throws std::invalid_argument as ConditionerCutoffHz.
+SampleConditionerOptions SampleConditionerOptionsFor(double wrench_sign, bool has_angular_acceleration,
+                                                     const std::optional<double>& cutoff_hz, double rate_hz,
+                                                     const std::string& source);
 
 /// The time base of a filtered stream: detects a gap (a step that is not in (0, max_step]) and keeps
 /// the time origin of the current gap-free segment, so that filtered times stay precise.
