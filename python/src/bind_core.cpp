@@ -153,9 +153,9 @@ void InitInertia(py::module_& m) {
       .def_readwrite("iyy", &UrdfInertial::iyy)
       .def_readwrite("iyz", &UrdfInertial::iyz)
       .def_readwrite("izz", &UrdfInertial::izz);
-  m.def("to_urdf", &ToUrdf, py::arg("p"));
+  m.def("to_urdf", py::overload_cast<const InertialParameters&>(&ToUrdf), py::arg("p"));
   m.def("from_urdf", &FromUrdf, py::arg("u"));
-  m.def("to_urdf_xml", &ToUrdfXml, py::arg("u"));
+  m.def("to_urdf_xml", py::overload_cast<const UrdfInertial&>(&ToUrdfXml), py::arg("u"));
   m.def("parse_urdf_inertial_xml", &ParseUrdfInertialXml, py::arg("xml"));
   py::class_<MujocoInertial>(m, "MujocoInertial", "A MuJoCo <inertial pos mass fullinertia>.")
       .def(py::init<>())

@@ -5,6 +5,7 @@
 #include <regex>
 #include <stdexcept>
 
+#include "heft/core/number_text.hpp"
 #include "heft/spatial/so3.hpp"
 
 namespace heft {
@@ -33,12 +34,13 @@ InertialParameters FromPinocchio(const Vector10d& v) noexcept {
   return InertialParameters(phi);
 }
 
-UrdfInertial ToUrdf(const InertialParameters& p) {
-  const Mat3 I = p.inertia_com();
+UrdfInertial ToUrdf(const InertialParameters& p) { return ToUrdf(p.mass(), p.com(), p.inertia_com()); }
+
+UrdfInertial ToUrdf(double mass, const Vec3& com, const Mat3& I) noexcept {
   UrdfInertial u;
-  u.xyz = p.com();
+  u.xyz = com;
   u.rpy.setZero();
-  u.mass = p.mass();
+  u.mass = mass;
   u.ixx = I(0, 0);
   u.ixy = I(0, 1);
   u.ixz = I(0, 2);
@@ -56,14 +58,6 @@ InertialParameters FromUrdf(const UrdfInertial& u) {
 }
 
 namespace {
-
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-std::string Triple(const Vec3& v) { return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z()); }
 
 /// The value of attribute `name` inside the first <`tag` …> of `xml`.
 std::string Attribute(const std::string& xml, const std::string& tag, const std::string& name, bool required) {
@@ -105,10 +99,14 @@ std::vector<double> Numbers(const std::string& text, const std::string& what, st
 
 }  // namespace
 
-std::string ToUrdfXml(const UrdfInertial& u) {
-  return "<inertial>\n  <origin xyz=\"" + Triple(u.xyz) + "\" rpy=\"" + Triple(u.rpy) + "\"/>\n  <mass value=\"" +
-         Num(u.mass) + "\"/>\n  <inertia ixx=\"" + Num(u.ixx) + "\" ixy=\"" + Num(u.ixy) + "\" ixz=\"" + Num(u.ixz) +
-         "\" iyy=\"" + Num(u.iyy) + "\" iyz=\"" + Num(u.iyz) + "\" izz=\"" + Num(u.izz) + "\"/>\n</inertial>\n";
+std::string ToUrdfXml(const UrdfInertial& u) { return ToUrdfXml(u, ""); }
+
+std::string ToUrdfXml(const UrdfInertial& u, const std::string& indent) {
+  return indent + "<inertial>\n" + indent + "  <origin xyz=\"" + RoundTripText(u.xyz) + "\" rpy=\"" +
+         RoundTripText(u.rpy) + "\"/>\n" + indent + "  <mass value=\"" + RoundTripText(u.mass) + "\"/>\n" + indent +
+         "  <inertia ixx=\"" + RoundTripText(u.ixx) + "\" ixy=\"" + RoundTripText(u.ixy) + "\" ixz=\"" +
+         RoundTripText(u.ixz) + "\" iyy=\"" + RoundTripText(u.iyy) + "\" iyz=\"" + RoundTripText(u.iyz) + "\" izz=\"" +
+         RoundTripText(u.izz) + "\"/>\n" + indent + "</inertial>\n";
 }
 
 UrdfInertial ParseUrdfInertialXml(const std::string& xml) {
@@ -152,8 +150,9 @@ InertialParameters FromMujoco(const MujocoInertial& m) {
 
 std::string ToMujocoXml(const MujocoInertial& m) {
   std::string full;
-  for (int i = 0; i < 6; ++i) full += (i ? " " : "") + Num(m.fullinertia[i]);
-  return "<inertial pos=\"" + Triple(m.pos) + "\" mass=\"" + Num(m.mass) + "\" fullinertia=\"" + full + "\"/>";
+  for (int i = 0; i < 6; ++i) full += (i ? " " : "") + RoundTripText(m.fullinertia[i]);
+  return "<inertial pos=\"" + RoundTripText(m.pos) + "\" mass=\"" + RoundTripText(m.mass) + "\" fullinertia=\"" + full +
+         "\"/>";
 }
 
 }  // namespace heft

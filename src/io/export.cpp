@@ -12,6 +12,7 @@
 #include <system_error>
 #include <vector>
 
+#include "heft/core/number_text.hpp"
 #include "heft/inertia/converters.hpp"
 #include "heft/io/model_export.hpp"
 #include "heft/io/payload_json.hpp"
@@ -29,16 +30,9 @@ using detail::JsonVector3;
 
 constexpr const char* kTargetNames[] = {"urdf", "mujoco", "pinocchio", "ur", "franka", "yaml"};
 
-/// %.17g: enough digits for every double to read back bit for bit.
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
 /// YAML 1.1 readers (PyYAML) take "1e-05" for a string; "1.0e-05" is a float in 1.1 and 1.2.
 std::string YamlNum(double v) {
-  std::string s = Num(v);
+  std::string s = RoundTripText(v);
   const std::size_t e = s.find_first_of("eE");
   if (e != std::string::npos && s.find('.') == std::string::npos) s.insert(e, ".0");
   return s;
@@ -49,13 +43,13 @@ std::string YamlNum(double v) {
 std::string FixedNum(double v) {
   char buf[400];
   const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::fixed);
-  if (r.ec != std::errc()) return Num(v);
+  if (r.ec != std::errc()) return RoundTripText(v);
   return std::string(buf, r.ptr);
 }
 
 void RequirePositiveMass(const ExportPayload& p, const char* what) {
   if (!(p.mass > 0.0) || !std::isfinite(p.mass)) {
-    throw std::domain_error(std::string(what) + ": the mass is not positive (" + Num(p.mass) + " kg)");
+    throw std::domain_error(std::string(what) + ": the mass is not positive (" + RoundTripText(p.mass) + " kg)");
   }
 }
 
@@ -64,8 +58,8 @@ bool IsIdentity(const Pose& X) { return X.matrix() == Mat4::Identity(); }
 std::string PoseText(const Pose& X) {
   const Vec3 p = X.translation();
   const Vec3 rpy = RpyFromRotation(X.linear());
-  return "xyz [" + Num(p.x()) + ", " + Num(p.y()) + ", " + Num(p.z()) + "], rpy [" + Num(rpy.x()) + ", " +
-         Num(rpy.y()) + ", " + Num(rpy.z()) + "]";
+  return "xyz [" + RoundTripText(p.x()) + ", " + RoundTripText(p.y()) + ", " + RoundTripText(p.z()) + "], rpy [" +
+         RoundTripText(rpy.x()) + ", " + RoundTripText(rpy.y()) + ", " + RoundTripText(rpy.z()) + "]";
 }
 
 std::string YamlVec(const Vec3& v) {
@@ -233,7 +227,8 @@ UrTargetPayload ToUrTargetPayload(const ExportPayload& p) {
     // The manual: "The maximum value allowed for each of the components of the inertia matrix is
     // +/- 133 kg*m^2. An exception is thrown if limits are exceeded."
     if (!(std::abs(e) <= 133.0)) {
-      throw std::domain_error("ur export: an inertia element (" + Num(e) + " kg*m^2) exceeds UR's limit of 133 kg*m^2");
+      throw std::domain_error("ur export: an inertia element (" + RoundTripText(e) +
+                              " kg*m^2) exceeds UR's limit of 133 kg*m^2");
     }
   }
   return u;
@@ -255,17 +250,8 @@ std::string ExportUrdf(const ExportPayload& p) {
   // URDF <inertial> (wiki.ros.org/urdf/XML/link): origin = the COM in the link frame (rpy: the
   // inertia frame's orientation, heft writes 0), mass, and ixx ixy ixz iyy iyz izz, the upper
   // triangle of the inertia about the COM in the inertia frame.
-  UrdfInertial u;  // from the payload's own numbers, not through φ, so nothing is rounded on the way
-  u.xyz = p.com;
-  u.mass = p.mass;
-  const Mat3& I = p.inertia_com;
-  u.ixx = I(0, 0);
-  u.ixy = I(0, 1);
-  u.ixz = I(0, 2);
-  u.iyy = I(1, 1);
-  u.iyz = I(1, 2);
-  u.izz = I(2, 2);
-  return "<!-- heft export: " + p.frame + " -->\n" + ToUrdfXml(u);
+  // The payload's own numbers, not through φ, so nothing is rounded on the way.
+  return "<!-- heft export: " + p.frame + " -->\n" + ToUrdfXml(ToUrdf(p.mass, p.com, p.inertia_com));
 }
 
 std::string ExportMujoco(const ExportPayload& p) {

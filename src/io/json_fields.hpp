@@ -2,6 +2,7 @@
 // Reading named fields of heft's JSON input files (payloads, compliant items) with errors that name
 // the file and the field: "FILE: field 'item.mass': expected a number". Internal to the library.
 #include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
@@ -12,6 +13,18 @@ namespace heft::detail {
 
 [[noreturn]] inline void FailField(const std::string& path, const std::string& field, const std::string& what) {
   throw std::runtime_error(path + ": field '" + field + "': " + what);
+}
+
+/// The JSON document in the file at `path`, `what` naming the file's kind ("payload file").
+/// @throws std::runtime_error "<path>: cannot open <what>" or "<path>: not valid JSON (<reason>)".
+inline nlohmann::json ParseJsonFile(const std::string& path, const std::string& what) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error(path + ": cannot open " + what);
+  try {
+    return nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range 406: a number beyond double
+    throw std::runtime_error(path + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
 }
 
 inline const nlohmann::json& JsonMember(const nlohmann::json& j, const std::string& key, const std::string& path,

@@ -11,16 +11,12 @@
 #include <string_view>
 #include <vector>
 
+#include "heft/core/number_text.hpp"
+#include "heft/inertia/converters.hpp"
+#include "heft/io/xml_scan.hpp"
+
 namespace heft {
 namespace {
-
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-std::string Triple(const Vec3& v) { return Num(v.x()) + " " + Num(v.y()) + " " + Num(v.z()); }
 
 void CheckName(const std::string& what, const std::string& name) {
   if (name.empty() || name.find_first_of("<>&\"'") != std::string::npos) {
@@ -30,16 +26,12 @@ void CheckName(const std::string& what, const std::string& name) {
 
 void CheckPayload(const ExportPayload& p, const char* what) {
   if (!(p.mass > 0.0) || !std::isfinite(p.mass)) {
-    throw std::domain_error(std::string(what) + ": the mass is not positive (" + Num(p.mass) + " kg)");
+    throw std::domain_error(std::string(what) + ": the mass is not positive (" + RoundTripText(p.mass) + " kg)");
   }
 }
 
 std::string UrdfInertialElement(const ExportPayload& p, const std::string& indent) {
-  const Mat3& I = p.inertia_com;
-  return indent + "<inertial>\n" + indent + "  <origin xyz=\"" + Triple(p.com) + "\" rpy=\"0 0 0\"/>\n" + indent +
-         "  <mass value=\"" + Num(p.mass) + "\"/>\n" + indent + "  <inertia ixx=\"" + Num(I(0, 0)) + "\" ixy=\"" +
-         Num(I(0, 1)) + "\" ixz=\"" + Num(I(0, 2)) + "\" iyy=\"" + Num(I(1, 1)) + "\" iyz=\"" + Num(I(1, 2)) +
-         "\" izz=\"" + Num(I(2, 2)) + "\"/>\n" + indent + "</inertial>\n";
+  return ToUrdfXml(ToUrdf(p.mass, p.com, p.inertia_com), indent);
 }
 
 /// One XML tag of a text: [begin, end) spans "<…>".
@@ -62,36 +54,13 @@ std::vector<Tag> Tags(const std::string& text, const std::string& source) {
     return e + end_mark.size();
   };
   while ((i = text.find('<', i)) != std::string::npos) {
-    if (text.compare(i, 4, "<!--") == 0) {
-      i = skip_to(i + 4, "-->");
-      continue;
-    }
-    if (text.compare(i, 9, "<![CDATA[") == 0) {
-      i = skip_to(i + 9, "]]>");
-      continue;
-    }
-    if (text.compare(i, 2, "<?") == 0) {
-      i = skip_to(i + 2, "?>");
-      continue;
-    }
-    if (text.compare(i, 2, "<!") == 0) {
-      i = skip_to(i + 2, ">");
+    if (const auto section = XmlSkippedSectionAt(text, i)) {
+      i = skip_to(section->body, section->end_mark);
       continue;
     }
     Tag tag;
     tag.begin = i;
-    std::size_t k = i + 1;
-    char quote = 0;
-    for (; k < text.size(); ++k) {
-      const char c = text[k];
-      if (quote != 0) {
-        if (c == quote) quote = 0;
-      } else if (c == '"' || c == '\'') {
-        quote = c;
-      } else if (c == '>') {
-        break;
-      }
-    }
+    const std::size_t k = XmlTagEnd(text, i);
     if (k >= text.size()) throw std::invalid_argument(source + ": a tag at byte " + std::to_string(i + 1) + " does not end");
     tag.end = k + 1;
     const std::string_view body(text.data() + i + 1, k - i - 1);
@@ -154,19 +123,20 @@ std::string ExportMujocoBody(const ExportPayload& p, const ModelPlacement& where
   // to rounding. Within 1e-12 of the largest moment, C is set to A + B (a change far below any
   // estimate's std); beyond that the payload is not physically consistent and is refused.
   if (!(d[0] > 0.0)) {
-    throw std::domain_error("mujoco export: a principal moment of inertia is not positive (" + Num(d[0]) +
+    throw std::domain_error("mujoco export: a principal moment of inertia is not positive (" + RoundTripText(d[0]) +
                             " kg·m²): not a physical body");
   }
   if (d[0] + d[1] < d[2]) {
     if (d[2] - (d[0] + d[1]) > 1e-12 * d[2]) {
-      throw std::domain_error("mujoco export: the principal moments " + Triple(d) +
+      throw std::domain_error("mujoco export: the principal moments " + RoundTripText(d) +
                               " break the triangle inequality A + B >= C: not a physical body");
     }
     d[2] = d[0] + d[1];
   }
-  return "<!-- heft export: " + p.frame + " -->\n<body name=\"" + where.name + "\">\n  <inertial pos=\"" + Triple(p.com) +
-         "\" mass=\"" + Num(p.mass) + "\" quat=\"" + Num(q.w()) + " " + Num(q.x()) + " " + Num(q.y()) + " " +
-         Num(q.z()) + "\" diaginertia=\"" + Triple(d) + "\"/>\n</body>\n";
+  return "<!-- heft export: " + p.frame + " -->\n<body name=\"" + where.name + "\">\n  <inertial pos=\"" +
+         RoundTripText(p.com) + "\" mass=\"" + RoundTripText(p.mass) + "\" quat=\"" + RoundTripText(q.w()) + " " +
+         RoundTripText(q.x()) + " " + RoundTripText(q.y()) + " " + RoundTripText(q.z()) + "\" diaginertia=\"" +
+         RoundTripText(d) + "\"/>\n</body>\n";
 }
 
 std::string AttachToUrdf(const std::string& urdf, const std::string& source, const ExportPayload& p,

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "heft/core/number_text.hpp"
 #include "json_fields.hpp"
 
 namespace heft {
@@ -95,14 +96,7 @@ void ValidateParameterCovariance(const Eigen::MatrixXd& covariance, const std::s
 }
 
 RigidPayload LoadPayloadJson(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open payload file");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range 406: a number beyond double
-    throw std::runtime_error(path + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
+  nlohmann::json j = detail::ParseJsonFile(path, "payload file");
   if (!j.is_object()) throw std::runtime_error(path + ": expected a JSON object with mass, com, inertia_com");
   for (const char* key : {"mass", "com", "inertia_com"}) {
     if (!j.contains(key)) FailField(path, key, "missing");
@@ -122,22 +116,19 @@ RigidPayload LoadPayloadJson(const std::string& path) {
 }
 
 std::string PayloadToJson(const RigidPayload& payload, const std::string& name) {
-  auto num = [](double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    return std::string(buf);
+  auto vec = [&](const Vec3& v) {
+    return "[" + RoundTripText(v.x()) + ", " + RoundTripText(v.y()) + ", " + RoundTripText(v.z()) + "]";
   };
-  auto vec = [&](const Vec3& v) { return "[" + num(v.x()) + ", " + num(v.y()) + ", " + num(v.z()) + "]"; };
   std::ostringstream o;
   o << "{\n";
   if (!name.empty()) o << "  \"name\": " << nlohmann::json(name).dump() << ",\n";
-  o << "  \"mass\": " << num(payload.mass) << ",\n";
+  o << "  \"mass\": " << RoundTripText(payload.mass) << ",\n";
   o << "  \"com\": " << vec(payload.p_SoCm_S) << ",\n";
   o << "  \"inertia_com\": [" << vec(payload.I_Cm_S.row(0).transpose()) << ", "
     << vec(payload.I_Cm_S.row(1).transpose()) << ", " << vec(payload.I_Cm_S.row(2).transpose()) << "],\n";
   const Vector10d phi = InertialParameters::FromMassComInertia(payload.mass, payload.p_SoCm_S, payload.I_Cm_S).vector();
   o << "  \"parameters\": [";
-  for (int i = 0; i < 10; ++i) o << (i ? ", " : "") << num(phi[i]);
+  for (int i = 0; i < 10; ++i) o << (i ? ", " : "") << RoundTripText(phi[i]);
   o << "]\n}\n";
   return o.str();
 }

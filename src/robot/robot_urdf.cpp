@@ -17,6 +17,7 @@
 
 #include "heft/inertia/inertial_parameters.hpp"
 #include "heft/io/line_reader.hpp"
+#include "heft/io/xml_scan.hpp"
 #include "heft/robot/robot_loader.hpp"
 
 namespace heft {
@@ -109,31 +110,13 @@ void CheckXmlShape(const std::string& path, std::string_view xml) {
   while (i < n) {
     const std::size_t lt = xml.find('<', i);
     if (lt == std::string_view::npos) break;
-    const std::string_view rest = xml.substr(lt);
-    if (rest.substr(0, 4) == "<!--") {
-      i = skip_to(lt + 4, "-->");
-    } else if (rest.substr(0, 9) == "<![CDATA[") {
-      i = skip_to(lt + 9, "]]>");
-    } else if (rest.substr(0, 2) == "<?") {
-      i = skip_to(lt + 2, "?>");
-    } else if (rest.substr(0, 2) == "<!") {
-      i = skip_to(lt + 2, ">");
-    } else if (rest.substr(0, 2) == "</") {
+    if (const auto section = XmlSkippedSectionAt(xml, lt)) {
+      i = skip_to(section->body, section->end_mark);
+    } else if (xml.substr(lt, 2) == "</") {
       if (depth > 0) --depth;
       i = skip_to(lt + 2, ">");
     } else {
-      std::size_t k = lt + 1;
-      char quote = 0;
-      for (; k < n; ++k) {
-        const char c = xml[k];
-        if (quote != 0) {
-          if (c == quote) quote = 0;
-        } else if (c == '"' || c == '\'') {
-          quote = c;
-        } else if (c == '>') {
-          break;
-        }
-      }
+      const std::size_t k = XmlTagEnd(xml, lt);
       const bool self_closing = k < n && k > lt + 1 && xml[k - 1] == '/';
       if (++elements > kMaxUrdfElements) {
         Fail(path, "", "line " + std::to_string(line_at(lt)) + ": more than " + std::to_string(kMaxUrdfElements) +

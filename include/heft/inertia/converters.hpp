@@ -25,10 +25,15 @@ struct UrdfInertial {
 /// The URDF inertial of `p` (rpy zero: the inertia frame is aligned with the reference frame).
 /// @throws std::domain_error if the mass is not positive.
 UrdfInertial ToUrdf(const InertialParameters& p);
+/// The URDF inertial of a body of `mass` (kg) with its COM at `com` and the inertia `inertia_com`
+/// about the COM (rpy zero), the numbers as given (none rounded on the way through φ).
+UrdfInertial ToUrdf(double mass, const Vec3& com, const Mat3& inertia_com) noexcept;
 /// Accepts any rpy.
 InertialParameters FromUrdf(const UrdfInertial& u);
 /// The element as XML text, `<inertial>…</inertial>`, numbers with 17 significant digits.
 std::string ToUrdfXml(const UrdfInertial& u);
+/// The same text with `indent` before each of its lines (the element inside a <link>).
+std::string ToUrdfXml(const UrdfInertial& u, const std::string& indent);
 /// Parses an `<inertial>` element as written by ToUrdfXml or found in a URDF file.
 /// @throws std::invalid_argument naming the missing or malformed attribute.
 UrdfInertial ParseUrdfInertialXml(const std::string& xml);

@@ -1,0 +1,25 @@
+#pragma once
+/// @file
+/// Numbers as text that reads back bit for bit: how heft's URDF, MJCF, YAML and payload-JSON
+/// writers spell a double.
+
+#include <cstdio>
+#include <string>
+
+#include "heft/core/types.hpp"
+
+namespace heft {
+
+/// `v` with 17 significant digits (%.17g): enough for every double to read back to the same bits.
+inline std::string RoundTripText(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+/// The entries of `v` as RoundTripText, separated by single spaces ("x y z": an XML attribute's form).
+inline std::string RoundTripText(const Vec3& v) {
+  return RoundTripText(v.x()) + " " + RoundTripText(v.y()) + " " + RoundTripText(v.z());
+}
+
+}  // namespace heft
