@@ -39,15 +39,6 @@ std::string Join(const std::vector<std::string>& items) {
   return out;
 }
 
-bool StartsWith(const std::string& path, std::string_view prefix) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) return false;
-  std::string b(prefix.size(), '\0');
-  const ssize_t r = ::pread(fd, b.data(), b.size(), 0);
-  ::close(fd);
-  return r == static_cast<ssize_t>(b.size()) && b == prefix;
-}
-
 }  // namespace
 
 std::string ResolveBagPath(const std::string& path) {
@@ -75,7 +66,7 @@ std::string ResolveBagPath(const std::string& path) {
   struct stat st {};
   if (path == "-" || ::stat(path.c_str(), &st) != 0 || !S_ISREG(st.st_mode)) return {};
   if (IsRosBag(path)) return path;
-  if (StartsWith(path, "#ROSBAG V")) {
+  if (HasAnyRosbagMagic(path)) {
     throw LogFormatError(path, 0, 0, "",
                          path + ": a ROS 1 bag of a format before 2.0, which heft does not read (`rosbag fix` "
                                 "rewrites it)");

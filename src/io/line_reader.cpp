@@ -3,6 +3,7 @@
 /// with read(2); a line is a view into it.
 
 #include "heft/io/line_reader.hpp"
+#include "file_access.hpp"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -251,24 +252,16 @@ std::string ReadBoundedFile(const std::string& path, std::size_t max_bytes, cons
     throw LogFormatError(path, 0, 0, "", path + ": cannot open the " + what + " (" + std::strerror(err) + ")");
   }
   std::string content;
-  char chunk[65536];
-  for (;;) {
-    const ssize_t n = ::read(fd, chunk, sizeof chunk);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      throw LogFormatError(path, 0, 0, "", path + ": cannot read the " + what + " (" + std::strerror(err) + ")");
-    }
-    if (n == 0) break;
-    if (content.size() + static_cast<std::size_t>(n) > max_bytes) {
-      ::close(fd);
-      throw LogFormatError(path, 0, 0, "", path + ": the " + what + " is larger than " + std::to_string(max_bytes) +
-                                               " bytes, the most heft reads (docs/log_format.md, \"Limits\")");
-    }
-    content.append(chunk, static_cast<std::size_t>(n));
-  }
+  const detail::ReadOutcome read = detail::ReadToEnd(fd, max_bytes, content);
   ::close(fd);
+  if (read.error != 0) {
+    throw LogFormatError(path, 0, 0, "", path + ": cannot read the " + what + " (" + std::strerror(read.error) + ")");
+  }
+  if (read.too_large) {
+    throw LogFormatError(path, 0, 0, "",
+                         path + ": the " + what + " is larger than " + std::to_string(max_bytes) +
+                             " bytes, the most heft reads (docs/log_format.md, \"Limits\")");
+  }
   return content;
 }
 

@@ -6,19 +6,20 @@
 /// lz4 chunks (the LZ4 frame format) with liblz4's frame API.
 
 #include "heft/io/mcap_reader.hpp"
-#include "file_magic.hpp"
+#include "heft/io/state_archive.hpp"
+#include "bag_file.hpp"
+#include "file_access.hpp"
 
 #include <fcntl.h>
-#include <lz4frame.h>
 #include <sys/stat.h>
 #include <unistd.h>
 #include <zstd.h>
 #include <zstd_errors.h>
 
-#include <array>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <span>
 #include <utility>
 
 namespace heft {
@@ -72,12 +73,6 @@ constexpr std::uint64_t kRecordPrefix = 9;     // opcode + uint64 length
 constexpr std::uint64_t kFooterContent = 20;   // summary_start, summary_offset_start, summary_crc
 constexpr std::uint64_t kFooterRecord = kRecordPrefix + kFooterContent;
 
-std::uint64_t Le(const unsigned char* p, int bytes) {
-  std::uint64_t v = 0;
-  for (int i = bytes - 1; i >= 0; --i) v = (v << 8) | p[i];
-  return v;
-}
-
 std::string Hex(std::string_view bytes) {
   std::string out;
   char b[4];
@@ -86,22 +81,6 @@ std::string Hex(std::string_view bytes) {
     out += b;
   }
   return out;
-}
-
-/// CRC-32 (IEEE 802.3, reflected polynomial 0xEDB88320), the checksum MCAP uses.
-std::uint32_t Crc32(const unsigned char* data, std::size_t n) {
-  static const std::array<std::uint32_t, 256> table = [] {
-    std::array<std::uint32_t, 256> t{};
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1u) != 0 ? 0xEDB88320u ^ (c >> 1) : c >> 1;
-      t[i] = c;
-    }
-    return t;
-  }();
-  std::uint32_t c = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < n; ++i) c = table[(c ^ data[i]) & 0xFFu] ^ (c >> 8);
-  return c ^ 0xFFFFFFFFu;
 }
 
 }  // namespace
@@ -139,26 +118,20 @@ struct McapReader::Impl {
 
   [[noreturn]] void Fail(std::uint64_t offset, const std::string& record_name, std::uint64_t in_chunk_at,
                          const std::string& field, const std::string& problem) const {
-    std::string where = in_chunk_at > 0 ? path + ": Chunk at byte " + std::to_string(in_chunk_at) +
-                                              ", byte " + std::to_string(offset) + " of its records (" + record_name + ")"
-                                        : path + ": byte " + std::to_string(offset) + " (" + record_name + ")";
+    std::string where = detail::BagPlace(path, "Chunk", in_chunk_at, offset, record_name);
     if (!field.empty()) where += ": field '" + field + "'";
     throw McapError(path, offset, record_name, field, where + ": " + problem);
   }
 
   /// Reads exactly n bytes at `offset`. @throws McapError on a read error or a short read.
   void ReadAt(std::uint64_t offset, void* out, std::size_t n, const char* record_name) const {
-    std::size_t done = 0;
-    auto* p = static_cast<unsigned char*>(out);
-    while (done < n) {
-      const ssize_t r = ::pread(fd, p + done, n - done, static_cast<off_t>(offset + done));
-      if (r < 0 && errno == EINTR) continue;
-      if (r < 0) Fail(offset, record_name, 0, "", std::string("cannot read: ") + std::strerror(errno));
-      if (r == 0) {
-        Fail(offset, record_name, 0, "",
-             "the file ends after " + std::to_string(offset + done) + " bytes, inside the record (it shrank while read?)");
-      }
-      done += static_cast<std::size_t>(r);
+    int error = 0;
+    const std::size_t done = detail::ReadAtOffset(fd, offset, out, n, error);
+    if (error != 0) Fail(offset, record_name, 0, "", std::string("cannot read: ") + std::strerror(error));
+    if (done < n) {
+      Fail(
+          offset, record_name, 0, "",
+          "the file ends after " + std::to_string(offset + done) + " bytes, inside the record (it shrank while read?)");
     }
   }
 
@@ -183,9 +156,9 @@ struct McapReader::Impl {
       i += bytes;
       return at;
     }
-    std::uint16_t U16(const char* field) { return static_cast<std::uint16_t>(Le(Take(2, field), 2)); }
-    std::uint32_t U32(const char* field) { return static_cast<std::uint32_t>(Le(Take(4, field), 4)); }
-    std::uint64_t U64(const char* field) { return Le(Take(8, field), 8); }
+    std::uint16_t U16(const char* field) { return static_cast<std::uint16_t>(detail::LittleEndian(Take(2, field), 2)); }
+    std::uint32_t U32(const char* field) { return static_cast<std::uint32_t>(detail::LittleEndian(Take(4, field), 4)); }
+    std::uint64_t U64(const char* field) { return detail::LittleEndian(Take(8, field), 8); }
     std::string_view Bytes32(const char* field) {
       const std::uint64_t len = U32(field);
       return {reinterpret_cast<const char*>(Take(len, field)), static_cast<std::size_t>(len)};
@@ -276,7 +249,7 @@ struct McapReader::Impl {
     unsigned char b[kRecordPrefix];
     ReadAt(at, b, sizeof b, "record");
     const std::uint8_t op = b[0];
-    const std::uint64_t len = Le(b + 1, 8);
+    const std::uint64_t len = detail::LittleEndian(b + 1, 8);
     if (len > end - at - kRecordPrefix) {
       Fail(at, OpcodeName(op), 0, "length",
            "record length " + std::to_string(len) + " runs past the end of the " + section + " (" +
@@ -306,9 +279,9 @@ struct McapReader::Impl {
     }
     unsigned char head[kFixed];
     ReadAt(at + kRecordPrefix, head, kFixed, name);
-    const std::uint64_t uncompressed_size = Le(head + 16, 8);
-    const std::uint32_t crc = static_cast<std::uint32_t>(Le(head + 24, 4));
-    const std::uint64_t compression_len = Le(head + 28, 4);
+    const std::uint64_t uncompressed_size = detail::LittleEndian(head + 16, 8);
+    const std::uint32_t crc = static_cast<std::uint32_t>(detail::LittleEndian(head + 24, 4));
+    const std::uint64_t compression_len = detail::LittleEndian(head + 28, 4);
     if (compression_len > len - kFixed - 8) {
       Fail(at, name, 0, "compression",
            "string of " + std::to_string(compression_len) + " bytes runs past the record (" +
@@ -322,7 +295,7 @@ struct McapReader::Impl {
     unsigned char rl[8];
     const std::uint64_t records_at = at + kRecordPrefix + kFixed + compression_len + 8;
     ReadAt(records_at - 8, rl, 8, name);
-    const std::uint64_t records_len = Le(rl, 8);
+    const std::uint64_t records_len = detail::LittleEndian(rl, 8);
     const std::uint64_t room = len - kFixed - compression_len - 8;
     if (records_len > room) {
       Fail(at, name, 0, "records",
@@ -360,7 +333,9 @@ struct McapReader::Impl {
       }
     }
     if (crc != 0) {
-      const std::uint32_t got = Crc32(chunk.data(), static_cast<std::size_t>(uncompressed_size));
+      // MCAP's checksum is the CRC-32 of the checkpoint files (IEEE 802.3, reflected 0xEDB88320).
+      const std::uint32_t got =
+          Crc32(std::span<const std::uint8_t>(chunk.data(), static_cast<std::size_t>(uncompressed_size)));
       if (got != crc) {
         char b[96];
         std::snprintf(b, sizeof b, "the records' CRC-32 is %08X, the chunk declares %08X (corrupted)", got, crc);
@@ -387,35 +362,13 @@ struct McapReader::Impl {
   }
 
   std::uint64_t Lz4(std::uint64_t at, std::uint64_t n, std::uint64_t declared) {
-    LZ4F_dctx* ctx = nullptr;
-    if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION)) != 0) {
-      Fail(at, "Chunk", 0, "records", "lz4: cannot create a decompression context");
+    const detail::Lz4Outcome r = detail::DecompressLz4Frames(compressed.data(), static_cast<std::size_t>(n),
+                                                             chunk.data(), static_cast<std::size_t>(declared));
+    if (!r.message.empty()) {
+      Fail(at, "Chunk", 0, r.too_large ? "uncompressed_size" : "records",
+           r.cut_short ? r.message + " (" + std::to_string(r.produced) + " bytes decompressed)" : r.message);
     }
-    struct Free {
-      LZ4F_dctx* c;
-      ~Free() { LZ4F_freeDecompressionContext(c); }
-    } free_ctx{ctx};
-    const unsigned char* src = compressed.data();
-    std::size_t src_left = static_cast<std::size_t>(n);
-    std::size_t used = 0;
-    const std::size_t cap = static_cast<std::size_t>(declared);
-    while (src_left > 0 || used < cap) {
-      std::size_t dst_size = cap - used, src_size = src_left;
-      const std::size_t r = LZ4F_decompress(ctx, chunk.data() + used, &dst_size, src, &src_size, nullptr);
-      if (LZ4F_isError(r) != 0) Fail(at, "Chunk", 0, "records", std::string("lz4: ") + LZ4F_getErrorName(r));
-      used += dst_size;
-      src += src_size;
-      src_left -= src_size;
-      if (r == 0 && src_left == 0) break;  // the last frame is complete
-      if (dst_size == 0 && src_size == 0) {
-        if (used == cap && r != 0) {
-          Fail(at, "Chunk", 0, "uncompressed_size",
-               "the lz4 data decompress to more than the " + std::to_string(declared) + " bytes the chunk declares");
-        }
-        Fail(at, "Chunk", 0, "records", "lz4: the frame is cut short (" + std::to_string(used) + " bytes decompressed)");
-      }
-    }
-    return used;
+    return r.produced;
   }
 
   /// The next record inside the current chunk. Returns true with `m` filled for a selected message.
@@ -430,7 +383,7 @@ struct McapReader::Impl {
              std::to_string(chunk_size - chunk_pos) + " byte(s) left in the chunk, too few for a record");
       }
       const std::uint8_t op = chunk[chunk_pos];
-      const std::uint64_t len = Le(chunk.data() + chunk_pos + 1, 8);
+      const std::uint64_t len = detail::LittleEndian(chunk.data() + chunk_pos + 1, 8);
       if (len > chunk_size - chunk_pos - kRecordPrefix) {
         Fail(named, OpcodeName(op), chunk_offset, "length",
              "record length " + std::to_string(len) + " runs past the end of the chunk (" +
@@ -500,19 +453,11 @@ struct McapReader::Impl {
   }
 };
 
-bool HasMcapMagic(const std::string& path) { return detail::RegularFileStartsWith(path, kMcapMagic); }
-
 McapReader::McapReader(const std::string& path, McapLimits limits) : impl_(std::make_unique<Impl>()) {
   Impl& d = *impl_;
   d.path = path;
   d.limits = limits;
-  d.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (d.fd < 0) throw McapError(path, 0, "", "", path + ": cannot open: " + std::strerror(errno));
-  struct stat st {};
-  if (::fstat(d.fd, &st) != 0 || !S_ISREG(st.st_mode)) {
-    throw McapError(path, 0, "", "", path + ": not a regular file (an MCAP bag is read from a file)");
-  }
-  d.size = static_cast<std::uint64_t>(st.st_size);
+  d.fd = detail::OpenBagFile(path, " (an MCAP bag is read from a file)", d.size);
   char magic[8] = {};
   const std::size_t head = static_cast<std::size_t>(std::min<std::uint64_t>(d.size, 8));
   d.ReadAt(0, magic, head, "magic");
@@ -537,14 +482,14 @@ McapReader::McapReader(const std::string& path, McapLimits limits) : impl_(std::
   unsigned char footer[kFooterRecord] = {};
   if (d.size >= min_end) d.ReadAt(d.size - 8 - kFooterRecord, footer, kFooterRecord, "Footer");
   if (d.size < min_end || std::string_view(tail, 8) != kMcapMagic || footer[0] != kFooter ||
-      Le(footer + 1, 8) != kFooterContent) {
+      detail::LittleEndian(footer + 1, 8) != kFooterContent) {
     d.Fail(d.size, "Footer", 0, "",
            "the file does not end in MCAP's footer and magic: it is cut short (a recording that was killed, an "
            "interrupted copy); `mcap recover` writes a complete copy");
   }
   const std::uint64_t footer_at = d.size - 8 - kFooterRecord;
-  const std::uint64_t summary_start = Le(footer + 9, 8);
-  const std::uint64_t summary_offset_start = Le(footer + 17, 8);
+  const std::uint64_t summary_start = detail::LittleEndian(footer + 9, 8);
+  const std::uint64_t summary_offset_start = detail::LittleEndian(footer + 17, 8);
   if (summary_start != 0 && (summary_start < d.data_start || summary_start > footer_at)) {
     d.Fail(footer_at, "Footer", 0, "summary_start",
            std::to_string(summary_start) + " is outside the file's records (" + std::to_string(d.data_start) + " … " +
@@ -590,15 +535,13 @@ void McapReader::SelectChannels(std::set<std::uint16_t> channel_ids) {
 bool McapReader::Next(McapMessage& message) { return impl_->NextMessage(message, true); }
 
 std::string McapReader::Where(const McapMessage& m) const {
-  if (m.chunk_offset > 0) {
-    return impl_->path + ": Chunk at byte " + std::to_string(m.chunk_offset) + ", byte " +
-           std::to_string(m.record_offset) + " of its records (Message)";
-  }
-  return impl_->path + ": byte " + std::to_string(m.record_offset) + " (Message)";
+  return detail::BagPlace(impl_->path, "Chunk", m.chunk_offset, m.record_offset, "Message");
 }
 
 const std::string& McapReader::path() const noexcept { return impl_->path; }
 std::string_view McapReader::profile() const noexcept { return impl_->profile; }
 std::uint64_t McapReader::file_bytes() const noexcept { return impl_->size; }
+
+bool HasMcapMagic(const std::string& path) { return detail::RegularFileStartsWith(path, kMcapMagic); }
 
 }  // namespace heft

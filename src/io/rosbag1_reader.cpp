@@ -5,11 +5,11 @@
 /// libbz2, lz4 chunks (roslz4 writes the LZ4 frame format) with liblz4's frame API.
 
 #include "heft/io/rosbag1_reader.hpp"
-#include "file_magic.hpp"
+#include "bag_file.hpp"
+#include "file_access.hpp"
 
 #include <bzlib.h>
 #include <fcntl.h>
-#include <lz4frame.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -43,12 +43,6 @@ const char* OpName(int op) {
   }
 }
 
-std::uint64_t Le(const unsigned char* p, std::size_t n) {
-  std::uint64_t v = 0;
-  for (std::size_t i = n; i-- > 0;) v = (v << 8) | p[i];
-  return v;
-}
-
 /// A record's header fields, name → value bytes.
 using Fields = std::map<std::string, std::string, std::less<>>;
 
@@ -73,24 +67,16 @@ struct Rosbag1Reader::Impl {
 
   [[noreturn]] void Fail(std::uint64_t offset, int op, std::uint64_t in_chunk_at, const std::string& field,
                          const std::string& problem) const {
-    std::string where = in_chunk_at > 0 ? path + ": chunk at byte " + std::to_string(in_chunk_at) + ", byte " +
-                                              std::to_string(offset) + " of its records (" + OpName(op) + ")"
-                                        : path + ": byte " + std::to_string(offset) + " (" + OpName(op) + ")";
+    std::string where = detail::BagPlace(path, "chunk", in_chunk_at, offset, OpName(op));
     if (!field.empty()) where += ": field '" + field + "'";
     throw McapError(path, offset, OpName(op), field, where + ": " + problem);
   }
 
   void ReadAt(std::uint64_t offset, void* out, std::size_t n) const {
-    std::size_t done = 0;
-    auto* p = static_cast<unsigned char*>(out);
-    while (done < n) {
-      const ssize_t r = ::pread(fd, p + done, n - done, static_cast<off_t>(offset + done));
-      if (r < 0 && errno == EINTR) continue;
-      if (r <= 0) {
-        Fail(offset, 0, 0, "", r < 0 ? std::string("cannot read: ") + std::strerror(errno) : "the file ended early");
-      }
-      done += static_cast<std::size_t>(r);
-    }
+    int error = 0;
+    const std::size_t done = detail::ReadAtOffset(fd, offset, out, n, error);
+    if (error != 0) Fail(offset, 0, 0, "", std::string("cannot read: ") + std::strerror(error));
+    if (done < n) Fail(offset, 0, 0, "", "the file ended early");
   }
 
   /// One record in `src` (file bytes read on demand when src is null) at `at` < `end`: parses the
@@ -111,7 +97,7 @@ struct Rosbag1Reader::Impl {
     if (end - at < 4) Fail(at, -1, chunk_at, "header_len", std::to_string(end - at) + " byte(s) left, too few for a record");
     unsigned char b4[4];
     get(at, 4, b4);
-    const std::uint64_t header_len = Le(b4, 4);
+    const std::uint64_t header_len = detail::LittleEndian(b4, 4);
     if (header_len > end - at - 4) {
       Fail(at, -1, chunk_at, "header_len",
            std::to_string(header_len) + " runs past the end (" + std::to_string(end - at - 4) + " bytes remain)");
@@ -124,7 +110,7 @@ struct Rosbag1Reader::Impl {
     std::size_t i = 0;
     while (i < header.size()) {
       if (header.size() - i < 4) Fail(at, -1, chunk_at, "header", "a field length cut short");
-      const std::uint64_t len = Le(header.data() + i, 4);
+      const std::uint64_t len = detail::LittleEndian(header.data() + i, 4);
       i += 4;
       if (len > header.size() - i) {
         Fail(at, -1, chunk_at, "header", "a field of " + std::to_string(len) + " bytes runs past the header");
@@ -141,7 +127,7 @@ struct Rosbag1Reader::Impl {
     const std::uint64_t data_len_at = at + 4 + header_len;
     if (end - data_len_at < 4) Fail(at, r.op, chunk_at, "data_len", "cut short");
     get(data_len_at, 4, b4);
-    r.data_len = Le(b4, 4);
+    r.data_len = detail::LittleEndian(b4, 4);
     r.data_at = data_len_at + 4;
     if (r.data_len > end - r.data_at) {
       Fail(at, r.op, chunk_at, "data_len",
@@ -156,7 +142,7 @@ struct Rosbag1Reader::Impl {
     if (it == r.fields.end() || it->second.size() != bytes) {
       Fail(at, r.op, chunk_at, name, it == r.fields.end() ? "missing" : "not " + std::to_string(bytes) + " bytes");
     }
-    return Le(reinterpret_cast<const unsigned char*>(it->second.data()), bytes);
+    return detail::LittleEndian(reinterpret_cast<const unsigned char*>(it->second.data()), bytes);
   }
 
   void AddConnection(const Rec& r, std::uint64_t at, std::uint64_t chunk_at, const unsigned char* data) {
@@ -171,7 +157,7 @@ struct Rosbag1Reader::Impl {
     // The data: the connection header, fields as in a record header; "type" is the message type.
     std::size_t i = 0;
     while (i + 4 <= r.data_len) {
-      const std::uint64_t len = Le(data + i, 4);
+      const std::uint64_t len = detail::LittleEndian(data + i, 4);
       i += 4;
       if (len > r.data_len - i) Fail(at, r.op, chunk_at, "data", "a connection header field runs past the record");
       const std::string_view f(reinterpret_cast<const char*>(data + i), static_cast<std::size_t>(len));
@@ -243,34 +229,10 @@ struct Rosbag1Reader::Impl {
   }
 
   std::uint64_t Lz4(std::uint64_t at, const Rec& r, std::uint64_t declared) {
-    LZ4F_dctx* ctx = nullptr;
-    if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION)) != 0) {
-      Fail(at, r.op, 0, "data", "lz4: cannot create a decompression context");
-    }
-    struct Free {
-      LZ4F_dctx* c;
-      ~Free() { LZ4F_freeDecompressionContext(c); }
-    } free_ctx{ctx};
-    const unsigned char* src = compressed.data();
-    std::size_t left = static_cast<std::size_t>(r.data_len), used = 0;
-    const std::size_t cap = static_cast<std::size_t>(declared);
-    while (left > 0 || used < cap) {
-      std::size_t dst = cap - used, n = left;
-      const std::size_t rc = LZ4F_decompress(ctx, chunk.data() + used, &dst, src, &n, nullptr);
-      if (LZ4F_isError(rc) != 0) Fail(at, r.op, 0, "data", std::string("lz4: ") + LZ4F_getErrorName(rc));
-      used += dst;
-      src += n;
-      left -= n;
-      if (rc == 0 && left == 0) break;
-      if (dst == 0 && n == 0) {
-        if (used == cap && rc != 0) {
-          Fail(at, r.op, 0, "size",
-               "the lz4 data decompress to more than the " + std::to_string(declared) + " bytes the chunk declares");
-        }
-        Fail(at, r.op, 0, "data", "lz4: the frame is cut short");
-      }
-    }
-    return used;
+    const detail::Lz4Outcome z = detail::DecompressLz4Frames(compressed.data(), static_cast<std::size_t>(r.data_len),
+                                                             chunk.data(), static_cast<std::size_t>(declared));
+    if (!z.message.empty()) Fail(at, r.op, 0, z.too_large ? "size" : "data", z.message);
+    return z.produced;
   }
 
   bool Message(const Rec& r, std::uint64_t at, std::uint64_t chunk_at, const unsigned char* data, McapMessage& m) {
@@ -315,17 +277,11 @@ struct Rosbag1Reader::Impl {
   }
 };
 
-bool HasRosbag1Magic(const std::string& path) { return detail::RegularFileStartsWith(path, kRosbag1Magic); }
-
 Rosbag1Reader::Rosbag1Reader(const std::string& path, McapLimits limits) : impl_(std::make_unique<Impl>()) {
   Impl& d = *impl_;
   d.path = path;
   d.limits = limits;
-  d.fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (d.fd < 0) throw McapError(path, 0, "", "", path + ": cannot open: " + std::strerror(errno));
-  struct stat st {};
-  if (::fstat(d.fd, &st) != 0 || !S_ISREG(st.st_mode)) throw McapError(path, 0, "", "", path + ": not a regular file");
-  d.size = static_cast<std::uint64_t>(st.st_size);
+  d.fd = detail::OpenBagFile(path, "", d.size);
   char magic[13] = {};
   if (d.size >= sizeof magic) d.ReadAt(0, magic, sizeof magic);
   if (d.size < sizeof magic || std::string_view(magic, sizeof magic) != kRosbag1Magic) {
@@ -363,13 +319,12 @@ void Rosbag1Reader::SelectChannels(std::set<std::uint16_t> ids) {
 bool Rosbag1Reader::Next(McapMessage& message) { return impl_->Next(message); }
 
 std::string Rosbag1Reader::Where(const McapMessage& m) const {
-  if (m.chunk_offset > 0) {
-    return impl_->path + ": chunk at byte " + std::to_string(m.chunk_offset) + ", byte " +
-           std::to_string(m.record_offset) + " of its records (message data)";
-  }
-  return impl_->path + ": byte " + std::to_string(m.record_offset) + " (message data)";
+  return detail::BagPlace(impl_->path, "chunk", m.chunk_offset, m.record_offset, "message data");
 }
 
 const std::string& Rosbag1Reader::path() const noexcept { return impl_->path; }
+
+bool HasRosbag1Magic(const std::string& path) { return detail::RegularFileStartsWith(path, kRosbag1Magic); }
+bool HasAnyRosbagMagic(const std::string& path) { return detail::RegularFileStartsWith(path, "#ROSBAG V"); }
 
 }  // namespace heft

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "heft/io/output_file.hpp"
+#include "file_access.hpp"
 
 namespace heft {
 
@@ -213,31 +214,24 @@ std::vector<std::uint8_t> ReadCheckpointFile(const std::string& path, std::strin
   // refused before it fills the memory (a 2 GB file, /dev/zero).
   constexpr std::size_t kMaxCheckpointBytes = std::size_t{64} << 20;
   const auto too_large = [&] {
-    ::close(fd);
     Refuse(CheckpointFailure::kNotACheckpoint, path,
            "larger than " + std::to_string(kMaxCheckpointBytes) + " bytes, the most a checkpoint takes");
   };
-  std::vector<std::uint8_t> bytes;
+  std::string bytes;
   struct stat st {};
   if (::fstat(fd, &st) == 0 && st.st_size > 0) {
-    if (static_cast<std::uint64_t>(st.st_size) > kMaxCheckpointBytes) too_large();
+    if (static_cast<std::uint64_t>(st.st_size) > kMaxCheckpointBytes) {
+      ::close(fd);
+      too_large();
+    }
     bytes.reserve(static_cast<std::size_t>(st.st_size));
   }
-  std::uint8_t chunk[65536];
-  for (;;) {
-    const ssize_t n = ::read(fd, chunk, sizeof chunk);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const int err = errno;
-      ::close(fd);
-      Refuse(CheckpointFailure::kIo, path, "cannot read: " + SystemReason(err));
-    }
-    if (n == 0) break;
-    if (bytes.size() + static_cast<std::size_t>(n) > kMaxCheckpointBytes) too_large();
-    bytes.insert(bytes.end(), chunk, chunk + n);
-  }
+  const detail::ReadOutcome read = detail::ReadToEnd(fd, kMaxCheckpointBytes, bytes);
   ::close(fd);
-  return DecodeCheckpoint(bytes, expected_fingerprint, path);
+  if (read.error != 0) Refuse(CheckpointFailure::kIo, path, "cannot read: " + SystemReason(read.error));
+  if (read.too_large) too_large();
+  return DecodeCheckpoint({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}, expected_fingerprint,
+                          path);
 }
 
 }  // namespace heft

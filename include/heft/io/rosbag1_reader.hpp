@@ -30,6 +30,10 @@ inline constexpr std::string_view kRosbag1Magic{"#ROSBAG V2.0\n"};
 /// True if `path` is a regular file that starts with kRosbag1Magic.
 bool HasRosbag1Magic(const std::string& path);
 
+/// True if `path` is a regular file that starts with "#ROSBAG V": a ROS 1 bag of any format version
+/// (heft reads 2.0 only, HasRosbag1Magic).
+bool HasAnyRosbagMagic(const std::string& path);
+
 class Rosbag1Reader {
  public:
   /// Opens `path`, checks the version line and the bag header, and reads the connections of the
