@@ -76,32 +76,6 @@ CompliantItemState StateFrom(const TimeProblem& pr, const Eigen::VectorXd& p) {
   return x;
 }
 
-/// StepCompliantItemRk4 (compliant_payload.cpp), operation for operation, with the first stage's
-/// acceleration `k1w` given: the residual has just evaluated the dynamics at the step's start, so
-/// each step costs four evaluations instead of five.
-CompliantItemState Rk4StepFrom(const CompliantPayload& payload, const CompliantItemState& state, const Vec3& k1w,
-                               const SensorMotion& mh, const SensorMotion& m1, double h) noexcept {
-  const auto advance = [](const CompliantItemState& base, const Eigen::Vector4d& dq, const Vec3& dw, double step) {
-    CompliantItemState out;
-    out.q_SI.coeffs() = base.q_SI.coeffs() + step * dq;
-    out.w_SI_I = base.w_SI_I + step * dw;
-    return out;
-  };
-  const Eigen::Vector4d k1q = QuaternionRate(state.q_SI, state.w_SI_I);
-  const CompliantItemState s2 = advance(state, k1q, k1w, 0.5 * h);
-  const Eigen::Vector4d k2q = QuaternionRate(s2.q_SI, s2.w_SI_I);
-  const Vec3 k2w = EvaluateCompliant(payload, s2, mh).dw_SI_I;
-  const CompliantItemState s3 = advance(state, k2q, k2w, 0.5 * h);
-  const Eigen::Vector4d k3q = QuaternionRate(s3.q_SI, s3.w_SI_I);
-  const Vec3 k3w = EvaluateCompliant(payload, s3, mh).dw_SI_I;
-  const CompliantItemState s4 = advance(state, k3q, k3w, h);
-  const Eigen::Vector4d k4q = QuaternionRate(s4.q_SI, s4.w_SI_I);
-  const Vec3 k4w = EvaluateCompliant(payload, s4, m1).dw_SI_I;
-  CompliantItemState out = advance(state, k1q + 2.0 * k2q + 2.0 * k3q + k4q, k1w + 2.0 * k2w + 2.0 * k3w + k4w, h / 6.0);
-  out.q_SI.normalize();
-  return out;
-}
-
 /// Weighted residuals over the first n samples; false when the parameters are not physical or the
 /// simulation leaves the model's range (|θ| ≥ π, non-finite).
 bool Residuals(const TimeProblem& pr, const Eigen::VectorXd& p, std::size_t n, Eigen::VectorXd& r, double* max_swing = nullptr) {
@@ -121,7 +95,7 @@ bool Residuals(const TimeProblem& pr, const Eigen::VectorXd& p, std::size_t n, E
       mid.specific_force_S = 0.5 * (s[i].motion.specific_force_S + s[i + 1].motion.specific_force_S);
       mid.w_WS_S = 0.5 * (s[i].motion.w_WS_S + s[i + 1].motion.w_WS_S);
       mid.alpha_WS_S = 0.5 * (s[i].motion.alpha_WS_S + s[i + 1].motion.alpha_WS_S);
-      x = Rk4StepFrom(pl, x, k1.dw_SI_I, mid, s[i + 1].motion, s[i + 1].t - s[i].t);
+      x = StepCompliantItemRk4From(pl, x, k1.dw_SI_I, mid, s[i + 1].motion, s[i + 1].t - s[i].t);
       const double a = RotationVector(x.q_SI).norm();
       swing = std::max(swing, a);
       if (!(a < 3.0)) return false;

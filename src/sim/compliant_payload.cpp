@@ -180,6 +180,12 @@ Eigen::Vector4d QuaternionRate(const Eigen::Quaterniond& q, const Vec3& w) noexc
 CompliantItemState StepCompliantItemRk4(const CompliantPayload& payload, const CompliantItemState& state,
                                         const SensorMotion& m0, const SensorMotion& mh, const SensorMotion& m1,
                                         double h) noexcept {
+  return StepCompliantItemRk4From(payload, state, EvaluateCompliant(payload, state, m0).dw_SI_I, mh, m1, h);
+}
+
+CompliantItemState StepCompliantItemRk4From(const CompliantPayload& payload, const CompliantItemState& state,
+                                            const Vec3& k1w, const SensorMotion& mh, const SensorMotion& m1,
+                                            double h) noexcept {
   const auto advance = [](const CompliantItemState& base, const Eigen::Vector4d& dq, const Vec3& dw, double step) {
     CompliantItemState out;
     out.q_SI.coeffs() = base.q_SI.coeffs() + step * dq;
@@ -187,7 +193,6 @@ CompliantItemState StepCompliantItemRk4(const CompliantPayload& payload, const C
     return out;
   };
   const Eigen::Vector4d k1q = QuaternionRate(state.q_SI, state.w_SI_I);
-  const Vec3 k1w = EvaluateCompliant(payload, state, m0).dw_SI_I;
   const CompliantItemState s2 = advance(state, k1q, k1w, 0.5 * h);
   const Eigen::Vector4d k2q = QuaternionRate(s2.q_SI, s2.w_SI_I);
   const Vec3 k2w = EvaluateCompliant(payload, s2, mh).dw_SI_I;
@@ -237,14 +242,7 @@ Mat3 SpringMatrix(const nlohmann::json& j, const std::string& path, const std::s
 }  // namespace
 
 CompliantPayload LoadCompliantPayloadJson(const std::string& path, const RigidPayload& tool) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path + ": cannot open compliant item file");
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {  // parse_error, or out_of_range 406: a number beyond double
-    throw std::runtime_error(path + ": not valid JSON (" + std::string(e.what()) + ")");
-  }
+  nlohmann::json j = detail::ParseJsonFile(path, "compliant item file");
   if (!j.is_object()) throw std::runtime_error(path + ": expected a JSON object with pivot, stiffness, damping, item");
   CompliantPayload p;
   p.tool = tool;

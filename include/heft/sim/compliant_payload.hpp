@@ -106,6 +106,12 @@ Eigen::Vector4d QuaternionRate(const Eigen::Quaterniond& q_SI, const Vec3& w_SI_
 CompliantItemState StepCompliantItemRk4(const CompliantPayload& payload, const CompliantItemState& state,
                                         const SensorMotion& motion_start, const SensorMotion& motion_mid,
                                         const SensorMotion& motion_end, double h) noexcept;
+/// The same step with the first stage's angular acceleration `dw_start` given
+/// (EvaluateCompliant(payload, state, motion_start).dw_SI_I, which a caller that has just evaluated
+/// the dynamics at the step's start already holds): four evaluations instead of five, the same result.
+CompliantItemState StepCompliantItemRk4From(const CompliantPayload& payload, const CompliantItemState& state,
+                                            const Vec3& dw_start, const SensorMotion& motion_mid,
+                                            const SensorMotion& motion_end, double h) noexcept;
 
 /// Reads an item file for `heft simulate --compliant ITEM.json` (the keys `heft spring` writes):
 ///   { "pivot": [x, y, z],                       m, from So in S
