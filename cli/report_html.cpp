@@ -1,6 +1,7 @@
 #include "report_html.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -650,6 +651,30 @@ std::string BuildReportHtml(const ReportInputs& in, ReportInfo* info) {
     EstimateRange(t, y, s, tv, ex);
     AddChart(page, c, ex, 400, 250);
   };
+  const auto wide_chart = [&](const LineChart& c) {  // legend above, the changes marked
+    ChartExtras ex;
+    ex.legend_above = true;
+    ex.markers = markers;
+    AddChart(page, c, ex, 600, 280);
+  };
+  // The force chart and the torque chart, three axes each: series fx … tz from the columns
+  // <prefix>fx … <prefix>tz of `table` over the times `t`.
+  const auto wrench_charts = [&](const std::array<const char*, 2>& titles, const std::array<const char*, 2>& y_labels,
+                                 bool log_y, const std::string& prefix, const std::vector<double>& t,
+                                 const auto& table) {
+    for (int group = 0; group < 2; ++group) {
+      LineChart c;
+      c.title = titles[group];
+      c.x_label = x_label;
+      c.y_label = y_labels[group];
+      c.log_y = log_y;
+      for (int a = 0; a < 3; ++a) {
+        const std::string name = std::string(group == 0 ? "f" : "t") + "xyz"[a];
+        c.series.push_back(Decimated(name, t, *table.Column(prefix + name), kAxisColors[a]));
+      }
+      wide_chart(c);
+    }
+  };
   if (have_rows) {
     h += "<h2>Estimates over time</h2>\n<p>Each parameter of the trace with its ±2σ band";
     h += have_truth ? " and the truth (dashed red)." : " (no truth given: --truth).";
@@ -673,21 +698,8 @@ std::string BuildReportHtml(const ReportInputs& in, ReportInfo* info) {
     if (all_res) {
       h += "<h2>Residuals</h2>\n<p>RMS of the a-priori residual (measured minus predicted wrench, before each "
            "update) between trace rows, per axis.</p>\n<div class=\"grid wide\">\n";
-      for (int group = 0; group < 2; ++group) {
-        LineChart c;
-        c.title = group == 0 ? "force residual RMS" : "torque residual RMS";
-        c.x_label = x_label;
-        c.y_label = group == 0 ? "force residual (N)" : "torque residual (N·m)";
-        c.log_y = true;
-        for (int a = 0; a < 3; ++a) {
-          const std::string name = std::string(group == 0 ? "res_f" : "res_t") + "xyz"[a];
-          c.series.push_back(Decimated(name.substr(4), *T, *trace.Column(name), kAxisColors[a]));
-        }
-        ChartExtras ex;
-        ex.legend_above = true;
-        ex.markers = markers;
-        AddChart(page, c, ex, 600, 280);
-      }
+      wrench_charts({"force residual RMS", "torque residual RMS"}, {"force residual (N)", "torque residual (N·m)"},
+                    true, "res_", *T, trace);
       h += "</div>\n";
     }
     if (const std::vector<double>* cond = trace.Column("condition_number")) {
@@ -700,30 +712,15 @@ std::string BuildReportHtml(const ReportInputs& in, ReportInfo* info) {
       c.y_label = "condition number (dimensionless)";
       c.log_y = true;
       c.series.push_back(Decimated("condition number", *T, *cond, kColors[2]));
-      ChartExtras ex;
-      ex.legend_above = true;
-      ex.markers = markers;
-      AddChart(page, c, ex, 600, 280);
+      wide_chart(c);
       h += "</div>\n";
     }
   }
   if (log.rows() > 0) {
     h += "<h2>Measured wrench</h2>\n<p>The log's wrench as read (before the wrench sign and any offset), per axis.</p>\n"
          "<div class=\"grid wide\">\n";
-    for (int group = 0; group < 2; ++group) {
-      LineChart c;
-      c.title = group == 0 ? "measured force" : "measured torque";
-      c.x_label = x_label;
-      c.y_label = group == 0 ? "force (N)" : "torque (N·m)";
-      for (int a = 0; a < 3; ++a) {
-        const std::string name = std::string(group == 0 ? "f" : "t") + "xyz"[a];
-        c.series.push_back(Decimated(name, *log.Column("t"), *log.Column(name), kAxisColors[a]));
-      }
-      ChartExtras ex;
-      ex.legend_above = true;
-      ex.markers = markers;
-      AddChart(page, c, ex, 600, 280);
-    }
+    wrench_charts({"measured force", "measured torque"}, {"force (N)", "torque (N·m)"}, false, "", *log.Column("t"),
+                  log);
     h += "</div>\n";
   }
   h += "<p class=\"files\">Written by heft report. Self-contained: no scripts, no external resources.</p>\n";

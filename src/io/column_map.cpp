@@ -170,6 +170,22 @@ ColumnTerm ParseTerm(std::string_view text, std::string_view item) {
   return term;
 }
 
+/// The pieces of `text` between the commas that stand outside double quotes (a quoted header name
+/// may hold commas), quotes and blanks kept: "a,\"b,c\"" gives a and "b,c".
+std::vector<std::string_view> SplitOutsideQuotes(std::string_view text) {
+  std::vector<std::string_view> pieces;
+  bool quoted = false;
+  std::size_t start = 0;
+  for (std::size_t i = 0; i <= text.size(); ++i) {
+    if (i < text.size() && text[i] == '"') quoted = !quoted;
+    if (i == text.size() || (text[i] == ',' && !quoted)) {
+      pieces.push_back(text.substr(start, i - start));
+      start = i + 1;
+    }
+  }
+  return pieces;
+}
+
 std::string TermText(const ColumnTerm& t) {
   std::string s;
   if (t.position > 0) {
@@ -214,15 +230,7 @@ std::string UnquoteHeaderField(std::string_view field) {
 
 std::vector<std::string> SplitHeaderLine(std::string_view line) {
   std::vector<std::string> fields;
-  bool quoted = false;
-  std::size_t start = 0;
-  for (std::size_t i = 0; i <= line.size(); ++i) {
-    if (i < line.size() && line[i] == '"') quoted = !quoted;
-    if (i == line.size() || (line[i] == ',' && !quoted)) {
-      fields.push_back(UnquoteHeaderField(line.substr(start, i - start)));
-      start = i + 1;
-    }
-  }
+  for (const std::string_view field : SplitOutsideQuotes(line)) fields.push_back(UnquoteHeaderField(field));
   return fields;
 }
 
@@ -230,16 +238,8 @@ ColumnMap ParseColumnMap(std::string_view spec) {
   ColumnMap map;
   map.spec = std::string(spec);
   if (TrimBlanks(spec).empty()) return map;
-  std::vector<std::string_view> items;
-  bool quoted = false;
-  std::size_t start = 0;
-  for (std::size_t i = 0; i <= spec.size(); ++i) {
-    if (i < spec.size() && spec[i] == '"') quoted = !quoted;
-    if (i == spec.size() || (spec[i] == ',' && !quoted)) {
-      items.push_back(TrimBlanks(spec.substr(start, i - start)));
-      start = i + 1;
-    }
-  }
+  std::vector<std::string_view> items = SplitOutsideQuotes(spec);
+  for (std::string_view& item : items) item = TrimBlanks(item);
   std::vector<std::string> preset_names;
   for (const Preset& p : Presets()) preset_names.emplace_back(p.name);
   for (const std::string_view item : items) {
@@ -274,8 +274,8 @@ ColumnMap ParseColumnMap(std::string_view spec) {
       }
     }
     std::string_view rest = item.substr(eq + 1);
-    quoted = false;
-    start = 0;
+    bool quoted = false;
+    std::size_t start = 0;
     for (std::size_t i = 0; i <= rest.size(); ++i) {
       if (i < rest.size() && rest[i] == '"') quoted = !quoted;
       // '+' separates terms, but not the sign of a factor's exponent (1e+3) or of a factor.

@@ -592,6 +592,14 @@ bool LogReader::ParseRow(LogSample& sample, std::size_t& line) {
 bool LogReader::Next(LogSample& sample) {
   Impl& im = *impl_;
   const std::size_t t_column = im.t_field + 1;
+  const auto pass = [&](double t) {  // the row at time t is returned; the next step is measured from it
+    im.has_step = im.has_previous_time;
+    if (im.has_previous_time) im.previous_step = t - im.previous_time;
+    im.has_previous_time = true;
+    im.previous_time = t;
+    ++rows_read_;
+    return true;
+  };
   for (;;) {
     std::size_t line = 0;
     if (im.has_pending) {
@@ -602,12 +610,7 @@ bool LogReader::Next(LogSample& sample) {
       if (!im.has_held) return false;
       im.has_held = false;
       sample = im.held;
-      im.has_step = im.has_previous_time;
-      if (im.has_previous_time) im.previous_step = sample.t - im.previous_time;
-      im.has_previous_time = true;
-      im.previous_time = sample.t;
-      ++rows_read_;
-      return true;
+      return pass(sample.t);
     }
     const double t = sample.t;
     if (im.has_held) {
@@ -617,12 +620,7 @@ bool LogReader::Next(LogSample& sample) {
         im.has_pending = true;
         sample = im.held;
         im.has_held = false;
-        im.has_step = im.has_previous_time;
-        if (im.has_previous_time) im.previous_step = sample.t - im.previous_time;
-        im.has_previous_time = true;
-        im.previous_time = sample.t;
-        ++rows_read_;
-        return true;
+        return pass(sample.t);
       }
       if (t != im.held.t && (!im.has_previous_time || t > im.previous_time)) {
         im.has_held = false;
@@ -658,12 +656,7 @@ bool LogReader::Next(LogSample& sample) {
       im.has_held = true;
       continue;
     }
-    im.has_step = im.has_previous_time;
-    if (im.has_previous_time) im.previous_step = t - im.previous_time;
-    im.has_previous_time = true;
-    im.previous_time = t;
-    ++rows_read_;
-    return true;
+    return pass(t);
   }
 }
 

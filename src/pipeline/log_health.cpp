@@ -440,12 +440,13 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
   // fit's mass sign then says nothing about the wrench's (with s negated a right wrench gives a
   // negative mass, a negated one a positive mass); the flipped fit's mass does.
   constexpr double kFlippedFitsBetter = 0.25;  // its residual sums of squares over the plain fit's (geometric mean)
+  // wrench_sign, by either test.
+  Diagnostic sign;
+  sign.code = std::string(kDiagnosticWrenchSign);
+  sign.severity = DiagnosticSeverity::kError;
+  sign.channels = {"fx", "fy", "fz", "tx", "ty", "tz"};
   if (in.have_flipped_fit && in.flipped_rss_ratio < kFlippedFitsBetter) {
     const bool wrench_too = in.flipped_mass < 0.0;
-    Diagnostic d;
-    d.code = std::string(kDiagnosticWrenchSign);
-    d.severity = DiagnosticSeverity::kError;
-    d.channels = {"fx", "fy", "fz", "tx", "ty", "tz"};
     char buf[600];
     std::snprintf(buf, sizeof buf,
                   "gravity's pull in the force has the opposite sign to the motion's: the same fit with the specific "
@@ -454,26 +455,23 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
                   "(the reported payload means nothing)",
                   1.0 / std::max(in.flipped_rss_ratio, 1e-300), in.flipped_mass, mass,
                   wrench_too ? ", and so has the wrench" : ", the wrench's sign is right");
-    d.message = buf;
-    d.remedy = std::string("negate the specific force: s* = a - g reads +9.81 m/s^2 upward at rest, g* is gravity "
-                           "pointing down (docs/log_format.md); a joint-space log: the robot model's gravity") +
-               (wrench_too ? std::string(", and --wrench-sign ") + (in.wrench_sign > 0 ? "-1" : "1") : "");
-    result.diagnostics.push_back(std::move(d));
+    sign.message = buf;
+    sign.remedy = std::string(
+                      "negate the specific force: s* = a - g reads +9.81 m/s^2 upward at rest, g* is gravity "
+                      "pointing down (docs/log_format.md); a joint-space log: the robot model's gravity") +
+                  (wrench_too ? std::string(", and --wrench-sign ") + (in.wrench_sign > 0 ? "-1" : "1") : "");
+    result.diagnostics.push_back(std::move(sign));
   } else if (negative && negative_with_offsets) {
-    Diagnostic d;
-    d.code = std::string(kDiagnosticWrenchSign);
-    d.severity = DiagnosticSeverity::kError;
-    d.channels = {"fx", "fy", "fz", "tx", "ty", "tz"};
     char buf[400];
     std::snprintf(buf, sizeof buf,
                   "the data fit the opposite wrench sign: the unconstrained mass is %.4g kg, %.0f std below zero; "
                   "the wrench in the log is probably the load on the sensor rather than the sensor's wrench on the "
                   "payload (the reported payload is the projection of a negative mass and means nothing)",
                   mass, -mass / in.sigma_mass);
-    d.message = buf;
-    d.remedy = std::string("--wrench-sign ") + (in.wrench_sign > 0 ? "-1" : "1") +
-               " (docs/conventions.md: the wrench is the one the sensor exerts on the payload)";
-    result.diagnostics.push_back(std::move(d));
+    sign.message = buf;
+    sign.remedy = std::string("--wrench-sign ") + (in.wrench_sign > 0 ? "-1" : "1") +
+                  " (docs/conventions.md: the wrench is the one the sensor exerts on the payload)";
+    result.diagnostics.push_back(std::move(sign));
   }
 
   // offset_missing: a fit with constant offsets removes, on some channel, more residual variance

@@ -12,6 +12,7 @@ namespace {
 using robot_detail::Cross;
 using robot_detail::DhRotations;
 using robot_detail::GeneralRotations;
+using robot_detail::JointOffset;
 using robot_detail::SinCosBatch;
 
 /// R_PJ(q) and p_PJ(q) of every joint into data (the mass matrix's first step).
@@ -22,16 +23,9 @@ void JointTransformsImpl(const Joints& joints, int dof, const JointVector& q, Ro
   for (int k = 0; k < dof; ++k) {
     const auto ks = static_cast<std::size_t>(k);
     const auto& j = joints[ks];
-    const auto R0 = j.X_PJ0.linear();
-    data.p_PJ[ks] = j.X_PJ0.translation();
-    double cq = 1.0, sq = 0.0;
-    if (j.type == JointType::kRevolute) {
-      cq = cos_q[ks];
-      sq = sin_q[ks];
-    } else {
-      data.p_PJ[ks] += R0.col(2) * q[k];
-    }
-    Rotations::VisitFixed(R0, cq, sq, [&](const auto& rot) { rot.ToMatrix(data.R_PJ[ks]); });
+    double cq, sq;
+    data.p_PJ[ks] = JointOffset(j, q[k], cos_q[ks], sin_q[ks], cq, sq);
+    Rotations::VisitFixed(j.X_PJ0.linear(), cq, sq, [&](const auto& rot) { rot.ToMatrix(data.R_PJ[ks]); });
   }
 }
 

@@ -186,6 +186,23 @@ struct GeneralRotations {
   }
 };
 
+/// Joint k's offset p_PJ(q) from its parent's frame, and the cosine and sine of its rotation about
+/// its z axis (1 and 0 for a prismatic joint, which moves q along z instead). `cos_q`, `sin_q`: of
+/// every joint's q (SinCosBatch).
+template <class Joint>
+inline Vec3 JointOffset(const Joint& j, double q, double cos_q, double sin_q, double& cq, double& sq) noexcept {
+  Vec3 p = j.X_PJ0.translation();
+  cq = 1.0;
+  sq = 0.0;
+  if (j.type == JointType::kRevolute) {
+    cq = cos_q;
+    sq = sin_q;
+  } else {
+    p += j.X_PJ0.linear().col(2) * q;
+  }
+  return p;
+}
+
 /// The outward Newton-Euler pass (Robot::OutwardPass) for one kind of joint rotation. `joints` is
 /// Robot's private joint table (its type deduced, not named).
 template <class Rotations, class Joints>
@@ -201,15 +218,9 @@ void OutwardPassImpl(const Joints& joints, int dof, const Pose& X_JnS, const Joi
     const auto ks = static_cast<std::size_t>(k);
     const auto& j = joints[ks];
     const auto R0 = j.X_PJ0.linear();
-    Vec3 p = j.X_PJ0.translation();
     const bool revolute = j.type == JointType::kRevolute;
-    double cq = 1.0, sq = 0.0;
-    if (revolute) {
-      cq = cos_q[ks];
-      sq = sin_q[ks];
-    } else {
-      p += R0.col(2) * q[k];
-    }
+    double cq, sq;
+    const Vec3 p = JointOffset(j, q[k], cos_q[ks], sin_q[ks], cq, sq);
     data.p_PJ[ks] = p;
     Rotations::VisitFixed(R0, cq, sq, [&](const auto& rot) {
       rot.ToMatrix(data.R_PJ[ks]);
