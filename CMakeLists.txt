@@ -161,6 +161,7 @@ heft_layer(pipeline DEPENDS core io robot compliant LIBRARIES nlohmann_json::nlo
   src/pipeline/sample_conditioner.cpp
   src/pipeline/joint_conditioner.cpp
   src/pipeline/estimation_options.cpp
+  src/pipeline/estimation_settings.cpp
   src/pipeline/log_estimation.cpp
   src/pipeline/spring_log.cpp
   src/pipeline/payload_prior.cpp

@@ -22,8 +22,6 @@ struct EstimateArgs {
   std::string log;
   EstimationArgs estimation;
   std::string output;
-  std::string trace;
-  double trace_interval = 0.01;
   bool quiet = false;
   BagArgs bag;
 };
@@ -63,8 +61,8 @@ Runner AddEstimateCommand(CLI::App& app) {
   AddEstimationOptions(cmd, args->estimation, "Make any malformed row fatal instead of skipping it");
   cmd->add_option("-o,--output", args->output,
                   "Write the result JSON here (atomically: a temporary beside it, renamed; '-': standard output)");
-  cmd->add_option("--trace", args->trace, "Write the estimate over time (CSV) here (as -o)");
-  cmd->add_option("--trace-interval", args->trace_interval, "Seconds between trace rows")
+  cmd->add_option("--trace", args->estimation.trace, "Write the estimate over time (CSV) here (as -o)");
+  cmd->add_option("--trace-interval", args->estimation.trace_interval, "Seconds between trace rows")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");
@@ -76,10 +74,8 @@ Runner AddEstimateCommand(CLI::App& app) {
       FILE* const info = args->output == "-" ? stderr : stdout;
       const std::vector<std::string> inputs = {args->log, args->estimation.robot.robot};
       if (!args->output.empty()) RefuseInputAsOutput(args->output, inputs);
-      if (!args->trace.empty()) RefuseInputAsOutput(args->trace, inputs);
-      LogEstimationOptions options = ToLogEstimationOptions(args->estimation, cmd);
-      options.trace_path = args->trace;
-      options.trace_interval_s = args->trace_interval;
+      if (!args->estimation.trace.empty()) RefuseInputAsOutput(args->estimation.trace, inputs);
+      LogEstimationOptions options = ToLogEstimationOptions(args->estimation);
       // Share of the file read, on stderr when it is a terminal (progress.hpp).
       Progress progress("heft estimate", ProgressUnit::kBytes, args->quiet ? ProgressMode::kNever : ProgressMode::kAuto);
       if (progress.enabled()) options.progress = LogReadingProgress(progress);

@@ -13,27 +13,36 @@ namespace heft::cli {
 
 namespace {
 
-/// A positive frequency in Hz, or one of `words`; the message lists them.
+/// A positive frequency in Hz, or one of `words` (FrequencySettingError); the message lists them.
 CLI::Validator FrequencyOr(const std::vector<std::string>& words) {
-  std::string listed, shape = "HZ";  // listed: ", 'auto' or 'none'" or " or 'none'"
-  for (std::size_t i = 0; i < words.size(); ++i) {
-    listed += (i + 1 == words.size() ? " or '" : ", '") + words[i] + "'";
-    shape += "|" + words[i];
+  std::string shape = "HZ";
+  for (const std::string& w : words) shape += "|" + w;
+  return CLI::Validator([words](std::string& value) { return FrequencySettingError(value, words); }, shape);
+}
+
+/// `text` as a JSON string.
+std::string JsonString(const std::string& text) {
+  std::string out = "\"";
+  for (const char c : text) {
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += c;
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned>(static_cast<unsigned char>(c)));
+      out += buf;
+    } else {
+      out += c;
+    }
   }
-  return CLI::Validator(
-      [words, listed](std::string& value) -> std::string {
-        for (const std::string& w : words) {
-          if (value == w) return {};
-        }
-        try {
-          std::size_t used = 0;
-          const double hz = std::stod(value, &used);
-          if (used == value.size() && hz > 0.0 && std::isfinite(hz)) return {};
-        } catch (const std::exception&) {
-        }
-        return "must be a positive frequency in Hz" + listed + ", got '" + value + "'";
-      },
-      shape);
+  return out + "\"";
+}
+
+/// "--long", else "-s", else the positional name.
+std::string OptionName(const CLI::Option* o) {
+  if (!o->get_lnames().empty()) return "--" + o->get_lnames().front();
+  if (!o->get_snames().empty()) return "-" + o->get_snames().front();
+  return o->get_name(true);
 }
 
 std::string FormatHz(double hz) {
@@ -193,55 +202,44 @@ void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string
                       "), a heft YAML model (.yaml/.yml) or a URDF (.urdf); see docs/robot_models.md");
 }
 
-LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args, const CLI::App* cmd) {
-  LogEstimationOptions options;
-  options.method = ParseEstimationMethod(args.method);
-  options.bias = args.bias || args.bias_drift;
-  options.bias_drift = args.bias_drift;
-  options.forgetting = args.forgetting;
-  options.forgetting_mode = ParseForgettingMode(args.forgetting_mode);
-  options.huber_threshold = args.huber;
-  options.wrench_sign = args.wrench_sign;
-  options.strict = args.strict;
-  options.columns = ToColumnMap(args.columns);
-  if (cmd->count("--cutoff") == 0) {
-    options.auto_cutoff_by_default = true;  // heft estimate's default; EstimationSession (heft live) ignores it
-  } else if (args.cutoff == "auto") {
-    options.auto_cutoff = true;
-  } else if (args.cutoff != "none") {
-    options.cutoff_hz = std::stod(args.cutoff);
-  }
-  options.channel_sigma << args.noise_force, args.noise_force, args.noise_force, args.noise_torque, args.noise_torque,
-      args.noise_torque;
-  options.sigma_specific_force = args.noise_accel;
-  options.sigma_angular_velocity = args.noise_gyro;
-  options.sigma_angular_acceleration = args.noise_angular_accel;
-  if (!args.process_noise.empty()) {
-    const auto& q = args.process_noise;
-    options.process_noise.mass = q[0];
-    options.process_noise.first_moment = q[1];
-    options.process_noise.inertia = q[2];
-    if (q.size() > 3) options.process_noise.force_bias = q[3];
-    if (q.size() > 4) options.process_noise.torque_bias = q[4];
-  }
-  options.detect_changes = args.detect_changes;
-  options.static_poses = args.static_poses;
-  options.change_detector.false_alarm_interval_s = args.false_alarm_interval;
-  if (args.detector_cutoff == "none") {
-    options.change_detector.estimate_cutoff_hz = 0.0;
-  } else if (!args.detector_cutoff.empty()) {
-    options.change_detector.estimate_cutoff_hz = std::stod(args.detector_cutoff);
-  }
-  if (!args.robot.robot.empty()) options.robot = LoadRobot(args.robot);
-  if (!args.bounds.empty()) options.bounds = ParseBounds(args.bounds);
-  if (!args.shape.empty()) {
-    const ShapeSolid shape = LoadShape(args.shape);
-    options.bounds = ShapeBounds(shape);
-    options.prior = ShapePrior(shape);
-  }
-  if (!args.prior.empty()) options.prior = LoadPayloadPrior(args.prior);
-  return options;
+std::vector<std::string> EstimationOptionNames() {
+  CLI::App scratch;
+  EstimationArgs args;
+  const std::size_t first = scratch.get_options().size();
+  AddEstimationOptions(&scratch, args, "");
+  std::vector<std::string> names;
+  const std::vector<CLI::Option*> options = scratch.get_options();
+  for (std::size_t i = first; i < options.size(); ++i) names.push_back(OptionName(options[i]));
+  return names;
 }
+
+std::string OptionsJson(CLI::App* cmd) {
+  const std::vector<std::string> shared = EstimationOptionNames();
+  std::string out = "{\"command\": " + JsonString(cmd->get_name()) + ", \"options\": [";
+  bool first = true;
+  for (CLI::Option* o : cmd->get_options()) {
+    const std::string name = OptionName(o);
+    std::string names;
+    for (const std::string& l : o->get_lnames()) names += (names.empty() ? "" : ", ") + JsonString("--" + l);
+    for (const std::string& n : o->get_snames()) names += (names.empty() ? "" : ", ") + JsonString("-" + n);
+    const bool flag = o->get_items_expected_max() == 0;
+    std::string value = "null";
+    if (!flag) {
+      if (o->get_default_str().empty()) o->capture_default_str();
+      value = JsonString(o->get_default_str());
+    }
+    bool estimation = false;
+    for (const std::string& s : shared) estimation = estimation || s == name;
+    out += std::string(first ? "\n" : ",\n") + "  {\"name\": " + JsonString(name) + ", \"names\": [" + names +
+           "], \"positional\": " + (o->get_positional() ? "true" : "false") + ", \"flag\": " +
+           (flag ? "true" : "false") + ", \"default\": " + value + ", \"estimation\": " +
+           (estimation ? "true" : "false") + "}";
+    first = false;
+  }
+  return out + "\n]}\n";
+}
+
+LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args) { return ResolveEstimationSettings(args); }
 
 bool FailOnFires(const EstimationArgs& args, const std::vector<Diagnostic>& diagnostics) {
   if (args.fail_on.empty()) return false;

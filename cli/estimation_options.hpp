@@ -7,37 +7,16 @@
 
 #include "heft/estimation/change_detection.hpp"
 #include "heft/io/column_map.hpp"
+#include "heft/pipeline/estimation_settings.hpp"
 #include "heft/pipeline/log_estimation.hpp"
 #include "robot_option.hpp"
 
 namespace heft::cli {
 
-struct EstimationArgs {
-  std::string method = "batch";
-  bool bias = false;
-  bool bias_drift = false;
-  double forgetting = 1.0;
-  std::string forgetting_mode = "exponential";
-  double huber = 0.0;
-  double wrench_sign = 1.0;
-  bool strict = false;
-  std::string cutoff;  ///< "--cutoff": a frequency in Hz, "auto" or "none"
-  double noise_force = DefaultChannelSigma()[0];
-  double noise_torque = DefaultChannelSigma()[3];
-  double noise_accel = 0.0;
-  double noise_gyro = 0.0;
-  double noise_angular_accel = 0.0;
-  std::vector<double> process_noise;
-  bool detect_changes = false;
-  bool static_poses = false;  ///< "--static"
-  double false_alarm_interval = ChangeDetectorOptions{}.false_alarm_interval_s;
-  std::string detector_cutoff;  ///< "--detector-cutoff": a frequency in Hz or "none"; empty: the default
-  RobotArgs robot;
+/// The shared options: the library's EstimationSettings (its fields are the flags, and Python's
+/// keywords), plus what only a command's exit status uses.
+struct EstimationArgs : EstimationSettings {
   std::string fail_on;  ///< "--fail-on": "warning", "error" or empty (never)
-  std::string columns;  ///< "--columns": a column map (heft/io/column_map.hpp) or empty
-  std::string bounds;   ///< "--bounds": box:… or ellipsoid:… (ParseBounds); empty: none
-  std::string shape;    ///< "--shape": a PLY/STL/OBJ file (LoadShape); empty: none
-  std::string prior;    ///< "--prior": a payload JSON with its confidence (LoadPayloadPrior); empty: none
 };
 
 /// Registers a column-map option (`--columns` or e.g. `--wrench-columns`) storing its SPEC in `spec`;
@@ -50,8 +29,21 @@ ColumnMap ToColumnMap(const std::string& spec);
 /// Registers the shared options on `cmd` (`strict_help` describes --strict for this command).
 void AddEstimationOptions(CLI::App* cmd, EstimationArgs& args, const std::string& strict_help);
 
-/// The library options the parsed arguments describe (the robot loaded). @throws what LoadRobot throws.
-LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args, const CLI::App* cmd);
+/// The names ("--method", ...) of the options AddEstimationOptions registers, in its order.
+std::vector<std::string> EstimationOptionNames();
+
+/// Every option registered on `cmd`, as JSON (`heft COMMAND --options-json`, main.cpp), for the
+/// test that checks Python reaches them (python/tests/test_options.py): {"command": NAME,
+/// "options": [{"name", "names", "positional", "flag", "default", "estimation"}, ...]} in
+/// registration order. `name` is the first long name ("--cutoff"), else the short or positional
+/// name; `default` CLI11's default string (captured here for every option that takes a value: call
+/// it before parsing, while the bound values are the defaults), null for a flag (absent: false);
+/// `estimation` whether AddEstimationOptions registers it (EstimationOptionNames).
+std::string OptionsJson(CLI::App* cmd);
+
+/// The library options the parsed arguments describe (ResolveEstimationSettings: the robot loaded).
+/// @throws what ResolveEstimationSettings throws.
+LogEstimationOptions ToLogEstimationOptions(const EstimationArgs& args);
 
 /// Whether `--fail-on` fires for these diagnostics (the command then exits with kExitDiagnostic
 /// after writing its output); always false without --fail-on.

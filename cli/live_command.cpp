@@ -560,7 +560,7 @@ int LiveRun::Finish(const LogReader* reader) {
 
 int LiveRun::Run() {
   InstallStopHandlers();
-  options_ = ToLogEstimationOptions(args_.estimation, cmd_);
+  options_ = ToLogEstimationOptions(args_.estimation);
   // --detect-changes: restart the estimate at each change from the detector's buffer (a stream
   // cannot be read a second time, as heft estimate reads its file).
   options_.restart_on_change = options_.detect_changes;

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "commands.hpp"
+#include "estimation_options.hpp"
 #include "heft/core/closest_name.hpp"
 #include "heft/version.hpp"
 
@@ -112,6 +113,12 @@ int main(int argc, char** argv) {
                    hint.empty() ? "" : ("; did you mean '" + hint + "'?").c_str());
       return heft::cli::kExitUsage;
     }
+  }
+  // `heft COMMAND --options-json` (alone; not in --help): the command's options with their defaults,
+  // for the test that checks Python reaches them (python/tests/test_options.py).
+  if (argc == 3 && argv[1][0] != '-' && std::string_view(argv[2]) == "--options-json") {
+    std::fputs(heft::cli::OptionsJson(app.get_subcommand(argv[1])).c_str(), stdout);
+    return FinishStandardOutput(heft::cli::kExitOk);
   }
   try {
     app.parse(argc, argv);

@@ -20,25 +20,6 @@ CLI::Option* AddRobotOptions(CLI::App* cmd, RobotArgs& args, const std::string& 
   return robot;
 }
 
-RobotModel LoadRobot(const RobotArgs& args) {
-  const auto ends_with = [&](const char* suffix) {
-    const std::string s(suffix);
-    if (args.robot.size() < s.size()) return false;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      if (std::tolower(static_cast<unsigned char>(args.robot[args.robot.size() - s.size() + i])) != s[i]) return false;
-    }
-    return true;
-  };
-  if (ends_with(".urdf")) {
-    UrdfOptions o;
-    o.base_link = args.base_link;
-    o.tip = args.tip;
-    return LoadRobotUrdf(args.robot, o);
-  }
-  if (!args.base_link.empty() || !args.tip.empty()) {
-    throw std::invalid_argument("--base-link and --tip apply to URDF models only");
-  }
-  return LoadRobotModel(args.robot);
-}
+RobotModel LoadRobot(const RobotArgs& args) { return LoadRobotSource(args); }
 
 }  // namespace heft::cli

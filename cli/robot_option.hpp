@@ -3,15 +3,13 @@
 #include <CLI/CLI.hpp>
 #include <string>
 
+#include "heft/pipeline/estimation_settings.hpp"
 #include "heft/robot/robot_model.hpp"
 
 namespace heft::cli {
 
-struct RobotArgs {
-  std::string robot;      ///< a preset name, a heft YAML file or a URDF file
-  std::string base_link;  ///< URDF only
-  std::string tip;        ///< URDF only
-};
+/// --robot, --base-link, --tip (the library's RobotSource, a field of EstimationSettings).
+using RobotArgs = RobotSource;
 
 /// The built-in presets, "fr3, panda, …" (RobotPresetNames()), for help texts.
 std::string RobotPresetList();
