@@ -19,10 +19,11 @@ if(NOT pybind11_FOUND)
 endif()
 message(STATUS "heft Python module: pybind11 ${pybind11_VERSION}, ${Python3_EXECUTABLE}")
 
-# Three translation units so that a 2-core build compiles them in parallel.
+# Several translation units so that a 2-core build compiles them in parallel.
 pybind11_add_module(heft_python MODULE
   src/bind_core.cpp
   src/bind_estimators.cpp
+  src/bind_options.cpp
   src/bind_robot_sim.cpp)
 set_target_properties(heft_python PROPERTIES
   OUTPUT_NAME _heft

@@ -13,6 +13,7 @@ import numpy as _np
 from ._heft import *  # noqa: F401,F403  (the bindings are the API)
 from ._heft import (  # noqa: F401  (named for readers and linters)
     BatchLeastSquares,
+    EstimationOptions,
     InertialParameters,
     LogFormatError,
     ParameterKalmanFilter,
@@ -69,12 +70,60 @@ def read_log(path, strict=False, joint_count=0, columns=""):
     return _heft.read_log(_os.fspath(path), bool(strict), int(joint_count), str(columns))
 
 
-def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0, wrench_sign=1.0,
-             strict=False, cutoff_hz=None, channel_sigma=None, sigma_specific_force=0.0,
-             sigma_angular_velocity=0.0, sigma_angular_acceleration=0.0, q_mass=0.0, q_first_moment=0.0,
-             q_inertia=0.0, q_force_bias=0.0, q_torque_bias=0.0, detect_changes=False, trace=None,
-             trace_interval=0.01, bias_drift=False, static=False, bounds=None, shape=None, prior=None,
-             **arrays):
+# Older keyword names of heft.estimate, kept: each is one EstimationOptions field (or, for
+# channel_sigma and q_*, part of one).
+_ALIASES = {
+    "cutoff_hz": "cutoff",
+    "sigma_specific_force": "noise_accel",
+    "sigma_angular_velocity": "noise_gyro",
+    "sigma_angular_acceleration": "noise_angular_accel",
+}
+_PROCESS_NOISE_ALIASES = ("q_mass", "q_first_moment", "q_inertia", "q_force_bias", "q_torque_bias")
+
+
+def _estimate_options(options, keywords, what="estimate()"):
+    """The EstimationOptions ``heft.estimate`` runs with: ``options`` (an EstimationOptions or None:
+    the CLI's defaults) with ``keywords`` set on it by name. An unknown name is a TypeError naming it
+    and the closest valid one."""
+    names = EstimationOptions.names()
+    keywords = dict(keywords)
+    canonical = {}
+    for old, new in _ALIASES.items():
+        if old in keywords:
+            if new in keywords:
+                raise TypeError("%s: give %s or %s, not both" % (what, new, old))
+            canonical[new] = keywords.pop(old)
+    q = {k: keywords.pop(k) for k in _PROCESS_NOISE_ALIASES if k in keywords}
+    if q:
+        if "process_noise" in keywords:
+            raise TypeError("%s: give process_noise or %s, not both" % (what, ", ".join(sorted(q))))
+        canonical["process_noise"] = [float(q.get(k, 0.0)) for k in _PROCESS_NOISE_ALIASES]
+    if "channel_sigma" in keywords:
+        sigma = keywords.pop("channel_sigma")
+        if sigma is not None:
+            if "noise_force" in keywords or "noise_torque" in keywords:
+                raise TypeError("%s: give noise_force/noise_torque or channel_sigma, not both" % what)
+            sigma = _np.asarray(sigma, dtype=_np.float64).reshape(-1)
+            if sigma.shape != (6,) or not (sigma[0] == sigma[1] == sigma[2] and sigma[3] == sigma[4] == sigma[5]):
+                raise ValueError("%s: channel_sigma must be 6 values, the force's three equal and the torque's three "
+                                 "equal (the CLI's --noise-force and --noise-torque), got %r" % (what, sigma.tolist()))
+            canonical["noise_force"] = float(sigma[0])
+            canonical["noise_torque"] = float(sigma[3])
+    for name in keywords:
+        if name not in names:
+            candidates = list(names) + list(_ALIASES) + list(_PROCESS_NOISE_ALIASES) + ["channel_sigma"] + list(_ARRAY_KEYS)
+            hint = _heft._closest_name(name, candidates)
+            raise TypeError("%s got an unexpected keyword argument %r%s" % (
+                what, name, "; did you mean %r?" % hint if hint else ""))
+    canonical.update(keywords)
+    if options is None:
+        return EstimationOptions(**canonical)
+    if not isinstance(options, EstimationOptions):
+        raise TypeError("%s: options must be a heft.EstimationOptions, got %r" % (what, type(options).__name__))
+    return options.replace(**canonical)
+
+
+def estimate(log=None, *, options=None, **keywords):
     """Estimates the payload from a log, as ``heft estimate`` does; returns the result JSON as a dict.
 
     ``log`` is a path to a CSV log (read by the C++ reader: bad rows skipped and counted, or fatal
@@ -84,48 +133,35 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
     optionally ``dq``, ``ddq`` ((n, dof), with ``robot``). Arrays must be finite with ``t``
     increasing (a ValueError names the array and row otherwise).
 
-    ``method``: "batch", "rls", "rtls" or "kf"; ``bias``: also the six sensor offsets; ``bias_drift``:
-    offsets linear in time (``--bias-drift``: implies ``bias``, method "batch" only; the result's
-    ``bias`` then holds at ``bias_drift["t_ref"]``, with the rates in ``bias_drift``); ``static``:
-    every row is a pose at rest (``--static``: no filter or derivative across rows, the rows grouped
-    into poses; a log whose every row is still is detected as such without it); ``robot``:
-    a preset name (``heft.robot_preset_names()``), a .yaml/.urdf path, a RobotModel or a Robot, for joint-space
-    logs. The other options are the CLI's (docs/cli.md): --forgetting, --wrench-sign, --strict,
-    --cutoff, the RTLS noise sigmas, the KF process noise, --detect-changes, --trace.
-    ``cutoff_hz="auto"`` is ``--cutoff auto`` (the cutoff from the log's wrench spectrum, read from
-    the file or the arrays first). ``cutoff_hz=None`` (the default) is heft estimate's default:
-    "auto" for a sensor-frame log with ``dw`` (with ``detect_changes``, for the estimate after the
-    last change; the detector tests the unfiltered residuals); no filter for a joint-space log with ``dq`` and ``ddq``. ``cutoff_hz="none"`` is ``--cutoff none``.
-    ``bounds`` is ``--bounds``: "box:xmin,ymin,zmin,xmax,ymax,zmax" or "ellipsoid:cx,cy,cz,ax,ay,az"
-    (sensor frame, m); a malformed one raises ValueError naming the field. ``shape`` is ``--shape``
-    (a PLY, STL or OBJ path: its bounding box as the bounds, its uniform solid as a log-det prior
-    weighted by the evidence; not with ``bounds`` or ``prior``), ``prior`` is ``--prior`` (a payload
-    JSON path with ``relative_std`` or a covariance); a malformed file raises RuntimeError naming
-    file, line and field.
+    The other keywords are the CLI's options (docs/cli.md), named as :class:`EstimationOptions`
+    names them: the option without its dashes, '-' as '_' (``method``, ``bias``, ``bias_drift``,
+    ``forgetting``, ``forgetting_mode``, ``huber``, ``wrench_sign``, ``strict``, ``cutoff``,
+    ``noise_force``, ``noise_torque``, ``noise_accel``, ``noise_gyro``, ``noise_angular_accel``,
+    ``process_noise``, ``static``, ``detect_changes``, ``false_alarm_interval``,
+    ``detector_cutoff``, ``columns``, ``bounds``, ``shape``, ``prior``, ``robot``, ``base_link``,
+    ``tip``, ``trace``, ``trace_interval``), each with the CLI's default; ``options`` an
+    EstimationOptions to start from. ``robot`` may also be a RobotModel or a Robot. ``cutoff``
+    takes a frequency in Hz, "auto" or "none"; None (the default) is heft estimate's default: the
+    automatic cutoff for a sensor-frame log with ``dw``, no filter for a joint-space log with
+    ``dq`` and ``ddq``. Older names are accepted: ``cutoff_hz`` (cutoff), ``sigma_specific_force``,
+    ``sigma_angular_velocity``, ``sigma_angular_acceleration`` (noise_accel, noise_gyro,
+    noise_angular_accel), ``q_mass``, ``q_first_moment``, ``q_inertia``, ``q_force_bias``,
+    ``q_torque_bias`` (process_noise), ``channel_sigma`` (6 values: noise_force three times, then
+    noise_torque three times). An unknown keyword is a TypeError naming it and the closest valid
+    name; a bad value a ValueError naming the CLI option; a malformed bounds, shape or prior file
+    an error naming file, line and field.
     """
-    if shape is not None and (bounds is not None or prior is not None):
-        raise ValueError("estimate: shape gives its own bounds and prior; not with bounds= or prior=")
-    is_path = isinstance(log, (str, _os.PathLike))
-    auto_cutoff = isinstance(cutoff_hz, str) and cutoff_hz == "auto"
-    no_filter = isinstance(cutoff_hz, str) and cutoff_hz == "none"
-    options = _heft._make_options(
-        method, bool(bias), _robot_model(robot), float(forgetting), float(wrench_sign), bool(strict),
-        None if cutoff_hz is None or auto_cutoff or no_filter else float(cutoff_hz),
-        None if channel_sigma is None else _np.asarray(channel_sigma, dtype=_np.float64),
-        float(sigma_specific_force), float(sigma_angular_velocity), float(sigma_angular_acceleration),
-        float(q_mass), float(q_first_moment), float(q_inertia), float(q_force_bias), float(q_torque_bias),
-        bool(detect_changes), "" if trace is None else _os.fspath(trace), float(trace_interval), auto_cutoff,
-        cutoff_hz is None, bool(bias_drift), bool(static))
-    if bounds is not None:
-        _heft._set_bounds(options, str(bounds))
-    if shape is not None:
-        _heft._set_shape(options, _os.fspath(shape))
-    if prior is not None:
-        _heft._set_prior(options, _os.fspath(prior))
-    if is_path:
+    keywords = dict(keywords)
+    arrays = {k: keywords.pop(k) for k in _ARRAY_KEYS if k in keywords}
+    robot_model = None
+    robot = keywords.get("robot")
+    if robot is not None and not isinstance(robot, (str, _os.PathLike)):
+        robot_model = _robot_model(keywords.pop("robot"))
+    opts = _estimate_options(options, keywords)
+    if isinstance(log, (str, _os.PathLike)):
         if arrays:
             raise TypeError("estimate: give a path or arrays, not both (got %s)" % ", ".join(sorted(arrays)))
-        text = _heft._estimate_path(_os.fspath(log), options)
+        text = _heft._estimate_path(_os.fspath(log), opts, robot_model)
     else:
         given = {}
         if log is not None:
@@ -136,7 +172,7 @@ def estimate(log=None, method="batch", bias=False, robot=None, *, forgetting=1.0
         unknown = sorted(set(given) - set(_ARRAY_KEYS))
         if unknown:
             raise TypeError("estimate: unknown array(s) %s (expected some of %s)" % (", ".join(unknown), ", ".join(_ARRAY_KEYS)))
-        text = _heft._estimate_arrays(*(_array(given.get(k), k) for k in _ARRAY_KEYS), options)
+        text = _heft._estimate_arrays(*(_array(given.get(k), k) for k in _ARRAY_KEYS), opts, robot_model)
     return _json.loads(text)
 
 

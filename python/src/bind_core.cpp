@@ -212,5 +212,6 @@ PYBIND11_MODULE(_heft, m) {
   py::register_exception<heft::RobotModelError>(m, "RobotModelError", PyExc_ValueError);
   heft::python::InitInertia(m);
   heft::python::InitEstimators(m);
+  heft::python::InitEstimationOptions(m);
   heft::python::InitRobotSimIo(m);
 }

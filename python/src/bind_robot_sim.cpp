@@ -69,40 +69,6 @@ py::array_t<double> Adopt(std::vector<double>&& v, std::vector<py::ssize_t> shap
   return py::array_t<double>(shape, owned->data(), free_when_done);
 }
 
-void SetWrenchSign(LogEstimationOptions& o, double wrench_sign) { o.wrench_sign = wrench_sign; }
-
-/// The options of `heft estimate`, from keyword arguments (defaults as the CLI's).
-LogEstimationOptions MakeOptions(const std::string& method, bool bias, const std::optional<RobotModel>& robot,
-                                 double forgetting, double wrench_sign, bool strict, std::optional<double> cutoff_hz,
-                                 const std::optional<Array>& channel_sigma, double sigma_specific_force,
-                                 double sigma_angular_velocity, double sigma_angular_acceleration, double q_mass,
-                                 double q_first_moment, double q_inertia, double q_force_bias, double q_torque_bias,
-                                 bool detect_changes, const std::string& trace, double trace_interval,
-                                 bool auto_cutoff, bool auto_cutoff_by_default, bool bias_drift, bool static_poses) {
-  LogEstimationOptions o;
-  o.method = ParseEstimationMethod(method);
-  o.bias = bias || bias_drift;  // as heft estimate: --bias-drift implies --bias
-  o.bias_drift = bias_drift;
-  o.static_poses = static_poses;
-  o.robot = robot;
-  o.forgetting = forgetting;
-  SetWrenchSign(o, wrench_sign);
-  o.strict = strict;
-  o.cutoff_hz = cutoff_hz;
-  o.auto_cutoff = auto_cutoff;
-  o.auto_cutoff_by_default = auto_cutoff_by_default;
-  if (channel_sigma) o.channel_sigma = Vec6(VectorData(*channel_sigma, 6, "channel_sigma"));
-  o.sigma_specific_force = sigma_specific_force;
-  o.sigma_angular_velocity = sigma_angular_velocity;
-  o.sigma_angular_acceleration = sigma_angular_acceleration;
-  o.process_noise = ParameterProcessNoise{q_mass, q_first_moment, q_inertia, q_force_bias, q_torque_bias};
-  o.detect_changes = detect_changes;
-  o.trace_path = trace;
-  o.trace_interval_s = trace_interval;
-  ValidateLogEstimationOptions(o);
-  return o;
-}
-
 /// Log columns given as arrays, checked once; row k becomes a LogSample.
 struct ArrayLog {
   py::ssize_t n = 0;
@@ -174,7 +140,8 @@ std::string EstimateArrays(const std::optional<Array>& t, const std::optional<Ar
                            const std::optional<Array>& specific_force, const std::optional<Array>& a,
                            const std::optional<Array>& g, const std::optional<Array>& w, const std::optional<Array>& dw,
                            const std::optional<Array>& q, const std::optional<Array>& dq, const std::optional<Array>& ddq,
-                           const LogEstimationOptions& given) {
+                           const EstimationSettings& settings, std::optional<RobotModel> robot) {
+  const LogEstimationOptions given = ResolveForPython(settings, std::move(robot));
   if (!t || !wrench) throw std::invalid_argument("estimate: arrays 't' and 'wrench' are required");
   if (t->ndim() != 1 || t->shape(0) == 0) throw std::invalid_argument("estimate: array 't' must be 1-D and not empty");
   ArrayLog log;
@@ -627,7 +594,8 @@ void InitRobotSimIo(py::module_& m) {
         "A log file as numpy arrays: t, wrench, then specific_force, w[, dw] or q[, dq][, ddq]; plus 'info'.");
   m.def(
       "_estimate_path",
-      [](const std::string& path, const LogEstimationOptions& o) {
+      [](const std::string& path, const EstimationSettings& settings, std::optional<RobotModel> robot) {
+        const LogEstimationOptions o = ResolveForPython(settings, std::move(robot));
         EstimationResult r;
         {
           py::gil_scoped_release release;
@@ -635,33 +603,10 @@ void InitRobotSimIo(py::module_& m) {
         }
         return ResultToJson(r);
       },
-      py::arg("path"), py::arg("options"));
+      py::arg("path"), py::arg("options"), py::arg("robot"));
   m.def("_estimate_arrays", &EstimateArrays, py::arg("t"), py::arg("wrench"), py::arg("specific_force"), py::arg("a"),
-        py::arg("g"), py::arg("w"), py::arg("dw"), py::arg("q"), py::arg("dq"), py::arg("ddq"), py::arg("options"));
-  py::class_<LogEstimationOptions>(m, "_EstimateOptions");
-  // bounds= of heft.estimate: ParseBounds' std::invalid_argument becomes a ValueError naming the field.
-  m.def(
-      "_set_bounds", [](LogEstimationOptions& options, const std::string& spec) { options.bounds = ParseBounds(spec); },
-      py::arg("options"), py::arg("spec"));
-  // shape= and prior= of heft.estimate: --shape and --prior (their errors name file, line and field).
-  m.def(
-      "_set_shape",
-      [](LogEstimationOptions& options, const std::string& path) {
-        const ShapeSolid shape = LoadShape(path);
-        options.bounds = ShapeBounds(shape);
-        options.prior = ShapePrior(shape);
-      },
-      py::arg("options"), py::arg("path"));
-  m.def(
-      "_set_prior", [](LogEstimationOptions& options, const std::string& path) { options.prior = LoadPayloadPrior(path); },
-      py::arg("options"), py::arg("path"));
-  m.def("_make_options", &MakeOptions, py::arg("method"), py::arg("bias"), py::arg("robot"), py::arg("forgetting"),
-        py::arg("wrench_sign"), py::arg("strict"), py::arg("cutoff_hz"), py::arg("channel_sigma"),
-        py::arg("sigma_specific_force"), py::arg("sigma_angular_velocity"), py::arg("sigma_angular_acceleration"),
-        py::arg("q_mass"), py::arg("q_first_moment"), py::arg("q_inertia"), py::arg("q_force_bias"),
-        py::arg("q_torque_bias"), py::arg("detect_changes"), py::arg("trace"), py::arg("trace_interval"),
-        py::arg("auto_cutoff") = false, py::arg("auto_cutoff_by_default") = false, py::arg("bias_drift") = false,
-        py::arg("static_poses") = false);
+        py::arg("g"), py::arg("w"), py::arg("dw"), py::arg("q"), py::arg("dq"), py::arg("ddq"), py::arg("options"),
+        py::arg("robot"));
 }
 
 }  // namespace heft::python

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "heft/core/types.hpp"
+#include "heft/pipeline/estimation_settings.hpp"
 
 namespace heft::python {
 
@@ -23,6 +24,10 @@ using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 void InitInertia(py::module_& m);      // bind_core.cpp: parameters, converters, payload, regressor
 void InitEstimators(py::module_& m);   // bind_estimators.cpp
 void InitRobotSimIo(py::module_& m);   // bind_robot_sim.cpp: robot models, simulator, logs, estimate
+void InitEstimationOptions(py::module_& m);  // bind_options.cpp: heft.EstimationOptions
+
+/// ResolveEstimationSettings, a malformed column map as ValueError (bind_options.cpp).
+LogEstimationOptions ResolveForPython(const EstimationSettings& settings, std::optional<RobotModel> robot);
 
 /// A 4×4 homogeneous matrix as a Pose. @throws std::invalid_argument if the last row is not
 /// [0 0 0 1] or the rotation block is not orthonormal (to 1e-9).

@@ -167,8 +167,10 @@ def test_errors_are_python_exceptions(tmp_path, logs):
     with pytest.raises(ValueError, match="need robot"):
         j = heft.read_log(logs["joint"]["path"], joint_count=6)
         heft.estimate(j)
-    with pytest.raises(TypeError, match="unknown array"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'accel'"):
         heft.estimate(t=d["t"], wrench=d["wrench"], accel=d["w"])
+    with pytest.raises(TypeError, match="unknown array"):
+        heft.estimate({"t": d["t"], "wrench": d["wrench"], "accel": d["w"]})
     with pytest.raises(ValueError, match="unknown"):
         heft.simulate(tmp_path / "x.csv", payload="no-such-tool")
 
@@ -314,5 +316,5 @@ def test_shape_and_prior_equal_cli_and_name_malformed_files(heft_cli, logs, tmp_
                          '  "relative_std": -1\n}\n')
     with pytest.raises(RuntimeError, match=r"bad.json:5: field 'relative_std': must be positive"):
         heft.estimate(log, prior=bad_prior)
-    with pytest.raises(ValueError, match="not with bounds"):
+    with pytest.raises(ValueError, match="not with --bounds"):
         heft.estimate(log, shape=obj, bounds="box:0,0,0,1,1,1")
