@@ -18,8 +18,8 @@ NOT_IN_PYTHON = {
     "--output": "where the CLI writes the result JSON; heft.estimate returns it as a dict",
     "--quiet": "silences the CLI's summary on stdout; heft.estimate prints nothing",
     "--fail-on": "sets the CLI's exit status; Python reads result['diagnostics'] (docs/diagnostics.md)",
-    "--wrench-topic": "ROS bag input (the CLI joins a bag's topics into a log first); Python reads CSV logs "
-                      "and arrays",
+    "--wrench-topic": "ROS bag input: Python reads CSV logs and arrays; `heft join BAG -o LOG.csv --wrench-topic "
+                      "...` makes the log from a bag",
     "--joint-topic": "ROS bag input, as --wrench-topic",
     "--imu-topic": "ROS bag input, as --wrench-topic",
     "--ignore-joints": "ROS bag input, as --wrench-topic",
