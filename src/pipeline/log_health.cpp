@@ -612,7 +612,9 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
                      "centre of mass), lower a stated confidence (relative_std), or estimate without it"
                : result.projection.bounds.empty()
                    ? "usually a sign, frame or offset problem: check --wrench-sign, the sensor frame and mounting "
-                     "(docs/conventions.md) and --bias; otherwise excite the motion more (heft excite)"
+                     "(docs/conventions.md) and --bias; a payload that is not rigid on the sensor (an item swinging or "
+                     "leaning on a joint or spring: heft spring, docs/compliant_payload.md) gives it too; otherwise "
+                     "excite the motion more (heft excite)"
                    : "check --bounds against the payload (sensor frame, metres), then --wrench-sign, the sensor "
                      "frame and --bias (docs/conventions.md)";
     result.diagnostics.push_back(std::move(d));

@@ -222,4 +222,30 @@ TEST(CliSpring, EstimateRaisesSwingingOnASwingingItemAndNotOnARigidOne) {
   }
 }
 
+/// A heavily damped item (Q ≈ 1.9, 5 cm below its pivot) that leans with the tilt rather than swings:
+/// `swinging` does not see it (the rigid fit follows the lean), but the rigid fit's estimate is far from
+/// physical, and `projection_large` then names `heft spring` among its causes.
+TEST(CliSpring, EstimateOnALeaningItemNamesHeftSpring) {
+  const std::string item = Tmp("spring_leaning_item.json");
+  std::ofstream(item) << R"({"pivot": [0, 0, 0.05], "stiffness": 0.5, "damping": 0.01,
+    "item": {"mass": 0.25, "com": [0, 0, -0.05], "inertia_pivot": [7e-4, 0, 0, 7e-4, 0, 1e-4]}})";
+  const std::string tool = Tmp("spring_leaning_tool.json");
+  std::ofstream(tool) << R"({"mass": 0.5, "com": [0, 0, 0.03],
+    "inertia_com": [[4e-4, 0, 0], [0, 4e-4, 0], [0, 0, 3e-4]]})";
+  const std::string log = Tmp("spring_leaning.csv");
+  const CliRun sim = Heft("simulate --robot ur5e --payload " + tool + " --compliant " + item +
+                          " --trajectory sine --sine-joint 1 --sensor nadeau-low --duration 12 -q -o " + log);
+  ASSERT_EQ(sim.code, 0) << sim.out;
+  const std::string out = Tmp("spring_leaning.json");
+  const CliRun run = Heft("estimate " + log + " --robot ur5e -o " + out);
+  ASSERT_EQ(run.code, 0) << run.out;
+  std::ifstream in(out);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  bool named = false;
+  for (const auto& d : j["diagnostics"]) {
+    if (d["code"] == "projection_large") named = d["remedy"].get<std::string>().find("heft spring") != std::string::npos;
+  }
+  EXPECT_TRUE(named) << j["diagnostics"].dump();
+}
+
 }  // namespace
