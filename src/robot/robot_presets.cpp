@@ -308,6 +308,287 @@ RobotModel Ur16e() {
   return JointOriginModel("ur16e", rows, UrJointNames(), UrToolFlange(), UrSource("ur16e"));
 }
 
+// ---------------------------------------------------------------------------------------------------------------------
+// Franka Research 3.
+// Source: Franka Robotics' description, github.com/frankaemika/franka_description (Apache-2.0, © 2023 Franka Robotics
+// GmbH), commit b299b39d9692bfae795184df32a98ce7778d56af: robots/common/franka_arm.xacro with robots/fr3/
+// kinematics.yaml (joint origins), inertials.yaml (masses, COMs, inertia tensors; link 7 without a hand) and
+// joint_limits.yaml (position, velocity, effort). B is fr3_link0 (the robot's base); the sensor is fr3_link8, the
+// flange, 0.107 m along z7 (kinematics.yaml's joint8), with no hand and no hand rotation. The joint origins are
+// Franka's modified DH table (the same as the Panda's). Acceleration limits are not in the description: infinite.
+RobotModel Fr3() {
+  const std::array<UrdfJointRow, 7> rows{{
+      {Vec3(0, 0, 0.333), Vec3(0, 0, 0), Vec3(0, 0, 1), 2.9274653454,
+       Vec3(0.0000004128, -0.0181251324, -0.0386035970), Vec3(0, 0, 0),
+       {0.023927316485107913, 1.3317903455714081e-05, -0.00011404774918616684,
+        0.0224821613275756, -0.0019950320628240115, 0.006350098258530016},
+       -2.7437, 2.7437, 2.62, 87.0},
+      {Vec3(0, 0, 0), Vec3(-1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.9355370338,
+       Vec3(0.0031828864, -0.0743221644, 0.0088146084), Vec3(0, 0, 0),
+       {0.041938946257609425, 0.00020257331521090626, 0.004077784227179924,
+        0.02514514885014724, -0.0042252158006570156, 0.06170214472888839},
+       -1.7837, 1.7837, 2.62, 87.0},
+      {Vec3(0, -0.316, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.2449013699,
+       Vec3(0.0407015686, -0.0048200565, -0.0289730823), Vec3(0, 0, 0),
+       {0.02410142547240885, 0.002404694559042109, -0.002856269270114313,
+        0.01974053266708178, -0.002104212683891874, 0.019044494482244823},
+       -2.9007, 2.9007, 2.62, 87.0},
+      {Vec3(0.0825, 0, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.6155955791,
+       Vec3(-0.0459100965, 0.0630492960, -0.0085187868), Vec3(0, 0, 0),
+       {0.03452998321913202, 0.01322552265982813, 0.01015142998484113,
+        0.028881621933049058, -0.0009762833870704552, 0.04125471171146641},
+       -3.0421, -0.1518, 2.62, 87.0},
+      {Vec3(-0.0825, 0.384, 0), Vec3(-1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.3271207594,
+       Vec3(-0.0016039605, 0.0292536262, -0.0972965990), Vec3(0, 0, 0),
+       {0.051610278463662895, -0.005715173387783472, -0.0035673167625872135,
+        0.04787729713371481, 0.010673985108535986, 0.016423625579357254},
+       -2.8065, 2.8065, 5.26, 12.0},
+      {Vec3(0, 0, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 1.8170376524,
+       Vec3(0.0597131221, -0.0410294666, -0.0101692726), Vec3(0, 0, 0),
+       {0.005412333594383447, 0.006193456360285834, 0.0014219289306117652,
+        0.014058329545509979, -0.0013140753741120031, 0.016080817924212554},
+       0.5445, 4.5169, 4.18, 12.0},
+      {Vec3(0.088, 0, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 0.6271432862,
+       Vec3(0.0045225817, 0.0086261921, -0.0161633251), Vec3(0, 0, 0),
+       {0.00021092389150104718, -2.433299114461931e-05, 4.564480393778983e-05,
+        0.00017718568002411474, 8.744070223226438e-05, 5.993190599659971e-05},
+       -3.0159, 3.0159, 5.26, 12.0},
+  }};
+  const Pose flange = RpyPose(Vec3(0, 0, 0.107), Vec3::Zero());
+  return JointOriginModel("fr3", rows,
+                          {"fr3_joint1", "fr3_joint2", "fr3_joint3", "fr3_joint4", "fr3_joint5", "fr3_joint6",
+                           "fr3_joint7"},
+                          flange,
+                          "preset fr3: Franka Robotics' franka_description (github.com/frankaemika/"
+                          "franka_description@b299b39, Apache-2.0), robots/fr3/{kinematics,inertials,"
+                          "joint_limits}.yaml; base = fr3_link0, sensor = fr3_link8 (the flange, no hand)");
+}
+
+// ---------------------------------------------------------------------------------------------------------------------
+// KUKA LBR iiwa 7 R800 and LBR iiwa 14 R820.
+// KUKA publishes no URDF. Source: the lbr_fri_ros2_stack's description (github.com/lbr-stack/lbr_fri_ros2_stack,
+// Apache-2.0), commit 218d723f817c61314988833611effddc5333ca6c: lbr_description/urdf/<model>/<model>_description.xacro
+// (joint origins and axes; link inertials "extracted via fusion2urdf" from a CAD model, not KUKA's identified values)
+// and joint_limits.yaml (position and velocity limits in degrees, converted as the xacro does: value·π/180). Its test
+// lbr_model_specifications.py gives the same position and velocity limits as KUKA's specifications (xpert.kuka.com).
+// B is lbr_link_0 (the robot's base); the sensor is lbr_link_ee, 0.035 m along z7 from link 7's frame: the output
+// flange without a media flange (0.091 + 0.035 = 0.126 m from axis 6, KUKA's dimension). Torque limits: the
+// description's 200 N·m on every joint is not KUKA's rating, so it is not used: tau_max is left infinite, like the
+// acceleration limits, which the description does not give.
+std::vector<std::string> LbrJointNames() {
+  return {"lbr_A1", "lbr_A2", "lbr_A3", "lbr_A4", "lbr_A5", "lbr_A6", "lbr_A7"};
+}
+
+std::string LbrSource(const std::string& model) {
+  std::string s = "preset ";
+  s += model;
+  s += ": lbr_fri_ros2_stack's lbr_description (github.com/lbr-stack/lbr_fri_ros2_stack@218d723, Apache-2.0), urdf/";
+  s += model;
+  s += "; base = lbr_link_0, sensor = lbr_link_ee (the flange); inertials from CAD; no torque limits";
+  return s;
+}
+
+RobotModel Iiwa7() {
+  const std::array<UrdfJointRow, 7> rows{{
+      {Vec3(0.0, 0.0, 0.1475), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 3.394011,
+       Vec3(0.0, -0.034819, 0.123299), Vec3(0, 0, 0),
+       {0.021383, 0.0, 0.0, 0.020403, 0.003797, 0.007563},
+       -2.9670597283903604, 2.9670597283903604, 1.710422666954443, kInf},
+      {Vec3(0.0, -0.0105, 0.1925), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 4.031991,
+       Vec3(0.0, 0.039793, 0.086944), Vec3(0, 0, 0),
+       {0.031697, 0.0, 0.0, 0.03008, 0.005889, 0.009666},
+       -2.0943951023931953, 2.0943951023931953, 1.710422666954443, kInf},
+      {Vec3(0.0, 0.0105, 0.2075), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 3.394011,
+       Vec3(0.0, 0.034819, 0.123299), Vec3(0, 0, 0),
+       {0.021383, 0.0, 0.0, 0.020403, -0.003797, 0.007563},
+       -2.9670597283903604, 2.9670597283903604, 1.7453292519943295, kInf},
+      {Vec3(0.0, 0.0105, 0.1925), Vec3(0, 0, 0), Vec3(0.0, -1.0, 0.0), 4.031989,
+       Vec3(0.0, -0.039793, 0.086944), Vec3(0, 0, 0),
+       {0.031695, 0.0, 0.0, 0.030079, -0.005889, 0.009665},
+       -2.0943951023931953, 2.0943951023931953, 2.2689280275926285, kInf},
+      {Vec3(0.0, -0.0105, 0.2075), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 1.529239,
+       Vec3(0.0, -0.029824, 0.076267), Vec3(0, 0, 0),
+       {0.008485, 0.0, 0.0, 0.007136, 0.002806, 0.003848},
+       -2.9670597283903604, 2.9670597283903604, 2.443460952792061, kInf},
+      {Vec3(0.0, -0.0707, 0.1925), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 2.403626,
+       Vec3(0.0, 0.07102, 0.00495), Vec3(0, 0, 0),
+       {0.007067, 0.0, 0.0, 0.006804, 0.000311, 0.004629},
+       -2.0943951023931953, 2.0943951023931953, 3.141592653589793, kInf},
+      {Vec3(0.0, 0.0707, 0.091), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 0.259474,
+       Vec3(3.0000e-06, -2.0000e-06, 1.3782e-02), Vec3(0, 0, 0),
+       {0.000171, 0.0, 0.0, 0.000171, 0.0, 0.000299},
+       -3.0543261909900763, 3.0543261909900763, 3.141592653589793, kInf},
+  }};
+  return JointOriginModel("iiwa7", rows, LbrJointNames(), RpyPose(Vec3(0, 0, 0.035), Vec3::Zero()),
+                          LbrSource("iiwa7"));
+}
+
+RobotModel Iiwa14() {
+  const std::array<UrdfJointRow, 7> rows{{
+      {Vec3(0.0, 0.0, 0.1475), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 5.289529,
+       Vec3(0.0, -0.033795, 0.132404), Vec3(0, 0, 0),
+       {0.042462, 0.0, 0.0, 0.042838, 0.006341, 0.01587},
+       -2.9670597283903604, 2.9670597283903604, 1.4835298641951802, kInf},
+      {Vec3(0.0, -0.01, 0.2125), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 5.688888,
+       Vec3(0.000136, 0.047548, 0.076322), Vec3(0, 0, 0),
+       {0.055182, -3.3e-05, 5.6e-05, 0.053983, 0.010034, 0.016523},
+       -2.0943951023931953, 2.0943951023931953, 1.4835298641951802, kInf},
+      {Vec3(0.0, 0.01, 0.228), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 3.461245,
+       Vec3(0.0, 0.034913, 0.123108), Vec3(0, 0, 0),
+       {0.02172, 0.0, 0.0, 0.02073, -0.003845, 0.007701},
+       -2.9670597283903604, 2.9670597283903604, 1.7453292519943295, kInf},
+      {Vec3(0.0, 0.0105, 0.192), Vec3(0, 0, 0), Vec3(0.0, -1.0, 0.0), 4.122995,
+       Vec3(0.0, -0.039793, 0.086944), Vec3(0, 0, 0),
+       {0.03241, 0.0, 0.0, 0.030758, -0.006022, 0.009883},
+       -2.0943951023931953, 2.0943951023931953, 1.3089969389957472, kInf},
+      {Vec3(0.0, -0.0105, 0.2075), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 1.563756,
+       Vec3(0.0, -0.029824, 0.076267), Vec3(0, 0, 0),
+       {0.008677, 0.0, 0.0, 0.007297, 0.002869, 0.003935},
+       -2.9670597283903604, 2.9670597283903604, 2.2689280275926285, kInf},
+      {Vec3(0.0, -0.0707, 0.1925), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 2.457878,
+       Vec3(0.0, 0.07102, 0.00495), Vec3(0, 0, 0),
+       {0.007227, 0.0, 0.0, 0.006958, 0.000318, 0.004734},
+       -2.0943951023931953, 2.0943951023931953, 2.356194490192345, kInf},
+      {Vec3(0.0, 0.0707, 0.091), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 0.265331,
+       Vec3(3.0000e-06, -2.0000e-06, 1.3782e-02), Vec3(0, 0, 0),
+       {0.000175, 0.0, 0.0, 0.000175, 0.0, 0.000306},
+       -3.0543261909900763, 3.0543261909900763, 2.356194490192345, kInf},
+  }};
+  return JointOriginModel("iiwa14", rows, LbrJointNames(), RpyPose(Vec3(0, 0, 0.035), Vec3::Zero()),
+                          LbrSource("iiwa14"));
+}
+
+// ---------------------------------------------------------------------------------------------------------------------
+// Kinova Gen3, 7 DoF.
+// Source: Kinova's ROS 2 description, github.com/Kinovarobotics/ros2_kortex (BSD-3-Clause, © 2018 Kinova inc.), commit
+// 1fdbef345954b326627dc3792981e18e2221450b: kortex_description/arms/gen3/7dof/urdf/gen3_macro.xacro with prefix "",
+// vision false (the bracelet without the vision module) and use_external_cable false (joints 1, 3, 5 and 7
+// continuous): joint origins, inertials, velocity and effort limits. B is base_link; the sensor is end_effector_link
+// (the fixed joint end_effector from bracelet_link), Kinova's tool frame at the interface module. The description's
+// angles are rounded (3.1416, 1.5708 rad), so its kinematics differ from Kinova's DH table (user guide) by about
+// 1e-5 rad; the preset is the description. Acceleration limits are not given: infinite.
+RobotModel Gen3() {
+  const std::array<UrdfJointRow, 7> rows{{
+      {Vec3(0, 0, 0.15643), Vec3(3.1416, 2.7629E-18, -4.9305E-36), Vec3(0, 0, 1), 1.3773,
+       Vec3(-2.3E-05, -0.010364, -0.07336), Vec3(0, 0, 0),
+       {0.00457, 1E-06, 2E-06, 0.004831, 0.000448, 0.001409},
+       -kInf, kInf, 1.3963, 39},
+      {Vec3(0, 0.005375, -0.12838), Vec3(1.5708, 2.1343E-17, -1.1102E-16), Vec3(0, 0, 1), 1.1636,
+       Vec3(-4.4E-05, -0.09958, -0.013278), Vec3(0, 0, 0),
+       {0.011088, 5E-06, 0, 0.001072, -0.000691, 0.011255},
+       -2.24, 2.24, 1.3963, 39},
+      {Vec3(0, -0.21038, -0.006375), Vec3(-1.5708, 1.2326E-32, -2.9122E-16), Vec3(0, 0, 1), 1.1636,
+       Vec3(-4.4E-05, -0.006641, -0.117892), Vec3(0, 0, 0),
+       {0.010932, 0, -7E-06, 0.011127, 0.000606, 0.001043},
+       -kInf, kInf, 1.3963, 39},
+      {Vec3(0, 0.006375, -0.21038), Vec3(1.5708, -6.6954E-17, -1.6653E-16), Vec3(0, 0, 1), 0.9302,
+       Vec3(-1.8E-05, -0.075478, -0.015006), Vec3(0, 0, 0),
+       {0.008147, -1E-06, 0, 0.000631, -0.0005, 0.008316},
+       -2.57, 2.57, 1.3963, 39},
+      {Vec3(0, -0.20843, -0.006375), Vec3(-1.5708, 2.2204E-16, -6.373E-17), Vec3(0, 0, 1), 0.6781,
+       Vec3(1E-06, -0.009432, -0.063883), Vec3(0, 0, 0),
+       {0.001596, 0, 0, 0.001607, 0.000256, 0.000399},
+       -kInf, kInf, 1.2218, 9},
+      {Vec3(0, 0.00017505, -0.10593), Vec3(1.5708, 9.2076E-28, -8.2157E-15), Vec3(0, 0, 1), 0.6781,
+       Vec3(1E-06, -0.045483, -0.00965), Vec3(0, 0, 0),
+       {0.001641, 0, 0, 0.00041, -0.000278, 0.001641},
+       -2.09, 2.09, 1.2218, 9},
+      {Vec3(0, -0.10593, -0.00017505), Vec3(-1.5708, -5.5511E-17, 9.6396E-17), Vec3(0, 0, 1), 0.364,
+       Vec3(-9.3E-05, 0.000132, -0.022905), Vec3(0, 0, 0),
+       {0.000214, 0, 1E-06, 0.000223, -2E-06, 0.00024},
+       -kInf, kInf, 1.2218, 9},
+  }};
+  const Pose tool = RpyPose(Vec3(0, 0, -0.0615250000000001), Vec3(3.14159265358979, 1.09937075168372E-32, 0));
+  return JointOriginModel("gen3", rows, {"joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6", "joint_7"},
+                          tool,
+                          "preset gen3: Kinova's ros2_kortex (github.com/Kinovarobotics/ros2_kortex@1fdbef3, "
+                          "BSD-3-Clause), kortex_description/arms/gen3/7dof/urdf/gen3_macro.xacro (no vision module); "
+                          "base = base_link, sensor = end_effector_link");
+}
+
+// ---------------------------------------------------------------------------------------------------------------------
+// UFACTORY xArm 6 and xArm 7.
+// Source: UFACTORY's ROS 2 description, github.com/xArm-Developer/xarm_ros2 (BSD-3-Clause, © 2018 UFACTORY Inc.),
+// commit 3654ba7bb2a0e502088251728d07263ea399d4a4: xarm_description/urdf/<model>/<model>.urdf.xacro with prefix "" and the
+// macro's default joint limits (as <model>_robot_macro.xacro uses them with limited false): joint origins, inertials,
+// position, velocity and effort limits. B is link_base; the sensor is link_eef (joint_eef, the identity from the last
+// link): the tool flange. The description's angles are rounded (1.5708 rad); the preset is the description.
+// Acceleration limits are not given: infinite.
+std::string XarmSource(const std::string& model) {
+  std::string s = "preset ";
+  s += model;
+  s += ": UFACTORY's xarm_ros2 (github.com/xArm-Developer/xarm_ros2@3654ba7, BSD-3-Clause), xarm_description/urdf/";
+  s += model;
+  s += "; base = link_base, sensor = link_eef";
+  return s;
+}
+
+RobotModel Xarm6() {
+  const std::array<UrdfJointRow, 6> rows{{
+      {Vec3(0, 0, 0.267), Vec3(0, 0, 0), Vec3(0, 0, 1), 2.16,
+       Vec3(-0.002, 0.02692, -0.01332), Vec3(0, 0, 0),
+       {0.00539427, 1.095E-05, 1.635E-06, 0.0048979, 0.000793, 0.00311573},
+       -6.283185307179586, 6.283185307179586, 3.14, 50.0},
+      {Vec3(0, 0, 0), Vec3(-1.5708, 0, 0), Vec3(0, 0, 1), 1.71,
+       Vec3(0.03531, -0.21398, 0.03386), Vec3(0, 0, 0),
+       {0.0248674, -0.00430651, -0.00067797, 0.00485548, 0.00457245, 0.02387827},
+       -2.059, 2.0944, 3.14, 50.0},
+      {Vec3(0.0535, -0.2845, 0), Vec3(0, 0, 0), Vec3(0, 0, 1), 1.384,
+       Vec3(0.06781, 0.10749, 0.01457), Vec3(0, 0, 0),
+       {0.0053694, 0.0014185, -0.00092094, 0.0032423, -0.00169178, 0.00501731},
+       -3.927, 0.19198, 3.14, 32.0},
+      {Vec3(0.0775, 0.3425, 0), Vec3(-1.5708, 0, 0), Vec3(0, 0, 1), 1.115,
+       Vec3(-0.00021, 0.02578, -0.02538), Vec3(0, 0, 0),
+       {0.00439263, 5.028E-05, 1.374E-05, 0.0040077, 0.00045338, 0.00110321},
+       -6.283185307179586, 6.283185307179586, 3.14, 32.0},
+      {Vec3(0, 0, 0), Vec3(1.5708, 0, 0), Vec3(0, 0, 1), 1.275,
+       Vec3(0.05428, 0.01781, 0.00543), Vec3(0, 0, 0),
+       {0.001202758, 0.000492428, -0.00039147, 0.0022876, -1.235E-04, 0.0026866},
+       -1.69297, 3.141592653589793, 3.14, 32.0},
+      {Vec3(0.076, 0.097, 0), Vec3(-1.5708, 0, 0), Vec3(0, 0, 1), 0.1096,
+       Vec3(0, 0.00064, -0.00952), Vec3(0, 0, 0),
+       {4.5293E-05, 0, 0, 4.8111E-05, 0, 7.9715E-05},
+       -6.283185307179586, 6.283185307179586, 3.14, 20.0},
+  }};
+  return JointOriginModel("xarm6", rows, {"joint1", "joint2", "joint3", "joint4", "joint5", "joint6"}, Pose::Identity(),
+                          XarmSource("xarm6"));
+}
+
+RobotModel Xarm7() {
+  const std::array<UrdfJointRow, 7> rows{{
+      {Vec3(0, 0, 0.267), Vec3(0, 0, 0), Vec3(0, 0, 1), 0.42603,
+       Vec3(-0.0042142, 0.02821, -0.0087788), Vec3(0, 0, 0),
+       {0.0014243, 3.9946E-05, 4.7078E-06, 0.00123, -0.00026073, 0.00099229},
+       -6.283185307179586, 6.283185307179586, 3.14, 50},
+      {Vec3(0, 0, 0), Vec3(-1.5708, 0, 0), Vec3(0, 0, 1), 0.56095,
+       Vec3(-3.3178E-05, -0.12849, 0.026337), Vec3(0, 0, 0),
+       {0.0031915, 3.0892E-06, 2.8729E-06, 0.0017468, -0.0010241, 0.00235},
+       -2.059, 2.0944, 3.14, 50},
+      {Vec3(0, -0.293, 0), Vec3(1.5708, 0, 0), Vec3(0, 0, 1), 0.44463,
+       Vec3(0.04223, -0.023258, -0.0096674), Vec3(0, 0, 0),
+       {0.0011454, 0.0001654, -0.0001951, 0.0010503, 0.00012027, 0.0011083},
+       -6.283185307179586, 6.283185307179586, 3.14, 30},
+      {Vec3(0.0525, 0, 0), Vec3(1.5708, 0, 0), Vec3(0, 0, 1), 0.52387,
+       Vec3(0.067148, -0.10732, 0.024479), Vec3(0, 0, 0),
+       {0.0026033, 0.00053379, 0.00036314, 0.0017649, -0.00083253, 0.0022431},
+       -0.19198, 3.927, 3.14, 30},
+      {Vec3(0.0775, -0.3425, 0), Vec3(1.5708, 0, 0), Vec3(0, 0, 1), 0.18554,
+       Vec3(-0.00023397, 0.036705, -0.080064), Vec3(0, 0, 0),
+       {0.00099549, 8.9957E-07, 8.5285E-07, 0.0008853, -0.00025682, 0.00035048},
+       -6.283185307179586, 6.283185307179586, 3.14, 30},
+      {Vec3(0, 0, 0), Vec3(1.5708, 0, 0), Vec3(0, 0, 1), 0.31344,
+       Vec3(0.058911, 0.028469, 0.0068428), Vec3(0, 0, 0),
+       {0.00052034, -0.00014989, 0.00011658, 0.00067968, 6.116E-05, 0.00078345},
+       -1.69297, 3.141592653589793, 3.14, 20},
+      {Vec3(0.076, 0.097, 0), Vec3(-1.5708, 0, 0), Vec3(0, 0, 1), 0.31468,
+       Vec3(-1.5846E-05, -0.0046377, -0.012705), Vec3(0, 0, 0),
+       {0.00016985, 1.1102E-07, 5.1075E-08, 0.00011924, -2.1251E-06, 0.00026032},
+       -6.283185307179586, 6.283185307179586, 3.14, 20},
+  }};
+  return JointOriginModel("xarm7", rows, {"joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7"},
+                          Pose::Identity(), XarmSource("xarm7"));
+}
+
 std::string Lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return s;
@@ -325,12 +606,18 @@ struct PresetEntry {
   PresetFactory make;
 };
 /// Every preset, by name in alphabetical order.
-constexpr std::array<PresetEntry, 5> kPresets{{
+constexpr std::array<PresetEntry, 11> kPresets{{
+    {"fr3", &Fr3},
+    {"gen3", &Gen3},
+    {"iiwa14", &Iiwa14},
+    {"iiwa7", &Iiwa7},
     {"panda", &Panda},
     {"ur10e", &Ur10e},
     {"ur16e", &Ur16e},
     {"ur3e", &Ur3e},
     {"ur5e", &Ur5e},
+    {"xarm6", &Xarm6},
+    {"xarm7", &Xarm7},
 }};
 
 }  // namespace

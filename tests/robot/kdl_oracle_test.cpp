@@ -513,6 +513,7 @@ struct MakerUrdf {
   std::string preset;
   std::string file;  // under tests/data/robots
   std::string base, tip;
+  bool effort_from_urdf = true;  // false: the preset leaves tau_max infinite (the URDF's effort is not the maker's)
 };
 
 constexpr int kMakerUrdfStates = 300;
@@ -561,7 +562,7 @@ void CompareWithMakerUrdf(const MakerUrdf& maker, std::mt19937_64& rng, WorstLog
     EXPECT_EQ(got.q_min, want.q_min) << "joint " << k + 1;
     EXPECT_EQ(got.q_max, want.q_max) << "joint " << k + 1;
     EXPECT_EQ(got.dq_max, want.dq_max) << "joint " << k + 1;
-    EXPECT_EQ(got.tau_max, want.tau_max) << "joint " << k + 1;
+    EXPECT_EQ(got.tau_max, maker.effort_from_urdf ? want.tau_max : JointLimits::kInf) << "joint " << k + 1;
     has_dynamics = has_dynamics || model.links[static_cast<std::size_t>(k)].mass > 0.0;
   }
 
@@ -603,6 +604,35 @@ TEST(KdlOracleMakerUrdf, UniversalRobotsESeries) {
   std::mt19937_64 rng(301);
   for (const char* name : {"ur3e", "ur10e", "ur16e"}) {
     CompareWithMakerUrdf({name, std::string(name) + ".urdf", "base_link_inertia", "tool0"}, rng, log);
+  }
+}
+
+TEST(KdlOracleMakerUrdf, FrankaResearch3) {
+  WorstLog log("MakerUrdf FR3");
+  std::mt19937_64 rng(303);
+  CompareWithMakerUrdf({"fr3", "fr3.urdf", "fr3_link0", "fr3_link8"}, rng, log);
+}
+
+// A community description (KUKA publishes none) whose 200 N·m efforts are not KUKA's: see docs/robot_models.md.
+TEST(KdlOracleMakerUrdf, KukaLbrIiwa) {
+  WorstLog log("MakerUrdf iiwa");
+  std::mt19937_64 rng(304);
+  for (const char* name : {"iiwa7", "iiwa14"}) {
+    CompareWithMakerUrdf({name, std::string(name) + ".urdf", "lbr_link_0", "lbr_link_ee", false}, rng, log);
+  }
+}
+
+TEST(KdlOracleMakerUrdf, KinovaGen3) {
+  WorstLog log("MakerUrdf Gen3");
+  std::mt19937_64 rng(305);
+  CompareWithMakerUrdf({"gen3", "gen3.urdf", "base_link", "end_effector_link"}, rng, log);
+}
+
+TEST(KdlOracleMakerUrdf, UfactoryXarm) {
+  WorstLog log("MakerUrdf xArm");
+  std::mt19937_64 rng(306);
+  for (const char* name : {"xarm6", "xarm7"}) {
+    CompareWithMakerUrdf({name, std::string(name) + ".urdf", "link_base", "link_eef"}, rng, log);
   }
 }
 

@@ -655,7 +655,7 @@ TEST(RobotLoaderUrdf, ErrorsNameTheFileAndTheElement) {
 // Presets
 
 TEST(RobotLoaderPresets, LoadValidateAndHaveTheRightDof) {
-  EXPECT_EQ(RobotPresetNames(), (std::vector<std::string>{"panda", "ur10e", "ur16e", "ur3e", "ur5e"}));
+  EXPECT_EQ(RobotPresetNames(), (std::vector<std::string>{"fr3", "gen3", "iiwa14", "iiwa7", "panda", "ur10e", "ur16e", "ur3e", "ur5e", "xarm6", "xarm7"}));
   const RobotModel ur = RobotPreset("ur5e");
   EXPECT_EQ(ur.dof(), 6);
   EXPECT_EQ(ur.convention, DhConvention::kStandard);
@@ -687,7 +687,7 @@ TEST(RobotLoaderPresets, LoadValidateAndHaveTheRightDof) {
     RobotPreset("kuka");
     FAIL() << "no error";
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("panda, ur10e, ur16e, ur3e, ur5e"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("fr3, gen3, iiwa14, iiwa7, panda, ur10e, ur16e, ur3e, ur5e, xarm6, xarm7"), std::string::npos) << e.what();
   }
 }
 
@@ -747,7 +747,7 @@ TEST(RobotLoaderDispatch, PresetsYamlAndUrdf) {
   } catch (const std::invalid_argument& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("'robot.txt'"), std::string::npos) << msg;
-    EXPECT_NE(msg.find("panda, ur10e, ur16e, ur3e, ur5e"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("fr3, gen3, iiwa14, iiwa7, panda, ur10e, ur16e, ur3e, ur5e, xarm6, xarm7"), std::string::npos) << msg;
   }
 }
 
