@@ -2,6 +2,8 @@
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -59,8 +61,21 @@ void RobotModel::Validate() const {
     if ((l.inertia_com - l.inertia_com.transpose()).cwiseAbs().maxCoeff() > 1e-12) {
       Fail(*this, i, "inertia", "is not symmetric");
     }
-    const double lmin = Eigen::SelfAdjointEigenSolver<Mat3>(l.inertia_com, Eigen::EigenvaluesOnly).eigenvalues()[0];
-    if (lmin < -1e-12) Fail(*this, i, "inertia", "is not positive semidefinite (eigenvalue " + std::to_string(lmin) + ")");
+    // Principal moments, ascending. Any rigid body's satisfy A + B >= C (the mass's distances from one axis squared
+    // are at most the sums of its distances from the other two): a tensor that breaks this, often a CAD export's
+    // rounding or a tensor taken about the wrong point, is no body's, and physics engines (MuJoCo) refuse it.
+    const Vec3 moments = Eigen::SelfAdjointEigenSolver<Mat3>(l.inertia_com, Eigen::EigenvaluesOnly).eigenvalues();
+    if (moments[0] < -1e-12) {
+      Fail(*this, i, "inertia", "is not positive semidefinite (eigenvalue " + std::to_string(moments[0]) + ")");
+    }
+    if (moments[0] + moments[1] < moments[2] - 1e-12) {
+      std::ostringstream os;
+      os << std::setprecision(6) << "is not a rigid body's: its principal moments " << moments[0] << ", " << moments[1]
+         << ", " << moments[2] << " kg·m² break the triangle inequality A + B >= C (" << moments[0] << " + "
+         << moments[1] << " < " << moments[2] << "); correct the link's inertia tensor (about its COM, in the link "
+         << "frame)";
+      Fail(*this, i, "inertia", os.str());
+    }
     if (convention == DhConvention::kJointOrigins) {
       if (!l.origin.matrix().allFinite()) Fail(*this, i, "origin", "is not finite");
       if (!l.axis.allFinite() || std::abs(l.axis.norm() - 1.0) > 1e-9) Fail(*this, i, "axis", "must be a unit vector");

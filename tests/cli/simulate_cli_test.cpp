@@ -46,6 +46,15 @@ TEST(CliSimulate, EveryPresetIsListedAndSimulatesAndEstimates) {
       EXPECT_NE(help.out.find(name), std::string::npos) << command << " --help does not list " << name;
     }
   }
+  // simulate --help says where each preset's link inertias come from, and which are not the maker's.
+  const CliRun simulate_help = Heft("simulate --help");
+  const std::size_t from = simulate_help.out.find("link inertias"), to = simulate_help.out.find("Sources:", from);
+  ASSERT_NE(to, std::string::npos) << simulate_help.out;
+  const std::string inertia_note = simulate_help.out.substr(from, to - from);
+  for (const std::string& name : presets) {
+    EXPECT_NE(inertia_note.find(" " + name), std::string::npos) << "no inertia source for " << name << ": " << inertia_note;
+  }
+  EXPECT_NE(simulate_help.out.find("iiwa7, iiwa14: NOT KUKA's"), std::string::npos) << simulate_help.out;
   const CliRun unknown = Heft("estimate " + Tmp("none.csv") + " --robot ur7");
   EXPECT_EQ(unknown.code, 1) << unknown.out;  // a bad model is bad input (docs/cli.md, exit codes)
   for (const std::string& name : presets) EXPECT_NE(unknown.out.find(name), std::string::npos) << unknown.out;

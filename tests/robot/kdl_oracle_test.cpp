@@ -632,7 +632,7 @@ TEST(KdlOracleMakerUrdf, UfactoryXarm) {
   WorstLog log("MakerUrdf xArm");
   std::mt19937_64 rng(306);
   for (const char* name : {"xarm6", "xarm7"}) {
-    CompareWithMakerUrdf({name, std::string(name) + ".urdf", "link_base", "link_eef"}, rng, log);
+    CompareWithMakerUrdf({name, std::string(name) + ".urdf", "link_base", name == std::string("xarm6") ? "link6" : "link7"}, rng, log);
   }
 }
 

@@ -270,6 +270,43 @@ TEST(RobotLoaderYaml, OtherMistakesAreLocated) {
                   "duplicate key");
 }
 
+// A link inertia no rigid body has: principal moments breaking A + B >= C. The tensor is UFACTORY's xArm 6 link 2 as
+// xarm_ros2's master branch gives it (principal moments 0.00306, 0.02364, 0.02690 kg·m²): positive definite, and its
+// diagonal alone passes the test, so only the principal moments show it. A thin rod's (0, I, I: A + B = C) passes.
+constexpr const char* kNonPhysicalInertia = "[0.0248674, -0.00430651, -0.00067797, 0.00485548, 0.00457245, 0.02387827]";
+
+TEST(RobotLoaderYaml, NonPhysicalLinkInertiaIsLocated) {
+  ExpectYamlError("triangle.yaml",
+                  std::string(kGoodHead) + "  - {a: 0, alpha: 0, d: 0, mass: 1.71, inertia: " + kNonPhysicalInertia +
+                      "}\n",
+                  5, "links[1].inertia", "break the triangle inequality A + B >= C");
+  const std::string rod = WriteFile("rod.yaml", std::string(kGoodHead) +
+                                                    "  - {a: 0, alpha: 0, d: 0, mass: 1, inertia: [0, 0, 0, 0.1, 0, 0.1]}\n");
+  EXPECT_NO_THROW(LoadRobotYaml(rod));
+}
+
+TEST(RobotModelValidate, RefusesNonPhysicalLinkInertia) {
+  RobotModel m = RobotPreset("ur5e");
+  m.links[2].inertia_com << 0.0248674, -0.00430651, -0.00067797,  //
+      -0.00430651, 0.00485548, 0.00457245,                          //
+      -0.00067797, 0.00457245, 0.02387827;
+  try {
+    m.Validate();
+    ADD_FAILURE() << "no error";
+  } catch (const std::invalid_argument& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("robot model 'ur5e', link 3, field 'inertia': is not a rigid body's"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("0.00305792 + 0.0236436 < 0.0268997"), std::string::npos) << msg;
+  }
+  // Moments on the bound (a thin rod, a flat plate) and tiny violations from rounding (1e-13 kg·m²) pass.
+  m.links[2].inertia_com = Vec3(0.0, 0.2, 0.2).asDiagonal();
+  EXPECT_NO_THROW(m.Validate());
+  m.links[2].inertia_com = Vec3(0.1, 0.2, 0.3 + 1e-13).asDiagonal();
+  EXPECT_NO_THROW(m.Validate());
+  m.links[2].inertia_com = Vec3(0.1, 0.2, 0.3 + 1e-9).asDiagonal();
+  EXPECT_THROW(m.Validate(), std::invalid_argument);
+}
+
 TEST(RobotLoaderYaml, UnreadableFileNamesIt) {
   const std::string path = std::string(HEFT_TEST_TMPDIR) + "/robot_loader/does_not_exist.yaml";
   try {
@@ -646,6 +683,16 @@ TEST(RobotLoaderUrdf, ErrorsNameTheFileAndTheElement) {
 </robot>)");
   ExpectUrdfError(negative, {}, "joint 'j' (child link 'arm')", "mass': is negative");
 
+  const std::string triangle = WriteFile("triangle.urdf", R"(<robot name="t">
+  <link name="base"/>
+  <joint name="j" type="revolute"><parent link="base"/><child link="arm"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <link name="arm"><inertial><origin xyz="0.03531 -0.21398 0.03386" rpy="0.3 -0.2 0.1"/><mass value="1.71"/>
+    <inertia ixx="0.0248674" ixy="-0.00430651" ixz="-0.00067797" iyy="0.00485548" iyz="0.00457245" izz="0.02387827"/>
+  </inertial></link>
+</robot>)");
+  ExpectUrdfError(triangle, {}, "joint 'j' (child link 'arm')", "inertia': is not a rigid body's");
+
   const std::string broken = WriteFile("broken.urdf", "<robot name=\"b\"><link name=\"a\"></robot>");
   ExpectUrdfError(broken, {}, "", "could not parse");
   ExpectUrdfError(std::string(HEFT_TEST_TMPDIR) + "/robot_loader/missing.urdf", {}, "", "cannot open the file");
@@ -671,7 +718,8 @@ TEST(RobotLoaderPresets, LoadValidateAndHaveTheRightDof) {
     for (const auto& l : m->links) {
       EXPECT_GT(l.mass, 0.0);
       EXPECT_GT(l.inertia_com.trace(), 0.0);
-      EXPECT_LT(l.limits.tau_max, kInf);
+      // The iiwa description's efforts are not KUKA's ratings (docs/robot_models.md): those presets have none.
+      if (m->name != "iiwa7" && m->name != "iiwa14") EXPECT_LT(l.limits.tau_max, kInf) << m->name;
       EXPECT_LT(l.limits.dq_max, kInf);
     }
   }

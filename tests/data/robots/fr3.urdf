@@ -114,6 +114,7 @@
     <axis xyz="0 0 1"/>
     <limit lower="-3.0159" upper="3.0159" effort="12.0" velocity="5.26"/>
   </joint>
+  <link name="fr3_link8"/>
   <joint name="fr3_joint8" type="fixed">
     <origin rpy="0 0 0" xyz="0 0 0.107"/>
     <parent link="fr3_link7"/>

@@ -1,7 +1,9 @@
 <?xml version="1.0"?>
-<!-- xarm6: expanded from xArm-Developer/xarm_ros2@3654ba7bb2a0e502088251728d07263ea399d4a4 (BSD-3-Clause),
+<!-- xarm6: expanded from xArm-Developer/xarm_ros2@5109131e7870c7d6e1075042d531e659d072cdb0 (branch humble, BSD-3-Clause),
      xarm_description/urdf/xarm6/xarm6.urdf.xacro (prefix "", the macro's default limits, as xarm6_robot_macro.xacro
-     uses them with limited false). Only the joint chain and the link inertials. See LICENSE.md beside this file. -->
+     uses them with limited false) with config/link_inertial/xarm6_type6_HT_BR2.yaml (the macro's default) and
+     config/kinematics/default/xarm6_default_kinematics.yaml. Only the joint chain and the link inertials.
+     See LICENSE.md beside this file. -->
 <robot name="xarm6">
   <link name="link_base">
     <inertial>
@@ -12,9 +14,9 @@
   </link>
   <link name="link1">
     <inertial>
-      <origin xyz="-0.002 0.02692 -0.01332" rpy="0 0 0"/>
-      <mass value="2.16"/>
-      <inertia ixx="0.00539427" ixy="1.095E-05" ixz="1.635E-06" iyy="0.0048979" iyz="0.000793" izz="0.00311573"/>
+      <origin xyz="0.00022 0.02951 -0.0124" rpy="0 0 0"/>
+      <mass value="2.3814"/>
+      <inertia ixx="0.0058562" ixy="-1.79e-05" ixz="3.55e-06" iyy="0.0050316" iyz="-0.000888336" izz="0.003536652"/>
     </inertial>
   </link>
   <joint name="joint1" type="revolute">
@@ -26,9 +28,9 @@
   </joint>
   <link name="link2">
     <inertial>
-      <origin xyz="0.03531 -0.21398 0.03386" rpy="0 0 0"/>
-      <mass value="1.71"/>
-      <inertia ixx="0.0248674" ixy="-0.00430651" ixz="-0.00067797" iyy="0.00485548" iyz="0.00457245" izz="0.02387827"/>
+      <origin xyz="0.03881 -0.22783 0.03496" rpy="0 0 0"/>
+      <mass value="2.2675"/>
+      <inertia ixx="0.028315776" ixy="0.005" ixz="0.00066546" iyy="0.0058" iyz="-0.0045741" izz="0.0273447"/>
     </inertial>
   </link>
   <joint name="joint2" type="revolute">
@@ -40,9 +42,9 @@
   </joint>
   <link name="link3">
     <inertial>
-      <origin xyz="0.06781 0.10749 0.01457" rpy="0 0 0"/>
-      <mass value="1.384"/>
-      <inertia ixx="0.0053694" ixy="0.0014185" ixz="-0.00092094" iyy="0.0032423" iyz="-0.00169178" izz="0.00501731"/>
+      <origin xyz="0.07041 0.11631 0.0107" rpy="0 0 0"/>
+      <mass value="1.875"/>
+      <inertia ixx="0.0063483" ixy="-0.0015397" ixz="0.00096858" iyy="0.00379758" iyz="0.00186567" izz="0.00595768"/>
     </inertial>
   </link>
   <joint name="joint3" type="revolute">
@@ -54,9 +56,9 @@
   </joint>
   <link name="link4">
     <inertial>
-      <origin xyz="-0.00021 0.02578 -0.02538" rpy="0 0 0"/>
-      <mass value="1.115"/>
-      <inertia ixx="0.00439263" ixy="5.028E-05" ixz="1.374E-05" iyy="0.0040077" iyz="0.00045338" izz="0.00110321"/>
+      <origin xyz="-0.00018 0.01798 -0.02291" rpy="0 0 0"/>
+      <mass value="1.3192"/>
+      <inertia ixx="0.004896" ixy="-6.925e-06" ixz="-1.418e-05" iyy="0.00445694" iyz="-0.00023186" izz="0.00134332"/>
     </inertial>
   </link>
   <joint name="joint4" type="revolute">
@@ -68,9 +70,9 @@
   </joint>
   <link name="link5">
     <inertial>
-      <origin xyz="0.05428 0.01781 0.00543" rpy="0 0 0"/>
-      <mass value="1.275"/>
-      <inertia ixx="0.001202758" ixy="0.000492428" ixz="-0.00039147" iyy="0.0022876" iyz="-1.235E-04" izz="0.0026866"/>
+      <origin xyz="0.0651 0.03096 0.00315" rpy="0 0 0"/>
+      <mass value="1.33854"/>
+      <inertia ixx="0.00146378" ixy="-0.000450624" ixz="0.000284306" iyy="0.00184192" iyz="0.000130866" izz="0.002333524"/>
     </inertial>
   </link>
   <joint name="joint5" type="revolute">
@@ -82,9 +84,9 @@
   </joint>
   <link name="link6">
     <inertial>
-      <origin xyz="0 0.00064 -0.00952" rpy="0 0 0"/>
-      <mass value="0.1096"/>
-      <inertia ixx="4.5293E-05" ixy="0" ixz="0" iyy="4.8111E-05" iyz="0" izz="7.9715E-05"/>
+      <origin xyz="0 -0.00677 -0.01098" rpy="0 0 0"/>
+      <mass value="0.17"/>
+      <inertia ixx="9.3e-05" ixy="-0.0" ixz="-0.0" iyy="5.87e-05" iyz="-3.6e-06" izz="0.000132"/>
     </inertial>
   </link>
   <joint name="joint6" type="revolute">
@@ -93,11 +95,5 @@
     <child link="link6"/>
     <axis xyz="0 0 1"/>
     <limit lower="-6.283185307179586" upper="6.283185307179586" effort="20.0" velocity="3.14"/>
-  </joint>
-  <link name="link_eef"/>
-  <joint name="joint_eef" type="fixed">
-    <origin xyz="0 0 0" rpy="0 0 0"/>
-    <parent link="link6"/>
-    <child link="link_eef"/>
   </joint>
 </robot>
