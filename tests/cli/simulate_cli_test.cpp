@@ -2,6 +2,7 @@
 // logs per seed, sensor-frame logs, a compliant item, and the errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -50,7 +51,8 @@ TEST(CliSimulate, EveryPresetIsListedAndSimulatesAndEstimates) {
   const CliRun simulate_help = Heft("simulate --help");
   const std::size_t from = simulate_help.out.find("link inertias"), to = simulate_help.out.find("Sources:", from);
   ASSERT_NE(to, std::string::npos) << simulate_help.out;
-  const std::string inertia_note = simulate_help.out.substr(from, to - from);
+  std::string inertia_note = simulate_help.out.substr(from, to - from);
+  std::replace(inertia_note.begin(), inertia_note.end(), '\n', ' ');
   for (const std::string& name : presets) {
     EXPECT_NE(inertia_note.find(" " + name), std::string::npos) << "no inertia source for " << name << ": " << inertia_note;
   }
