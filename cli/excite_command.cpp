@@ -7,6 +7,7 @@
 #include <string>
 
 #include "commands.hpp"
+#include "progress.hpp"
 #include "heft/io/output_file.hpp"
 #include "heft/io/result_json.hpp"
 #include "heft/robot/robot_loader.hpp"
@@ -123,7 +124,12 @@ Runner AddExciteCommand(CLI::App& app) {
       o.limit_margin = args->margin;
       o.optimize_offsets = args->optimize_offsets;
       if (cmd->count("--ddq-max") > 0) o.default_ddq_max = args->ddq_max;
+      // The optimiser's evaluations, on stderr when it is a terminal (progress.hpp).
+      Progress progress("heft excite", ProgressUnit::kCount, args->quiet ? ProgressMode::kNever : ProgressMode::kAuto,
+                        stderr, "evaluations");
+      if (progress.enabled()) o.progress = [&progress](int done, int total) { progress.Update(done, total); };
       const ExcitationDesign d = DesignExcitation(robot, o);
+      progress.Finish();
       WriteTrajectoryCsv(args->output, d.trajectory, args->rate);
       if (!args->report.empty()) WriteFileAtomically(args->report, ExcitationDesignToJson(d, o));
       if (!args->quiet) {

@@ -169,6 +169,7 @@ struct Problem {
     const Figures fig = FiguresOf(A, m, 1e-30);
     last_f = options->objective == ExcitationObjective::kConditionNumber ? fig.log_cond : -fig.log_det;
     ++evaluations;
+    if (options->progress) options->progress(evaluations, options->max_evaluations);
     if (last_f < best_f) {
       best_f = last_f;
       best_x.assign(x, x + n_vars);
@@ -198,6 +199,7 @@ struct Problem {
     }
     last_x.assign(x, x + n_vars);
     ++evaluations;
+    if (options->progress) options->progress(evaluations, options->max_evaluations);
     if (feasible && last_f < best_f) {
       best_f = last_f;
       best_x = last_x;

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "cli/cli_support.hpp"
 #include "progress.hpp"
@@ -192,19 +193,22 @@ TEST(CliProgress, EstimateThroughAPipeWritesNoProgress) {
   EXPECT_EQ(run.out.find(" MB"), std::string::npos) << run.out;
 }
 
-TEST(CliProgress, EstimateWithStderrOnATerminalShowsProgressAndErasesIt) {
-  const std::string log = LongLog();
-  const std::string stdout_path = Tmp("progress_tty_stdout.txt");
+/// Runs heft with `args`, its stderr on a pseudo-terminal and its stdout into `stdout_path`; returns
+/// what the terminal received, and the exit status in `code` (-1 if it did not exit normally).
+std::string RunWithStderrOnATerminal(const std::vector<std::string>& args, const std::string& stdout_path, int& code) {
+  code = -1;
   int master = -1;
   const pid_t pid = forkpty(&master, nullptr, nullptr, nullptr);
-  ASSERT_GE(pid, 0);
+  if (pid < 0) return "forkpty failed";
   if (pid == 0) {
-    // The child: stderr stays on the pseudo-terminal, stdout goes to a file.
     std::FILE* out = std::fopen(stdout_path.c_str(), "w");
     if (out == nullptr) _exit(120);
     dup2(fileno(out), STDOUT_FILENO);
     setenv("TERM", "xterm", 1);
-    execl(HEFT_CLI_PATH, HEFT_CLI_PATH, "estimate", log.c_str(), "--robot", "ur5e", static_cast<char*>(nullptr));
+    std::vector<char*> argv{const_cast<char*>(HEFT_CLI_PATH)};
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(HEFT_CLI_PATH, argv.data());
     _exit(121);
   }
   std::string tty;
@@ -217,9 +221,15 @@ TEST(CliProgress, EstimateWithStderrOnATerminalShowsProgressAndErasesIt) {
   }
   close(master);
   int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
-  ASSERT_TRUE(WIFEXITED(status));
-  ASSERT_EQ(WEXITSTATUS(status), 0) << tty;
+  if (waitpid(pid, &status, 0) == pid && WIFEXITED(status)) code = WEXITSTATUS(status);
+  return tty;
+}
+
+TEST(CliProgress, EstimateWithStderrOnATerminalShowsProgressAndErasesIt) {
+  const std::string stdout_path = Tmp("progress_tty_stdout.txt");
+  int code = -1;
+  const std::string tty = RunWithStderrOnATerminal({"estimate", LongLog(), "--robot", "ur5e"}, stdout_path, code);
+  ASSERT_EQ(code, 0) << tty;
   EXPECT_NE(tty.find("heft estimate: "), std::string::npos) << tty;
   EXPECT_NE(tty.find(" MB)"), std::string::npos) << tty;
   // Erased at the end: the last thing on the terminal is the erase sequence.
@@ -228,6 +238,29 @@ TEST(CliProgress, EstimateWithStderrOnATerminalShowsProgressAndErasesIt) {
   const std::string summary = Slurp(stdout_path);
   EXPECT_NE(summary.find("mass"), std::string::npos) << summary;
   EXPECT_EQ(summary.find('\r'), std::string::npos) << "progress leaked into stdout";
+}
+
+TEST(CliProgress, ExciteWithStderrOnATerminalCountsTheEvaluationsAndErasesThem) {
+  const std::string stdout_path = Tmp("progress_excite_stdout.txt");
+  const std::string trajectory = Tmp("progress_excite.csv");
+  int code = -1;
+  const std::string tty = RunWithStderrOnATerminal(
+      {"excite", "--robot", "ur5e", "--max-evals", "400", "--starts", "1", "-o", trajectory}, stdout_path, code);
+  ASSERT_EQ(code, 0) << tty;
+  EXPECT_NE(tty.find("heft excite: "), std::string::npos) << tty;
+  EXPECT_NE(tty.find(" of 400 evaluations)"), std::string::npos) << tty;
+  ASSERT_GE(tty.size(), 4u);
+  EXPECT_EQ(tty.substr(tty.size() - 4), "\r\033[K") << tty;
+  const std::string summary = Slurp(stdout_path);
+  EXPECT_NE(summary.find("condition number"), std::string::npos) << summary;
+  EXPECT_EQ(summary.find('\r'), std::string::npos) << "progress leaked into stdout";
+}
+
+TEST(CliProgress, ExciteThroughAPipeWritesNoProgress) {
+  const CliRun run = Heft("excite --robot ur5e --max-evals 400 --starts 1 -o " + Tmp("progress_excite_pipe.csv"));
+  ASSERT_EQ(run.code, 0) << run.out;
+  EXPECT_EQ(run.out.find('\r'), std::string::npos) << run.out;
+  EXPECT_EQ(run.out.find("evaluations)"), std::string::npos) << run.out;
 }
 
 }  // namespace

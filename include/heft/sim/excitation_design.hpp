@@ -16,6 +16,7 @@
 ///   parameter units shifts it by a constant, so comparisons hold).
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "heft/core/types.hpp"
@@ -70,6 +71,9 @@ struct ExcitationOptions {
   /// leave them unlimited in acceleration (their velocity and position limits still hold).
   double default_ddq_max = JointLimits::kInf;
   Vec6 channel_sigma = Vec6::Constant(-1.0);  ///< row weights 1/σ²; any entry ≤ 0: DefaultChannelSigma()
+  /// Called after every objective evaluation with the evaluations so far and max_evaluations (a
+  /// progress indicator: `heft excite` draws one); empty: not called.
+  std::function<void(int done, int total)> progress;
   /// @throws std::invalid_argument naming the field.
   void Validate() const;
 };
