@@ -3,10 +3,9 @@
 # (or sudo) and Debian's package archive.
 #   scripts/install_deps.sh          everything: build, tests, benchmarks, Python module, fuzzing
 #   scripts/install_deps.sh --core   only what the library and the heft CLI need to build and run
-#                                    (scripts/demo.sh; on a fresh Debian 12 image 17 packages with
-#                                    their dependencies, against 61 for the whole set — counted
-#                                    before pkg-config, libzstd-dev, liblz4-dev, libbz2-dev (core) and
-#                                    nodejs, npm, python3-rosbag … (tests) were added for bags)
+#                                    (scripts/demo.sh; on a fresh Debian 12, debootstrap --variant=minbase
+#                                    bookworm with 88 packages, it installs 101 packages with their
+#                                    dependencies, against 765 for the whole set; README.md)
 set -euo pipefail
 
 # The library and the CLI (scripts/build.sh --core).
@@ -39,7 +38,7 @@ TEST_PACKAGES=(
 case "${1:-}" in
   --core) PACKAGES=("${CORE_PACKAGES[@]}") ;;
   "") PACKAGES=("${CORE_PACKAGES[@]}" "${TEST_PACKAGES[@]}") ;;
-  *) sed -n '2,7p' "$0" >&2; exit 2 ;;
+  *) sed -n '2,8p' "$0" >&2; exit 2 ;;
 esac
 
 SUDO=""
