@@ -149,12 +149,18 @@ heft_layer(compliant DEPENDS core io robot sim LIBRARIES nlohmann_json::nlohmann
   src/compliant/spring_model.cpp
   src/compliant/spring_identification.cpp
   src/compliant/spring_identification_time.cpp
+  src/compliant/spring_identification_time_fit.cpp
+  src/compliant/spring_identification_time_covariance.cpp
   src/compliant/spring_identification_sweep.cpp
   src/compliant/spring_identification_sweep_fit.cpp
 )
 # The spring identifier's time-domain method (a batch Levenberg-Marquardt fit, no per-sample path):
-# 33 s at -O3, so -O2 as well (results bit-identical: the CLI's spring JSON compared).
-set_source_files_properties(src/compliant/spring_identification_time.cpp PROPERTIES COMPILE_OPTIONS -O2)
+# -O2 (results bit-identical to -O3: the CLI's spring JSON compared), in three units (the method, its
+# problem and solver in _time_fit.cpp, its covariance in _time_covariance.cpp) so that none takes over
+# 30 s to compile (one took 54 s).
+set_source_files_properties(src/compliant/spring_identification_time.cpp
+  src/compliant/spring_identification_time_fit.cpp src/compliant/spring_identification_time_covariance.cpp
+  PROPERTIES COMPILE_OPTIONS -O2)
 
 # pipeline: samples conditioned and estimated (the session, heft estimate), compensation, the join.
 heft_layer(pipeline DEPENDS core io robot compliant LIBRARIES nlohmann_json::nlohmann_json SOURCES
