@@ -4,13 +4,19 @@
 # -DCMAKE_BUILD_TYPE=RelWithDebInfo.
 #   scripts/build.sh [cmake args]          everything: library, CLI, tests, benchmarks, Python module
 #   scripts/build.sh --core [cmake args]   only the library and the heft CLI (scripts/demo.sh)
-# Both use ./build, so a later full build reuses the core build's objects.
+#   scripts/build.sh --tests [cmake args]  what the test suite runs (scripts/test.sh): everything but the
+#                                          benchmarks, which no test runs
+# All use ./build, so a later full build reuses the earlier builds' objects.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if [[ "${1:-}" == "--core" ]]; then
   shift
   parts=(-DHEFT_BUILD_TESTS=OFF -DHEFT_BUILD_BENCHMARKS=OFF -DHEFT_BUILD_PYTHON=OFF -DHEFT_BUILD_CLI=ON)
   targets=(--target heft_cli)
+elif [[ "${1:-}" == "--tests" ]]; then
+  shift
+  parts=(-DHEFT_BUILD_TESTS=ON -DHEFT_BUILD_BENCHMARKS=OFF -DHEFT_BUILD_PYTHON=ON -DHEFT_BUILD_CLI=ON)
+  targets=()
 else
   parts=(-DHEFT_BUILD_TESTS=ON -DHEFT_BUILD_BENCHMARKS=ON -DHEFT_BUILD_PYTHON=ON -DHEFT_BUILD_CLI=ON)
   targets=()

@@ -144,7 +144,7 @@ set_tests_properties(heft_layer_links heft_layer_links_planted PROPERTIES TIMEOU
 # into a temporary prefix, then a consumer and examples/ through find_package and through pkg-config).
 add_test(NAME heft_package_consumer
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/package_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-set_tests_properties(heft_package_consumer PROPERTIES TIMEOUT 300 LABELS package)
+set_tests_properties(heft_package_consumer PROPERTIES TIMEOUT 300 LABELS package COST 12)
 # ... and the CLI's progress indicator (cli/progress.hpp): unit tests and the binary on a pipe and a pty.
 if(HEFT_BUILD_CLI)
   add_executable(heft_progress_tests cli/progress_test.cpp)
@@ -156,6 +156,9 @@ if(HEFT_BUILD_CLI)
   add_dependencies(heft_progress_tests heft_cli)
   gtest_discover_tests(heft_progress_tests DISCOVERY_TIMEOUT 60)
 endif()
+# The long GoogleTest cases' COST (CTest starts the costliest first under -j): set in a file CTest
+# includes after the discovered tests (tests/test_costs.cmake says why).
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/test_costs.cmake)
 # Issue 9: the soak mode of heft live, short (scripts/soak.sh; hours by hand: docs/hardening.md "Soak").
 if(HEFT_BUILD_CLI)
   add_test(NAME heft_soak_short
@@ -163,7 +166,8 @@ if(HEFT_BUILD_CLI)
             --out ${CMAKE_CURRENT_BINARY_DIR}/soak)
   # RUN_SERIAL: the soak measures memory and per-sample wall time, so nothing else runs beside it
   # (started together with the fuzz smoke, its Push p50 drifted +37 % with the machine's load).
-  set_tests_properties(heft_soak_short PROPERTIES TIMEOUT 300 LABELS soak RUN_SERIAL TRUE)
+  # The highest COST: it starts first, alone, instead of waiting at the tail for both slots to free.
+  set_tests_properties(heft_soak_short PROPERTIES TIMEOUT 300 LABELS soak RUN_SERIAL TRUE COST 1000)
 endif()
 # ROS 2 bags written by the MCAP reference implementation (@mcap/core from npm, run with Node) give
 # the estimate the same log as CSV gives, to 1e-12 (tests/oracle/mcap_oracle_test.sh); npm ci installs
@@ -172,7 +176,7 @@ if(HEFT_BUILD_CLI)
   add_test(NAME heft_mcap_oracle
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/oracle/mcap_oracle_test.sh $<TARGET_FILE:heft_cli>
             ${CMAKE_CURRENT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-  set_tests_properties(heft_mcap_oracle PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 LABELS oracle)
+  set_tests_properties(heft_mcap_oracle PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 LABELS oracle COST 11)
   # ... and ROS 1 bags written by ROS 1's rosbag (Debian's python3-rosbag; skipped without it).
   add_test(NAME heft_rosbag1_oracle
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/oracle/rosbag1_oracle_test.sh $<TARGET_FILE:heft_cli>
