@@ -1,16 +1,31 @@
 /// @file
-/// Throughput of LogReader on a 200000-row log (22 columns, 17 significant digits) written once by LogWriter.
+/// Throughput of LogReader on a 200000-row log (22 columns, 17 significant digits) written once by
+/// LogWriter; and `heft estimate`'s file path end to end beside awk and std::from_chars (below).
 
 #include <benchmark/benchmark.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "heft/io/csv_log.hpp"
+#include "heft/pipeline/log_estimation.hpp"
+#include "heft/robot/robot_loader.hpp"
+#include "heft/sim/ft_sensor.hpp"
+#include "heft/sim/payload_source.hpp"
+#include "heft/sim/simulation.hpp"
+#include "heft/sim/trajectory.hpp"
 
 namespace {
 
@@ -73,5 +88,170 @@ void BM_CsvParse(benchmark::State& state) {
   state.SetBytesProcessed(static_cast<int64_t>(state.iterations()) * static_cast<int64_t>(log.bytes()));
 }
 BENCHMARK(BM_CsvParse)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+// The file path end to end against its references (issue 24): `heft estimate`'s default path (the
+// automatic cutoff; EstimateFromLog with auto_cutoff_by_default, what the CLI calls) and
+// `--cutoff none` on a 600 000-row sensor-frame log from heft's simulator (a UR5e carrying the hammer
+// along a random Fourier excitation, nadeau-moderate noise, 1 kHz, as `heft simulate --robot ur5e
+// --payload hammer --sensor nadeau-moderate --frame sensor --duration 600` writes it), beside `awk`
+// summing every field of the same file and a plain std::from_chars loop doing the same. One round
+// runs the four in turn; the counters are the medians over the rounds (seconds) and their ratios,
+// from CPU time (the process's, awk's from its rusage) and from wall time. The machine is shared, so
+// read the CPU figures first.
+
+namespace {
+
+constexpr int kEstimateRows = 600000;
+
+class SimulatedLog {
+ public:
+  static const SimulatedLog& Get() {
+    static const SimulatedLog log;
+    return log;
+  }
+  const std::string& path() const { return path_; }
+  ~SimulatedLog() { std::remove(path_.c_str()); }
+  SimulatedLog(const SimulatedLog&) = delete;
+  SimulatedLog& operator=(const SimulatedLog&) = delete;
+
+ private:
+  SimulatedLog() : path_("/tmp/heft_bench_estimate_" + std::to_string(::getpid()) + ".csv") {
+    const heft::RobotModel robot = heft::RobotPreset("ur5e");
+    const int n = static_cast<int>(robot.links.size());
+    heft::JointVector q0 = heft::JointVector::Zero(n);
+    for (int j = 0; j < n; ++j) {
+      const heft::JointLimits& l = robot.links[static_cast<std::size_t>(j)].limits;
+      if (std::isfinite(l.q_min) && std::isfinite(l.q_max)) q0[j] = 0.5 * (l.q_min + l.q_max);
+    }
+    heft::SimulationOptions so;
+    so.rate_hz = 1000.0;
+    so.duration_s = (kEstimateRows - 1) / so.rate_hz;
+    so.sensor = heft::FtSensorPreset("nadeau-moderate");
+    so.frame = heft::LogFrame::kSensor;
+    heft::FourierSpec spec;
+    spec.dof = n;
+    spec.periods = static_cast<int>(std::ceil(so.duration_s / spec.period - 1e-9));
+    heft::FourierTrajectory trajectory = heft::FourierTrajectory::Random(spec, q0, 1);
+    heft::ScaleToLimits(trajectory, robot, 0.9);
+    const heft::SimulationReport report =
+        heft::SimulateToLog(robot, heft::MountedPayload(heft::FindWorkshopTool("hammer")), trajectory, so, path_);
+    rows_ = report.rows;
+  }
+  std::string path_;
+  std::size_t rows_ = 0;
+};
+
+double CpuSeconds() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+double ChildCpuSeconds() {
+  rusage ru{};
+  ::getrusage(RUSAGE_CHILDREN, &ru);
+  return static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
+double WallSeconds() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
+/// Sums every field of every data row with std::from_chars, reading the file in 1 MiB blocks.
+double FromCharsSum(const std::string& path, std::size_t& fields) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return 0.0;
+  std::vector<char> block(std::size_t{1} << 20);
+  std::size_t kept = 0;  // bytes of an unfinished line at the block's start
+  bool header = true;
+  double sum = 0.0;
+  for (;;) {
+    const std::size_t got = std::fread(block.data() + kept, 1, block.size() - kept, f);
+    if (got == 0) break;
+    const char* p = block.data();
+    const char* const end = block.data() + kept + got;
+    for (;;) {
+      const char* eol = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+      if (eol == nullptr) break;
+      if (header) {
+        header = false;
+      } else {
+        while (p < eol) {
+          double v = 0.0;
+          const auto [next, ec] = std::from_chars(p, eol, v);
+          if (ec == std::errc()) {
+            sum += v;
+            ++fields;
+          }
+          p = next < eol && *next == ',' ? next + 1 : std::max(next, p + 1);
+        }
+      }
+      p = eol + 1;
+    }
+    kept = static_cast<std::size_t>(end - p);
+    std::memmove(block.data(), p, kept);
+  }
+  std::fclose(f);
+  return sum;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.size() % 2 == 1 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+void BM_EstimateFilePath(benchmark::State& state) {
+  const std::string& path = SimulatedLog::Get().path();
+  heft::LogEstimationOptions by_default;
+  by_default.auto_cutoff_by_default = true;  // `heft estimate LOG`
+  heft::LogEstimationOptions none;           // `heft estimate LOG --cutoff none`
+  const std::string awk = "awk -F, 'NR > 1 { for (i = 1; i <= NF; ++i) s += $i } END { print s }' '" + path +
+                          "' > /dev/null";
+  std::vector<double> cpu[4], wall[4];  // default, none, awk, from_chars
+  for (auto _ : state) {
+    for (int k = 0; k < 4; ++k) {
+      const double c0 = CpuSeconds(), a0 = ChildCpuSeconds(), w0 = WallSeconds();
+      if (k == 0 || k == 1) {
+        const heft::EstimationResult r = heft::EstimateFromLog(path, k == 0 ? by_default : none);
+        benchmark::DoNotOptimize(r.phi);
+        if ((k == 0) != r.filtered) {
+          state.SkipWithError("the default path did not filter, or --cutoff none did");
+          return;
+        }
+      } else if (k == 2) {
+        const int status = std::system(awk.c_str());
+        if (status == -1 || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+          state.SkipWithError("awk failed");
+          return;
+        }
+      } else {
+        std::size_t fields = 0;
+        benchmark::DoNotOptimize(FromCharsSum(path, fields));
+        if (fields != 16 * static_cast<std::size_t>(kEstimateRows)) {
+          state.SkipWithError("the from_chars loop did not read every field");
+          return;
+        }
+      }
+      wall[k].push_back(WallSeconds() - w0);
+      cpu[k].push_back(k == 2 ? ChildCpuSeconds() - a0 : CpuSeconds() - c0);
+    }
+  }
+  const char* names[4] = {"default", "none", "awk", "from_chars"};
+  for (int k = 0; k < 4; ++k) {
+    state.counters[std::string(names[k]) + "_cpu_s"] = Median(cpu[k]);
+    state.counters[std::string(names[k]) + "_wall_s"] = Median(wall[k]);
+  }
+  state.counters["default/none_cpu"] = Median(cpu[0]) / Median(cpu[1]);
+  state.counters["default/awk_cpu"] = Median(cpu[0]) / Median(cpu[2]);
+  state.counters["default/none_wall"] = Median(wall[0]) / Median(wall[1]);
+  state.counters["default/awk_wall"] = Median(wall[0]) / Median(wall[2]);
+  state.counters["none/from_chars_cpu"] = Median(cpu[1]) / Median(cpu[3]);
+}
+BENCHMARK(BM_EstimateFilePath)->Unit(benchmark::kSecond)->Iterations(5);
 
 }  // namespace

@@ -1,11 +1,13 @@
 #include "heft/pipeline/log_estimation.hpp"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <cmath>
@@ -104,17 +106,10 @@ LogReaderOptions ReaderOptionsFor(const LogEstimationOptions& options, const std
   return reader_options;
 }
 
-/// One pass over the file through an EstimationSession; `detect` runs the change detector. Samples
-/// before t_from are not estimated from (used without a filter, where each sample is conditioned on
-/// its own, so the cut is exact).
-EstimationResult EstimatePass(const ReopenableLog& log, const LogEstimationOptions& options, double t_from,
-                              bool detect, bool skip_before) {
-  const std::string& path = log.name();
-  LogReader reader(log.open_path(), ReaderOptionsFor(options, path));
-  LogEstimationOptions pass_options = options;
-  pass_options.detect_changes = detect;
-  pass_options.restart_on_change = false;  // the second pass over the file does it (the trace stays whole)
-  EstimationSession session(pass_options, StreamLayout::Of(reader), path, t_from);
+/// Reads the log to its end, calling `row` on each sample, with options.progress (if set) told the
+/// share of the file read.
+template <class Row>
+void ReadLog(LogReader& reader, const ReopenableLog& log, const LogEstimationOptions& options, Row&& row) {
   LogSample sample;
   if (options.progress) {
     std::error_code ec;
@@ -123,15 +118,27 @@ EstimationResult EstimatePass(const ReopenableLog& log, const LogEstimationOptio
     const std::size_t every = std::max<std::size_t>(1, options.progress_rows);
     std::size_t rows = 0;
     while (reader.Next(sample)) {
-      if (!(skip_before && sample.t < t_from)) session.Push(sample);
+      row(sample);
       if (++rows % every == 0) options.progress(reader.bytes_read(), file_bytes);
     }
     options.progress(reader.bytes_read(), file_bytes);
   } else {
-    while (reader.Next(sample)) {
-      if (!(skip_before && sample.t < t_from)) session.Push(sample);
-    }
+    while (reader.Next(sample)) row(sample);
   }
+}
+
+/// The pass's options: the change detector as `detect` says, and no restart (the second pass over
+/// the file does it, so the trace stays whole).
+LogEstimationOptions PassOptions(const LogEstimationOptions& options, bool detect) {
+  LogEstimationOptions pass_options = options;
+  pass_options.detect_changes = detect;
+  pass_options.restart_on_change = false;
+  return pass_options;
+}
+
+/// The result of a pass whose reader has read the whole log: the session's, with the reader's counts.
+EstimationResult FinishPass(EstimationSession& session, const LogReader& reader, const std::string& path,
+                            double t_from, bool skip_before) {
   if (session.samples_pushed() == 0 && skip_before && reader.rows_read() > 0) {
     throw std::runtime_error(path + ": no sample after the last detected change (t = " + std::to_string(t_from) + " s)");
   }
@@ -172,92 +179,23 @@ EstimationResult EstimatePass(const ReopenableLog& log, const LogEstimationOptio
   return result;
 }
 
+/// One pass over the file through an EstimationSession; `detect` runs the change detector. Samples
+/// before t_from are not estimated from (used without a filter, where each sample is conditioned on
+/// its own, so the cut is exact).
+EstimationResult EstimatePass(const ReopenableLog& log, const LogEstimationOptions& options, double t_from,
+                              bool detect, bool skip_before) {
+  const std::string& path = log.name();
+  LogReader reader(log.open_path(), ReaderOptionsFor(options, path));
+  EstimationSession session(PassOptions(options, detect), StreamLayout::Of(reader), path, t_from);
+  ReadLog(reader, log, options, [&](const LogSample& sample) {
+    if (!(skip_before && sample.t < t_from)) session.Push(sample);
+  });
+  return FinishPass(session, reader, path, t_from, skip_before);
+}
+
 }  // namespace
 
 namespace {
-
-// AutoCutoffFromLog's work over any source of samples; one too short for a spectrum gives no
-// choice and says why in `why`.
-std::optional<AutoCutoffChoice> TryAutoCutoff(const std::string& source, const SampleSource& next, std::string& why) {
-  // The rate from the median step of the first rows (EstimationSession measures it the same way
-  // over the whole log; the spectrum needs it before its segments are sized).
-  constexpr std::size_t kRateRows = 257;
-  std::vector<LogSample> head;
-  LogSample sample;
-  while (head.size() < kRateRows && next(sample)) head.push_back(sample);
-  if (head.size() < 32) {
-    why = source + ": --cutoff auto needs at least 32 usable rows to measure the wrench's spectrum, the log has " +
-          std::to_string(head.size());
-    return std::nullopt;
-  }
-  std::vector<double> steps;
-  for (std::size_t i = 1; i < head.size(); ++i) {
-    if (head[i].t > head[i - 1].t) steps.push_back(head[i].t - head[i - 1].t);
-  }
-  if (steps.empty()) {
-    why = source + ": --cutoff auto: the first rows' times do not increase";
-    return std::nullopt;
-  }
-  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
-  const double rate = 1.0 / steps[steps.size() / 2];
-  // Segments of 8 s (0.125 Hz bins) where the log holds three of them, else shorter: one spectrum
-  // per length, all in one pass; the longest with three segments is read, or with fewer if none has.
-  int longest = 16;
-  while (longest < 8.0 * rate && longest < (1 << 20)) longest *= 2;
-  std::vector<WelchSpectrum> spectra;
-  for (int L = longest; L >= 16; L /= 2) spectra.emplace_back(6, L, rate);
-  std::size_t rows = 0;
-  const auto push = [&](const LogSample& s) {
-    for (WelchSpectrum& w : spectra) w.Push(s.wrench.data());
-    ++rows;
-  };
-  for (const LogSample& s : head) push(s);
-  while (next(sample)) push(sample);
-  const WelchSpectrum* chosen = nullptr;
-  for (const WelchSpectrum& w : spectra) {
-    if (w.segments() >= 3) {
-      chosen = &w;
-      break;
-    }
-  }
-  if (chosen == nullptr) {
-    for (const WelchSpectrum& w : spectra) {
-      if (w.segments() >= 1) {
-        chosen = &w;
-        break;
-      }
-    }
-  }
-  if (chosen == nullptr) {
-    why = source + ": --cutoff auto: the log is too short for a spectrum";
-    return std::nullopt;
-  }
-  const SignalBand band = FindSignalBand(*chosen, 10.0);
-  AutoCutoffChoice choice;
-  choice.band_hz = band.band_hz;
-  choice.channel = band.channel;
-  choice.resolution_hz = band.resolution_hz;
-  choice.segments = band.segments;
-  // The filter's edges (3·(L−1)/2 rows at each end) may cost at most a tenth of the log.
-  const int max_length = std::max(1, static_cast<int>(static_cast<double>(rows) / 30.0) + 1);
-  int edge_length = max_length % 2 == 1 ? max_length : max_length - 1;
-  const double edge_cutoff = edge_length > 1 ? MovingAverageCascadeCutoff(edge_length, rate) : 0.2 * rate;
-  const double nyquist_cutoff = 0.2 * rate;
-  if (band.band_hz <= 0.0) {
-    choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
-    choice.set_by = "no band";
-  } else if (band.band_hz < edge_cutoff) {
-    choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
-    choice.set_by = "edge";
-  } else if (band.band_hz > nyquist_cutoff) {
-    choice.cutoff_hz = nyquist_cutoff;
-    choice.set_by = "nyquist";
-  } else {
-    choice.cutoff_hz = band.band_hz;
-    choice.set_by = "band";
-  }
-  return choice;
-}
 
 // Where auto_cutoff_by_default applies: sensor-frame logs with dw* only. There the regressor is
 // linear in the logged signals and the filter runs over the regressor itself, so it biases nothing;
@@ -267,6 +205,302 @@ std::optional<AutoCutoffChoice> TryAutoCutoff(const std::string& source, const S
 bool AutoCutoffByDefaultApplies(const StreamLayout& layout) noexcept {
   return layout.joint_count == 0 && layout.has_angular_acceleration;
 }
+
+/// Whether a pass over the whole log must first resolve an automatic cutoff, and how a log too
+/// short for a spectrum is then treated.
+enum class AutoCutoffMode {
+  kNone,       ///< no spectrum: a cutoff in Hz, none, or a layout the default does not apply to
+  kAsked,      ///< auto_cutoff: a log too short for a spectrum is refused
+  kByDefault,  ///< auto_cutoff_by_default: a log too short is estimated unfiltered, with a warning
+};
+
+AutoCutoffMode AutoCutoffModeFor(const LogEstimationOptions& options, const StreamLayout& layout) noexcept {
+  if (options.auto_cutoff) return AutoCutoffMode::kAsked;
+  if (options.auto_cutoff_by_default && !options.cutoff_hz && !options.detect_changes &&
+      AutoCutoffByDefaultApplies(layout)) {
+    return AutoCutoffMode::kByDefault;
+  }
+  return AutoCutoffMode::kNone;
+}
+
+/// Rows whose samples a single pass keeps (CutoffSpectrumPass with keep_samples): 16 doubles each,
+/// 256 MiB in all. At least twice the longest segment, so that a log longer than this has three
+/// segments of the longest length and only that spectrum needs to be streamed.
+constexpr std::size_t kMaxRowsInMemory = std::size_t{1} << 21;
+constexpr int kMaxSegmentLength = 1 << 20;
+static_assert(kMaxRowsInMemory >= 2 * static_cast<std::size_t>(kMaxSegmentLength));
+
+/// The automatic cutoff's reading of a log, one sample at a time (AutoCutoffFromLog's rule). The rate
+/// is the median step of the first 257 rows (EstimationSession measures it the same way over the
+/// whole log; the spectrum needs it before its segments are sized). The spectrum: Welch's with
+/// segments of 8 s (0.125 Hz bins) where the log holds three of them, else the longest length (a
+/// power of two, at least 16) with three segments, or with fewer if none has. Up to
+/// kMaxRowsInMemory rows the wrench is kept and only that one spectrum taken at the end; a longer log
+/// streams the 8 s spectrum (which then has at least three segments) and keeps nothing. With
+/// keep_samples the rows keep the whole sensor-frame sample too (t, wrench, specific force, ω, α),
+/// for an estimate from them without reading the log again (Sample).
+class CutoffSpectrumPass {
+ public:
+  explicit CutoffSpectrumPass(bool keep_samples) : stride_(keep_samples ? kSampleStride : kWrenchStride) {}
+
+  /// Room for `rows` rows (at most kMaxRowsInMemory), to spare the kept rows' reallocations.
+  void Reserve(std::size_t rows) {
+    rows_.reserve(std::min(rows, kMaxRowsInMemory) * stride_);
+#ifdef MADV_HUGEPAGE
+    // Transparent huge pages where the system gives them on request: a page fault per 2 MiB
+    // instead of per 4 KiB as the rows fill the buffer (at 16 doubles a row, the faults cost as
+    // much as the rest of keeping them). Advice only; nothing depends on it.
+    constexpr std::uintptr_t kHuge = std::uintptr_t{1} << 21;
+    const auto begin = reinterpret_cast<std::uintptr_t>(rows_.data());
+    const std::uintptr_t end = begin + rows_.capacity() * sizeof(double);
+    const std::uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1), last = end & ~(kHuge - 1);
+    if (last > first) ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+#endif
+  }
+
+  void Add(const LogSample& s) {
+    ++count_;
+    if (head_t_.size() < kRateRows) head_t_.push_back(s.t);
+    if (streaming_) {
+      streaming_->Push(s.wrench.data());
+      return;
+    }
+    if (count_ > kMaxRowsInMemory && StartStreaming()) {
+      streaming_->Push(s.wrench.data());
+      return;
+    }
+    double row[kSampleStride];
+    if (stride_ == kSampleStride) {
+      row[0] = s.t;
+      std::copy_n(s.wrench.data(), 6, row + 1);
+      std::copy_n(s.specific_force_S.data(), 3, row + 7);
+      std::copy_n(s.w_WS_S.data(), 3, row + 10);
+      std::copy_n(s.alpha_WS_S.data(), 3, row + 13);
+    } else {
+      std::copy_n(s.wrench.data(), 6, row);
+    }
+    rows_.insert(rows_.end(), row, row + stride_);
+  }
+
+  /// Whether every row is kept (false once the log outgrew kMaxRowsInMemory or no rate could be measured).
+  bool kept() const noexcept { return !overflowed_; }
+  std::size_t rows() const noexcept { return count_; }
+
+  /// Row i as the sensor-frame LogSample it came from (keep_samples and kept() only): t, wrench and
+  /// the motion set, the joint vectors left as they are.
+  void Sample(std::size_t i, LogSample& s) const noexcept {
+    const double* row = rows_.data() + i * stride_;
+    s.t = row[0];
+    s.wrench = Eigen::Map<const Vec6>(row + 1);
+    s.specific_force_S = Eigen::Map<const Vec3>(row + 7);
+    s.w_WS_S = Eigen::Map<const Vec3>(row + 10);
+    s.alpha_WS_S = Eigen::Map<const Vec3>(row + 13);
+  }
+
+  /// The cutoff from the rows added; none for a log too short for a spectrum, and why in `why`.
+  std::optional<AutoCutoffChoice> Choose(const std::string& source, std::string& why) const {
+    if (head_t_.size() < 32) {
+      why = source + ": --cutoff auto needs at least 32 usable rows to measure the wrench's spectrum, the log has " +
+            std::to_string(head_t_.size());
+      return std::nullopt;
+    }
+    const std::optional<double> rate = Rate();
+    if (!rate) {
+      why = source + ": --cutoff auto: the first rows' times do not increase";
+      return std::nullopt;
+    }
+    std::optional<WelchSpectrum> in_memory;
+    const WelchSpectrum* chosen = nullptr;
+    if (streaming_) {
+      if (streaming_->segments() >= 1) chosen = &*streaming_;
+    } else if (!overflowed_) {
+      const int length = ChosenLength(*rate);
+      if (length > 0) {
+        in_memory.emplace(6, length, *rate);
+        in_memory->PushRows(rows_.data() + (stride_ == kSampleStride ? 1 : 0), count_, stride_);
+        chosen = &*in_memory;
+      }
+    }
+    if (chosen == nullptr) {
+      why = source + ": --cutoff auto: the log is too short for a spectrum";
+      return std::nullopt;
+    }
+    return ChoiceFrom(*chosen, *rate);
+  }
+
+ private:
+  static constexpr std::size_t kRateRows = 257;
+  static constexpr std::size_t kWrenchStride = 6;
+  static constexpr std::size_t kSampleStride = 16;
+
+  std::optional<double> Rate() const {
+    std::vector<double> steps;
+    for (std::size_t i = 1; i < head_t_.size(); ++i) {
+      if (head_t_[i] > head_t_[i - 1]) steps.push_back(head_t_[i] - head_t_[i - 1]);
+    }
+    if (steps.empty()) return std::nullopt;
+    std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+    return 1.0 / steps[steps.size() / 2];
+  }
+
+  static int LongestLength(double rate) {
+    int longest = 16;
+    while (longest < 8.0 * rate && longest < kMaxSegmentLength) longest *= 2;
+    return longest;
+  }
+
+  /// Welch segments of `length` in `rows` rows (WelchSpectrum: the first at `length`, then every half).
+  static std::size_t Segments(std::size_t length, std::size_t rows) {
+    return rows < length ? 0 : 1 + (rows - length) / (length / 2);
+  }
+
+  /// The segment length read: the longest with three segments, else the longest with one; 0: none.
+  int ChosenLength(double rate) const {
+    const int longest = LongestLength(rate);
+    for (const std::size_t wanted : {std::size_t{3}, std::size_t{1}}) {
+      for (int length = longest; length >= 16; length /= 2) {
+        if (Segments(static_cast<std::size_t>(length), count_) >= wanted) return length;
+      }
+    }
+    return 0;
+  }
+
+  /// Past kMaxRowsInMemory: the longest segment length's spectrum from the rows kept so far, then
+  /// streamed; the rows are dropped. false (and nothing kept) when no rate can be measured.
+  bool StartStreaming() {
+    overflowed_ = true;
+    const std::optional<double> rate = Rate();
+    if (rate) {
+      streaming_.emplace(6, LongestLength(*rate), *rate);
+      streaming_->PushRows(rows_.data() + (stride_ == kSampleStride ? 1 : 0), rows_.size() / stride_, stride_);
+    }
+    std::vector<double>().swap(rows_);
+    return streaming_.has_value();
+  }
+
+  AutoCutoffChoice ChoiceFrom(const WelchSpectrum& spectrum, double rate) const {
+    const SignalBand band = FindSignalBand(spectrum, 10.0);
+    AutoCutoffChoice choice;
+    choice.band_hz = band.band_hz;
+    choice.channel = band.channel;
+    choice.resolution_hz = band.resolution_hz;
+    choice.segments = band.segments;
+    // The filter's edges (3·(L−1)/2 rows at each end) may cost at most a tenth of the log.
+    const int max_length = std::max(1, static_cast<int>(static_cast<double>(count_) / 30.0) + 1);
+    int edge_length = max_length % 2 == 1 ? max_length : max_length - 1;
+    const double edge_cutoff = edge_length > 1 ? MovingAverageCascadeCutoff(edge_length, rate) : 0.2 * rate;
+    const double nyquist_cutoff = 0.2 * rate;
+    if (band.band_hz <= 0.0) {
+      choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
+      choice.set_by = "no band";
+    } else if (band.band_hz < edge_cutoff) {
+      choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
+      choice.set_by = "edge";
+    } else if (band.band_hz > nyquist_cutoff) {
+      choice.cutoff_hz = nyquist_cutoff;
+      choice.set_by = "nyquist";
+    } else {
+      choice.cutoff_hz = band.band_hz;
+      choice.set_by = "band";
+    }
+    return choice;
+  }
+
+  std::size_t stride_;
+  std::size_t count_ = 0;
+  std::vector<double> head_t_;
+  std::vector<double> rows_;               // count_ rows of stride_ doubles while kept
+  bool overflowed_ = false;
+  std::optional<WelchSpectrum> streaming_;  // past kMaxRowsInMemory
+};
+
+/// The automatic cutoff over any source of samples, in one read; none for a log too short for a
+/// spectrum, and why in `why`.
+std::optional<AutoCutoffChoice> TryAutoCutoff(const std::string& source, const SampleSource& next, std::string& why) {
+  CutoffSpectrumPass spectrum(false);
+  LogSample sample;
+  while (next(sample)) spectrum.Add(sample);
+  return spectrum.Choose(source, why);
+}
+
+/// ResolveCutoff's outcome once the automatic cutoff (if mode asks for one) has been tried.
+ResolvedCutoff ResolvedFrom(const LogEstimationOptions& given, AutoCutoffMode mode,
+                            std::optional<AutoCutoffChoice> automatic, const std::string& why) {
+  ResolvedCutoff resolved;
+  resolved.options = given;
+  LogEstimationOptions& options = resolved.options;
+  if (mode == AutoCutoffMode::kAsked && !automatic) throw std::runtime_error(why);
+  if (mode == AutoCutoffMode::kByDefault) {
+    if (automatic) {
+      automatic->by_default = true;
+    } else {
+      resolved.warnings.push_back(why + "; estimated unfiltered (with noise in the logged motion the estimate is then "
+                                        "biased beyond its std)");
+    }
+  }
+  if (mode != AutoCutoffMode::kNone && automatic) {
+    resolved.choice = std::move(automatic);
+    options.cutoff_hz = resolved.choice->cutoff_hz;
+    if (resolved.choice->set_by == "no band") {
+      resolved.warnings.push_back(std::string(resolved.choice->by_default ? "the automatic cutoff" : "--cutoff auto") +
+                                  ": no wrench channel rises 10 dB above its noise floor; the cutoff is the lowest "
+                                  "whose filter edges keep 90 % of the log");
+    }
+  }
+  options.auto_cutoff = false;
+  options.auto_cutoff_by_default = false;
+  return resolved;
+}
+
+constexpr double kWholeLog = -std::numeric_limits<double>::infinity();
+
+/// A pass that reads the log once for both the automatic cutoff and the estimate: the resolved
+/// cutoff, and the estimate unless the log was too long to keep in memory (the caller's pass then
+/// reads it again, behind the resolved cutoff).
+struct SinglePassOutcome {
+  ResolvedCutoff resolved;
+  std::optional<EstimationResult> result;
+};
+using SinglePass = std::function<SinglePassOutcome(const LogEstimationOptions& given, AutoCutoffMode mode)>;
+
+/// The single pass over a sensor-frame log: every sample kept (up to kMaxRowsInMemory, 16 doubles a
+/// row), the cutoff from their wrench, then the same samples pushed through the session as
+/// EstimatePass would push them from a second read of the file.
+SinglePassOutcome ReadOnceAndEstimate(const ReopenableLog& log, const LogEstimationOptions& given, AutoCutoffMode mode) {
+  const std::string& path = log.name();
+  LogReader reader(log.open_path(), ReaderOptionsFor(given, path));
+  CutoffSpectrumPass spectrum(true);
+  std::error_code ec;
+  const auto file_bytes = std::filesystem::file_size(log.open_path(), ec);
+  std::size_t rows = 0;
+  ReadLog(reader, log, given, [&](const LogSample& s) {
+    spectrum.Add(s);
+    // The rows to expect from the first thousand's bytes (room for 5 % more; more grows the rows).
+    constexpr std::size_t kSizingRows = 1024;
+    if (++rows == kSizingRows && !ec && reader.bytes_read() > 0) {
+      const double per_row = static_cast<double>(reader.bytes_read()) / kSizingRows;
+      spectrum.Reserve(static_cast<std::size_t>(1.05 * static_cast<double>(file_bytes) / per_row) + kSizingRows);
+    }
+  });
+  std::string why;
+  SinglePassOutcome outcome;
+  outcome.resolved = ResolvedFrom(given, mode, spectrum.Choose(path, why), why);
+  if (!spectrum.kept()) return outcome;
+  EstimationSession session(PassOptions(outcome.resolved.options, false), StreamLayout::Of(reader), path, kWholeLog);
+  LogSample sample;
+  for (std::size_t i = 0; i < spectrum.rows(); ++i) {
+    spectrum.Sample(i, sample);
+    session.Push(sample);
+  }
+  outcome.result = FinishPass(session, reader, path, kWholeLog, false);
+  return outcome;
+}
+
+/// EstimateWithPasses, with `single` (may be empty) as the pass that resolves the automatic cutoff
+/// and estimates in one read where there is no change detector.
+EstimationResult EstimateWithPassesImpl(const LogEstimationOptions& given, const StreamLayout& layout,
+                                        const std::string& source, const SampleSourceFactory& open,
+                                        const EstimationPass& pass, const SinglePass& single);
 
 }  // namespace
 
@@ -326,36 +560,11 @@ StaticLogCheck DetectStaticLog(const StreamLayout& layout, const SampleSource& s
 
 ResolvedCutoff ResolveCutoff(const LogEstimationOptions& given, const StreamLayout& layout, const std::string& source,
                              const SampleSource& samples) {
-  ResolvedCutoff resolved;
-  resolved.options = given;
-  LogEstimationOptions& options = resolved.options;
-  std::optional<AutoCutoffChoice>& automatic = resolved.choice;
-  if (options.auto_cutoff) {
-    std::string why;
-    automatic = TryAutoCutoff(source, samples, why);
-    if (!automatic) throw std::runtime_error(why);
-  } else if (options.auto_cutoff_by_default && !options.cutoff_hz && !options.detect_changes &&
-             AutoCutoffByDefaultApplies(layout)) {
-    std::string why;
-    automatic = TryAutoCutoff(source, samples, why);
-    if (automatic) {
-      automatic->by_default = true;
-    } else {
-      resolved.warnings.push_back(why + "; estimated unfiltered (with noise in the logged motion the estimate is then "
-                                        "biased beyond its std)");
-    }
-  }
-  if (automatic) {
-    options.cutoff_hz = automatic->cutoff_hz;
-    if (automatic->set_by == "no band") {
-      resolved.warnings.push_back(std::string(automatic->by_default ? "the automatic cutoff" : "--cutoff auto") +
-                                  ": no wrench channel rises 10 dB above its noise floor; the cutoff is the lowest "
-                                  "whose filter edges keep 90 % of the log");
-    }
-  }
-  options.auto_cutoff = false;
-  options.auto_cutoff_by_default = false;
-  return resolved;
+  const AutoCutoffMode mode = AutoCutoffModeFor(given, layout);
+  std::optional<AutoCutoffChoice> automatic;
+  std::string why;
+  if (mode != AutoCutoffMode::kNone) automatic = TryAutoCutoff(source, samples, why);
+  return ResolvedFrom(given, mode, std::move(automatic), why);
 }
 
 void ResolvedCutoff::AddTo(EstimationResult& result) const {
@@ -366,8 +575,15 @@ void ResolvedCutoff::AddTo(EstimationResult& result) const {
 EstimationResult EstimateWithPasses(const LogEstimationOptions& given, const StreamLayout& layout,
                                     const std::string& source, const SampleSourceFactory& open,
                                     const EstimationPass& pass) {
+  return EstimateWithPassesImpl(given, layout, source, open, pass, SinglePass());
+}
+
+namespace {
+
+EstimationResult EstimateWithPassesImpl(const LogEstimationOptions& given, const StreamLayout& layout,
+                                        const std::string& source, const SampleSourceFactory& open,
+                                        const EstimationPass& pass, const SinglePass& single) {
   ValidateLogEstimationOptions(given);
-  constexpr double kWholeLog = -std::numeric_limits<double>::infinity();
   if (given.static_poses || (given.detect_static && !given.detect_changes)) {
     // Static poses: no filter, no spectrum; one pass. Detected when every row is still.
     std::optional<StaticLogCheck> check;
@@ -390,6 +606,13 @@ EstimationResult EstimateWithPasses(const LogEstimationOptions& given, const Str
     }
   }
   if (!given.detect_changes) {
+    const AutoCutoffMode mode = AutoCutoffModeFor(given, layout);
+    if (mode != AutoCutoffMode::kNone && single) {
+      SinglePassOutcome outcome = single(given, mode);
+      if (!outcome.result) outcome.result = pass(outcome.resolved.options, kWholeLog, false, false);
+      outcome.resolved.AddTo(*outcome.result);
+      return std::move(*outcome.result);
+    }
     ResolvedCutoff resolved;
     if (given.auto_cutoff || given.auto_cutoff_by_default) {
       resolved = ResolveCutoff(given, layout, source, open());
@@ -463,6 +686,8 @@ EstimationResult EstimateWithPasses(const LogEstimationOptions& given, const Str
   return std::move(*result);
 }
 
+}  // namespace
+
 EstimationResult EstimateFromLog(const std::string& path, const LogEstimationOptions& given) {
   ValidateLogEstimationOptions(given);
   if (!given.trace_path.empty()) RefuseInputAsOutput(given.trace_path, {path});
@@ -475,7 +700,15 @@ EstimationResult EstimateFromLog(const std::string& path, const LogEstimationOpt
   const EstimationPass pass = [&log](const LogEstimationOptions& options, double t_from, bool detect, bool skip_before) {
     return EstimatePass(log, options, t_from, detect, skip_before);
   };
-  return EstimateWithPasses(given, layout, path, open, pass);
+  // A sensor-frame log is read once where the automatic cutoff applies (its samples kept for the
+  // estimate); a joint-space one, whose samples carry the joint vectors, twice.
+  SinglePass single;
+  if (layout.joint_count == 0) {
+    single = [&log](const LogEstimationOptions& options, AutoCutoffMode mode) {
+      return ReadOnceAndEstimate(log, options, mode);
+    };
+  }
+  return EstimateWithPassesImpl(given, layout, path, open, pass, single);
 }
 
 }  // namespace heft

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -12,38 +13,6 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 
 bool IsPowerOfTwo(int n) { return n > 0 && (n & (n - 1)) == 0; }
-
-/// In-place iterative radix-2 FFT (decimation in time) of length re.size(), a power of two.
-void Fft(std::vector<double>& re, std::vector<double>& im) {
-  const std::size_t n = re.size();
-  for (std::size_t i = 1, j = 0; i < n; ++i) {  // bit-reversal permutation
-    std::size_t bit = n >> 1;
-    for (; j & bit; bit >>= 1) j ^= bit;
-    j |= bit;
-    if (i < j) {
-      std::swap(re[i], re[j]);
-      std::swap(im[i], im[j]);
-    }
-  }
-  for (std::size_t len = 2; len <= n; len <<= 1) {
-    const double angle = -2.0 * kPi / static_cast<double>(len);
-    const double wr = std::cos(angle), wi = std::sin(angle);
-    for (std::size_t start = 0; start < n; start += len) {
-      double cr = 1.0, ci = 0.0;
-      for (std::size_t k = 0; k < len / 2; ++k) {
-        const std::size_t a = start + k, b = a + len / 2;
-        const double tr = re[b] * cr - im[b] * ci, ti = re[b] * ci + im[b] * cr;
-        re[b] = re[a] - tr;
-        im[b] = im[a] - ti;
-        re[a] += tr;
-        im[a] += ti;
-        const double next = cr * wr - ci * wi;
-        ci = cr * wi + ci * wr;
-        cr = next;
-      }
-    }
-  }
-}
 
 }  // namespace
 
@@ -57,19 +26,46 @@ WelchSpectrum::WelchSpectrum(int channels, int segment_length, double rate_hz)
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) {
     throw std::invalid_argument("WelchSpectrum: the sample rate must be positive and finite");
   }
+  const std::size_t L = static_cast<std::size_t>(segment_length);
+  const std::size_t C = static_cast<std::size_t>(channels);
   // The 4-term Blackman–Harris window, periodic form (Harris 1978, "On the use of windows for
   // harmonic analysis with the discrete Fourier transform", Proc. IEEE 66(1), table I).
   constexpr double a0 = 0.35875, a1 = 0.48829, a2 = 0.14128, a3 = 0.01168;
-  window_.resize(static_cast<std::size_t>(segment_length));
+  window_.resize(L);
   for (int n = 0; n < segment_length; ++n) {
     const double x = 2.0 * kPi * n / segment_length;
     window_[static_cast<std::size_t>(n)] = a0 - a1 * std::cos(x) + a2 * std::cos(2 * x) - a3 * std::cos(3 * x);
     window_power_ += window_[static_cast<std::size_t>(n)] * window_[static_cast<std::size_t>(n)];
   }
-  buffer_.assign(static_cast<std::size_t>(channels) * segment_length, 0.0);
-  sums_.assign(static_cast<std::size_t>(channels) * bins(), 0.0);
-  re_.resize(static_cast<std::size_t>(segment_length));
-  im_.resize(static_cast<std::size_t>(segment_length));
+  // The radix-2 FFT's twiddle factors, stage by stage (the stage of butterfly span `len` at offset
+  // len/2 − 1): w_k = w^k for w = exp(−2πi/len), by the recurrence w_{k+1} = w_k·w from w_0 = 1.
+  // The recurrence (not cos/sin of each angle) fixes the rounding the spectrum has always had.
+  twiddle_re_.resize(L - 1);
+  twiddle_im_.resize(L - 1);
+  for (std::size_t len = 2; len <= L; len <<= 1) {
+    const double angle = -2.0 * kPi / static_cast<double>(len);
+    const double wr = std::cos(angle), wi = std::sin(angle);
+    double cr = 1.0, ci = 0.0;
+    for (std::size_t k = 0; k < len / 2; ++k) {
+      twiddle_re_[len / 2 - 1 + k] = cr;
+      twiddle_im_[len / 2 - 1 + k] = ci;
+      const double next = cr * wr - ci * wi;
+      ci = cr * wi + ci * wr;
+      cr = next;
+    }
+  }
+  for (std::size_t i = 1, j = 0; i < L; ++i) {  // the bit-reversal permutation, as pairs to swap
+    std::size_t bit = L >> 1;
+    for (; j & bit; bit >>= 1) j ^= bit;
+    j |= bit;
+    if (i < j) swaps_.emplace_back(static_cast<std::uint32_t>(i), static_cast<std::uint32_t>(j));
+  }
+  buffer_.assign(C * L, 0.0);
+  sums_.assign(C * static_cast<std::size_t>(bins()), 0.0);
+  re_.resize(C * L);
+  im_.resize(C * L);
+  mean_.resize(C);
+  sny_.resize(C);
 }
 
 void WelchSpectrum::Push(const double* values) {
@@ -80,40 +76,100 @@ void WelchSpectrum::Push(const double* values) {
   ++since_segment_;
   // The first segment when the buffer is full, then one every half segment.
   if (filled_ == L && (segments_ == 0 || since_segment_ >= L / 2)) {
+    // Oldest sample first: the slot at head_.
+    const std::size_t C = static_cast<std::size_t>(channels_);
+    std::copy(buffer_.begin() + static_cast<std::ptrdiff_t>(head_ * C), buffer_.end(), re_.begin());
+    std::copy(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(head_ * C),
+              re_.begin() + static_cast<std::ptrdiff_t>((L - head_) * C));
     ProcessSegment();
     since_segment_ = 0;
   }
 }
 
-void WelchSpectrum::ProcessSegment() {
+void WelchSpectrum::PushRows(const double* rows, std::size_t count, std::size_t stride) {
   const std::size_t L = static_cast<std::size_t>(segment_length_);
+  const std::size_t C = static_cast<std::size_t>(channels_);
+  if (filled_ != 0 || count < L) {  // a spectrum under way, or too few rows for a segment: one at a time
+    for (std::size_t i = 0; i < count; ++i) Push(rows + i * stride);
+    return;
+  }
+  // From the start: segments at rows 0, L/2, L, … read in place; the state after them is what
+  // count calls of Push leave (the last L rows in the ring, head_ after the last row).
+  std::size_t start = 0;
+  for (; start + L <= count; start += L / 2) {
+    for (std::size_t n = 0; n < L; ++n) std::copy_n(rows + (start + n) * stride, C, re_.begin() + static_cast<std::ptrdiff_t>(n * C));
+    ProcessSegment();
+  }
+  const std::size_t last_end = start - L / 2 + L;  // one past the last segment's last row
+  for (std::size_t i = count - L; i < count; ++i) {
+    std::copy_n(rows + i * stride, C, buffer_.begin() + static_cast<std::ptrdiff_t>((i % L) * C));
+  }
+  head_ = count % L;
+  filled_ = L;
+  since_segment_ = count - last_end;
+}
+
+void WelchSpectrum::ProcessSegment() {
+  // re_ holds the segment, sample-major (re_[n·C + c]); every channel goes through the same steps in
+  // lockstep, each with the arithmetic of a transform of its own.
+  const std::size_t L = static_cast<std::size_t>(segment_length_);
+  const std::size_t C = static_cast<std::size_t>(channels_);
   const double mean_n = 0.5 * static_cast<double>(L - 1);
   double snn = 0.0;
   for (std::size_t n = 0; n < L; ++n) snn += (n - mean_n) * (n - mean_n);
-  const int nb = bins();
-  for (int c = 0; c < channels_; ++c) {
-    // Oldest sample first: the slot at head_.
-    double mean = 0.0;
-    for (std::size_t n = 0; n < L; ++n) {
-      re_[n] = buffer_[((head_ + n) % L) * channels_ + static_cast<std::size_t>(c)];
-      mean += re_[n];
+  double* const re = re_.data();
+  double* const im = im_.data();
+  double* const mean = mean_.data();
+  double* const sny = sny_.data();
+  // Mean and linear trend removed, window applied.
+  std::fill_n(mean, C, 0.0);
+  for (std::size_t n = 0; n < L; ++n) {
+    for (std::size_t c = 0; c < C; ++c) mean[c] += re[n * C + c];
+  }
+  for (std::size_t c = 0; c < C; ++c) mean[c] /= static_cast<double>(L);
+  std::fill_n(sny, C, 0.0);
+  for (std::size_t n = 0; n < L; ++n) {
+    const double dn = n - mean_n;
+    for (std::size_t c = 0; c < C; ++c) sny[c] += dn * (re[n * C + c] - mean[c]);
+  }
+  for (std::size_t c = 0; c < C; ++c) sny[c] /= snn;  // the slope
+  for (std::size_t n = 0; n < L; ++n) {
+    const double dn = n - mean_n;
+    const double w = window_[n];
+    for (std::size_t c = 0; c < C; ++c) re[n * C + c] = (re[n * C + c] - mean[c] - sny[c] * dn) * w;
+  }
+  std::fill_n(im, C * L, 0.0);
+  // In-place iterative radix-2 FFT (decimation in time) of each channel.
+  for (const auto& [i, j] : swaps_) {
+    for (std::size_t c = 0; c < C; ++c) std::swap(re[i * C + c], re[j * C + c]);
+  }
+  for (std::size_t len = 2; len <= L; len <<= 1) {
+    const double* const wr = twiddle_re_.data() + (len / 2 - 1);
+    const double* const wi = twiddle_im_.data() + (len / 2 - 1);
+    for (std::size_t start = 0; start < L; start += len) {
+      for (std::size_t k = 0; k < len / 2; ++k) {
+        const double cr = wr[k], ci = wi[k];
+        double* const ar = re + (start + k) * C;
+        double* const ai = im + (start + k) * C;
+        double* const br = re + (start + k + len / 2) * C;
+        double* const bi = im + (start + k + len / 2) * C;
+        for (std::size_t c = 0; c < C; ++c) {
+          const double tr = br[c] * cr - bi[c] * ci, ti = br[c] * ci + bi[c] * cr;
+          br[c] = ar[c] - tr;
+          bi[c] = ai[c] - ti;
+          ar[c] += tr;
+          ai[c] += ti;
+        }
+      }
     }
-    mean /= static_cast<double>(L);
-    double sny = 0.0;
-    for (std::size_t n = 0; n < L; ++n) sny += (n - mean_n) * (re_[n] - mean);
-    const double slope = sny / snn;
-    for (std::size_t n = 0; n < L; ++n) {
-      re_[n] = (re_[n] - mean - slope * (n - mean_n)) * window_[n];
-      im_[n] = 0.0;
-    }
-    Fft(re_, im_);
-    double* sum = sums_.data() + static_cast<std::size_t>(c) * nb;
-    for (int k = 0; k < nb; ++k) sum[k] += re_[static_cast<std::size_t>(k)] * re_[static_cast<std::size_t>(k)] +
-                                           im_[static_cast<std::size_t>(k)] * im_[static_cast<std::size_t>(k)];
+  }
+  const std::size_t nb = static_cast<std::size_t>(bins());
+  for (std::size_t c = 0; c < C; ++c) {
+    double* sum = sums_.data() + c * nb;
+    for (std::size_t k = 0; k < nb; ++k) sum[k] += re[k * C + c] * re[k * C + c] + im[k * C + c] * im[k * C + c];
   }
   ++segments_;
 }
-
 double WelchSpectrum::Density(int channel, int bin) const {
   if (channel < 0 || channel >= channels_ || bin < 0 || bin >= bins()) {
     throw std::out_of_range("WelchSpectrum::Density: channel or bin out of range");

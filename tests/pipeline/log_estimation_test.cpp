@@ -8,13 +8,17 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <set>
 #include <sstream>
 
 #include "heft/io/csv_log.hpp"
+#include "heft/io/result_json.hpp"
 #include "heft/model/regressor.hpp"
 #include "heft/sim/synthetic_log.hpp"
 #include "heft/pipeline/estimation_session.hpp"
 #include "heft/pipeline/sample_conditioner.hpp"
+#include "heft/signal/spectrum.hpp"
+#include "heft/signal/zero_phase_filter.hpp"
 #include "heft/robot/robot_loader.hpp"
 #include "heft/sim/payload_source.hpp"
 #include "heft/sim/simulation.hpp"
@@ -850,6 +854,108 @@ TEST(LogEstimation, AutoCutoffSitsAtTheWrenchBandAndBeatsTheFixedFiveHertzAlongS
   std::sort(auto_errors.begin(), auto_errors.end());
   std::sort(fixed_errors.begin(), fixed_errors.end());
   EXPECT_LT(auto_errors[2], fixed_errors[2]);
+}
+
+// The automatic cutoff as it was chosen before the log was read once for it: every segment length's
+// spectrum streamed (WelchSpectrum::Push, which spectrum_test.cpp holds to the former arithmetic to
+// the last bit), the longest with three segments read, else the longest with one.
+AutoCutoffChoice CutoffFromEveryLength(const std::string& log) {
+  LogReader reader(log);
+  std::vector<LogSample> samples;
+  LogSample s;
+  while (reader.Next(s)) samples.push_back(s);
+  std::vector<double> steps;
+  for (std::size_t i = 1; i < std::min<std::size_t>(samples.size(), 257); ++i) {
+    if (samples[i].t > samples[i - 1].t) steps.push_back(samples[i].t - samples[i - 1].t);
+  }
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+  const double rate = 1.0 / steps[steps.size() / 2];
+  int longest = 16;
+  while (longest < 8.0 * rate && longest < (1 << 20)) longest *= 2;
+  std::vector<WelchSpectrum> spectra;
+  for (int L = longest; L >= 16; L /= 2) spectra.emplace_back(6, L, rate);
+  for (const LogSample& x : samples) {
+    for (WelchSpectrum& w : spectra) w.Push(x.wrench.data());
+  }
+  const WelchSpectrum* chosen = nullptr;
+  for (const int wanted : {3, 1}) {
+    for (const WelchSpectrum& w : spectra) {
+      if (chosen == nullptr && w.segments() >= wanted) chosen = &w;
+    }
+  }
+  EXPECT_NE(chosen, nullptr) << log;
+  if (chosen == nullptr) return {};
+  const SignalBand band = FindSignalBand(*chosen, 10.0);
+  AutoCutoffChoice c;
+  c.band_hz = band.band_hz;
+  c.channel = band.channel;
+  c.resolution_hz = band.resolution_hz;
+  c.segments = band.segments;
+  const int max_length = std::max(1, static_cast<int>(static_cast<double>(samples.size()) / 30.0) + 1);
+  const int edge_length = max_length % 2 == 1 ? max_length : max_length - 1;
+  const double edge_cutoff = edge_length > 1 ? MovingAverageCascadeCutoff(edge_length, rate) : 0.2 * rate;
+  const double nyquist_cutoff = 0.2 * rate;
+  if (band.band_hz <= 0.0 || band.band_hz < edge_cutoff) {
+    c.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
+    c.set_by = band.band_hz <= 0.0 ? "no band" : "edge";
+  } else if (band.band_hz > nyquist_cutoff) {
+    c.cutoff_hz = nyquist_cutoff;
+    c.set_by = "nyquist";
+  } else {
+    c.cutoff_hz = band.band_hz;
+    c.set_by = "band";
+  }
+  return c;
+}
+
+TEST(LogEstimation, AutoCutoffReadOnceChoosesAsEverySpectrumLengthDidAndEstimatesAsTwoPasses) {
+  // Logs from 0.1 s to 33 s at 100 Hz to 2 kHz (so every segment length from 16 rows to 8 s is the
+  // one read, with one to many segments), noisy and noise-free, and a simulated stop-and-go log:
+  // the choice from the one spectrum taken from the rows in memory is the former choice exactly, and
+  // the estimate from the kept samples (EstimateFromLog's single read) is the one a pass over the
+  // file behind that cutoff gives, to the last bit.
+  std::mt19937_64 rng(79);
+  std::vector<std::string> logs;
+  int k = 0;
+  for (const double rate : {100.0, 1000.0, 2000.0}) {
+    for (const double duration : {0.1, 0.5, 2.0, 8.3, 16.4, 20.0, 33.0}) {
+      if (rate * duration < 40) continue;
+      SyntheticLogOptions so = (k % 3 == 2) ? NoiseFree() : SyntheticLogOptions{};
+      so.rate_hz = rate;
+      so.duration_s = duration;
+      so.noise_seed = 100 + static_cast<std::uint64_t>(k);
+      logs.push_back(PerTestPath("once_" + std::to_string(k++) + ".csv"));
+      WriteSyntheticLog(logs.back(), test::RandomPayload(rng), so);
+    }
+  }
+  logs.push_back(StopAndGoSensorLog("Hammer", 17));
+  std::set<double> resolutions;
+  for (const std::string& log : logs) {
+    const AutoCutoffChoice before = CutoffFromEveryLength(log);
+    LogEstimationOptions asked;
+    asked.auto_cutoff = true;
+    const AutoCutoffChoice now = AutoCutoffFromLog(log, asked);
+    EXPECT_EQ(now.cutoff_hz, before.cutoff_hz) << log;
+    EXPECT_EQ(now.band_hz, before.band_hz) << log;
+    EXPECT_EQ(now.channel, before.channel) << log;
+    EXPECT_EQ(now.resolution_hz, before.resolution_hz) << log;
+    EXPECT_EQ(now.segments, before.segments) << log;
+    EXPECT_EQ(now.set_by, before.set_by) << log;
+    resolutions.insert(now.resolution_hz);
+    LogEstimationOptions by_default;
+    by_default.auto_cutoff_by_default = true;
+    EstimationResult once = EstimateFromLog(log, by_default);
+    ASSERT_TRUE(once.auto_cutoff.has_value()) << log;
+    EXPECT_EQ(once.auto_cutoff->cutoff_hz, before.cutoff_hz) << log;
+    LogEstimationOptions fixed;
+    fixed.cutoff_hz = once.auto_cutoff->cutoff_hz;
+    EstimationResult passes = EstimateFromLog(log, fixed);
+    EXPECT_FALSE(passes.auto_cutoff.has_value());
+    passes.auto_cutoff = once.auto_cutoff;
+    passes.warnings = once.warnings;
+    EXPECT_EQ(ResultToJson(once), ResultToJson(passes)) << log;
+  }
+  EXPECT_GE(resolutions.size(), 6u);  // many segment lengths and rates were the one read
 }
 
 TEST(LogEstimation, AutoCutoffRefusesWhatItCannotDo) {

@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -116,6 +118,148 @@ TEST(FindSignalBand, PureNoiseHasNoBand) {
       const SignalBand band = FindSignalBand(w);
       EXPECT_EQ(band.band_hz, 0.0) << "seed " << seed << ", " << segments << " segments";
       EXPECT_EQ(band.channel, -1);
+    }
+  }
+}
+
+// The spectrum as WelchSpectrum computed it before its transform ran the channels in lockstep from
+// precomputed twiddles: one channel at a time from the ring, the twiddles by their recurrence inside
+// each block. The test below holds the two to the same bits (the automatic cutoff must not move).
+class ReferenceWelch {
+ public:
+  ReferenceWelch(int channels, int segment_length, double rate_hz)
+      : C_(static_cast<std::size_t>(channels)), L_(static_cast<std::size_t>(segment_length)), rate_(rate_hz) {
+    constexpr double a0 = 0.35875, a1 = 0.48829, a2 = 0.14128, a3 = 0.01168;
+    window_.resize(L_);
+    for (int n = 0; n < segment_length; ++n) {
+      const double x = 2.0 * kPi * n / segment_length;
+      window_[static_cast<std::size_t>(n)] = a0 - a1 * std::cos(x) + a2 * std::cos(2 * x) - a3 * std::cos(3 * x);
+      window_power_ += window_[static_cast<std::size_t>(n)] * window_[static_cast<std::size_t>(n)];
+    }
+    buffer_.assign(C_ * L_, 0.0);
+    sums_.assign(C_ * (L_ / 2 + 1), 0.0);
+    re_.resize(L_);
+    im_.resize(L_);
+  }
+  void Push(const double* values) {
+    std::copy(values, values + C_, buffer_.begin() + static_cast<std::ptrdiff_t>(head_ * C_));
+    head_ = (head_ + 1) % L_;
+    filled_ = std::min(filled_ + 1, L_);
+    ++since_;
+    if (filled_ == L_ && (segments_ == 0 || since_ >= L_ / 2)) {
+      Process();
+      since_ = 0;
+    }
+  }
+  int segments() const { return segments_; }
+  double Density(std::size_t c, std::size_t k) const {
+    if (segments_ == 0) return 0.0;
+    const double edge = (k == 0 || k == L_ / 2) ? 1.0 : 2.0;
+    return edge * sums_[c * (L_ / 2 + 1) + k] / (segments_ * rate_ * window_power_);
+  }
+
+ private:
+  void Fft() {
+    const std::size_t n = L_;
+    for (std::size_t i = 1, j = 0; i < n; ++i) {
+      std::size_t bit = n >> 1;
+      for (; j & bit; bit >>= 1) j ^= bit;
+      j |= bit;
+      if (i < j) {
+        std::swap(re_[i], re_[j]);
+        std::swap(im_[i], im_[j]);
+      }
+    }
+    for (std::size_t len = 2; len <= n; len <<= 1) {
+      const double angle = -2.0 * kPi / static_cast<double>(len);
+      const double wr = std::cos(angle), wi = std::sin(angle);
+      for (std::size_t start = 0; start < n; start += len) {
+        double cr = 1.0, ci = 0.0;
+        for (std::size_t k = 0; k < len / 2; ++k) {
+          const std::size_t a = start + k, b = a + len / 2;
+          const double tr = re_[b] * cr - im_[b] * ci, ti = re_[b] * ci + im_[b] * cr;
+          re_[b] = re_[a] - tr;
+          im_[b] = im_[a] - ti;
+          re_[a] += tr;
+          im_[a] += ti;
+          const double next = cr * wr - ci * wi;
+          ci = cr * wi + ci * wr;
+          cr = next;
+        }
+      }
+    }
+  }
+  void Process() {
+    const double mean_n = 0.5 * static_cast<double>(L_ - 1);
+    double snn = 0.0;
+    for (std::size_t n = 0; n < L_; ++n) snn += (n - mean_n) * (n - mean_n);
+    for (std::size_t c = 0; c < C_; ++c) {
+      double mean = 0.0;
+      for (std::size_t n = 0; n < L_; ++n) {
+        re_[n] = buffer_[((head_ + n) % L_) * C_ + c];
+        mean += re_[n];
+      }
+      mean /= static_cast<double>(L_);
+      double sny = 0.0;
+      for (std::size_t n = 0; n < L_; ++n) sny += (n - mean_n) * (re_[n] - mean);
+      const double slope = sny / snn;
+      for (std::size_t n = 0; n < L_; ++n) {
+        re_[n] = (re_[n] - mean - slope * (n - mean_n)) * window_[n];
+        im_[n] = 0.0;
+      }
+      Fft();
+      for (std::size_t k = 0; k <= L_ / 2; ++k) sums_[c * (L_ / 2 + 1) + k] += re_[k] * re_[k] + im_[k] * im_[k];
+    }
+    ++segments_;
+  }
+  std::size_t C_, L_;
+  double rate_;
+  std::vector<double> window_, buffer_, sums_, re_, im_;
+  double window_power_ = 0.0;
+  std::size_t filled_ = 0, head_ = 0, since_ = 0;
+  int segments_ = 0;
+};
+
+TEST(WelchSpectrum, PushAndPushRowsGiveTheReferenceSpectrumToTheLastBit) {
+  // A wrench-like signal (slow sines, an offset, a trend, noise) over 6 channels, rows of 16 values
+  // (the stride of a sample kept in memory); row counts around segment boundaries.
+  constexpr std::size_t kStride = 16;
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.2);
+  const std::size_t max_rows = 5000;
+  std::vector<double> rows(max_rows * kStride, 0.0);
+  for (std::size_t i = 0; i < max_rows; ++i) {
+    for (std::size_t c = 0; c < 6; ++c) {
+      rows[i * kStride + c] = (c + 1.0) * std::sin(0.01 * (c + 1.0) * i) + 3.0 - 1e-3 * i + noise(rng);
+    }
+  }
+  for (const int L : {16, 64, 1024, 2048}) {
+    for (const std::size_t count : {std::size_t{15}, std::size_t{16}, std::size_t{1023}, std::size_t{1024},
+                                    std::size_t{1536}, std::size_t{2047}, std::size_t{4999}}) {
+      if (count < static_cast<std::size_t>(L) / 2) continue;
+      ReferenceWelch reference(6, L, 1000.0);
+      WelchSpectrum pushed(6, L, 1000.0), batched(6, L, 1000.0), mixed(6, L, 1000.0);
+      for (std::size_t i = 0; i < count; ++i) {
+        reference.Push(&rows[i * kStride]);
+        pushed.Push(&rows[i * kStride]);
+      }
+      batched.PushRows(rows.data(), count, kStride);
+      // Half in one batch, then the rest row by row and a last batch: the ring state carries over.
+      mixed.PushRows(rows.data(), count / 2, kStride);
+      const std::size_t third = count / 2 + (count - count / 2) / 2;
+      for (std::size_t i = count / 2; i < third; ++i) mixed.Push(&rows[i * kStride]);
+      mixed.PushRows(&rows[third * kStride], count - third, kStride);
+      ASSERT_EQ(pushed.segments(), reference.segments()) << "L " << L << ", rows " << count;
+      ASSERT_EQ(batched.segments(), reference.segments()) << "L " << L << ", rows " << count;
+      ASSERT_EQ(mixed.segments(), reference.segments()) << "L " << L << ", rows " << count;
+      for (int c = 0; c < 6; ++c) {
+        for (int k = 0; k < pushed.bins(); ++k) {
+          const double expected = reference.Density(static_cast<std::size_t>(c), static_cast<std::size_t>(k));
+          ASSERT_EQ(pushed.Density(c, k), expected) << "L " << L << ", rows " << count << ", channel " << c << ", bin " << k;
+          ASSERT_EQ(batched.Density(c, k), expected) << "L " << L << ", rows " << count << ", channel " << c << ", bin " << k;
+          ASSERT_EQ(mixed.Density(c, k), expected) << "L " << L << ", rows " << count << ", channel " << c << ", bin " << k;
+        }
+      }
     }
   }
 }

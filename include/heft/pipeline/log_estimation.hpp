@@ -1,8 +1,12 @@
 #pragma once
 /// @file
 /// End to end: a log file in, an EstimationResult out (what `heft estimate` does). Streams the file
-/// through constant memory into an EstimationSession (estimation_session.hpp), once per pass: the
-/// automatic cutoff's spectrum, the static-log check, the estimate, the estimate after a change.
+/// into an EstimationSession (estimation_session.hpp), once per pass: the static-log check (up to the
+/// first moving row), the estimate, the estimate after a change. Where the automatic cutoff applies
+/// to a sensor-frame log without the change detector, one pass reads the file for both the cutoff and
+/// the estimate, keeping the samples in memory (16 doubles a row, up to 2^21 rows: 256 MiB); a longer
+/// log, or a joint-space one, is read once for the spectrum (constant memory) and once more for the
+/// estimate. Either way the estimate is the same to the last bit.
 
 #include <cstddef>
 #include <functional>
@@ -37,7 +41,8 @@ struct ResolvedCutoff {
 };
 
 /// Resolves the automatic cutoff before a pass over the whole log: reads `samples` once (the
-/// wrench's spectrum, AutoCutoffFromLog's rule) when auto_cutoff is set, or when
+/// wrench's spectrum, AutoCutoffFromLog's rule; the wrench kept in memory up to 2^21 rows, 96 MiB,
+/// beyond that streamed) when auto_cutoff is set, or when
 /// auto_cutoff_by_default is and the layout is a sensor-frame one with dw*, without detect_changes
 /// or a cutoff in Hz; otherwise reads nothing. `source` names the log in messages. EstimateFromLog
 /// does this for files; the Python binding for arrays. @throws std::runtime_error with auto_cutoff
@@ -62,8 +67,8 @@ EstimationResult EstimateWithPasses(const LogEstimationOptions& options, const S
                                     const std::string& source, const SampleSourceFactory& open,
                                     const EstimationPass& pass);
 
-/// `--cutoff auto`: reads the log's wrench (constant memory), takes its power spectrum (Welch, 8 s
-/// segments where the log allows three, shorter otherwise: spectrum.hpp) and sets the cutoff at the
+/// `--cutoff auto`: reads the log's wrench (in memory up to 2^21 rows, then streamed), takes its power
+/// spectrum (Welch, 8 s segments where the log allows three, shorter otherwise: spectrum.hpp) and sets the cutoff at the
 /// highest frequency where any wrench channel stands 10 dB above its white-noise floor. Motion above
 /// that band is buried in the wrench's noise and cannot inform the estimate; below it nothing is
 /// cut. Because the same zero-phase filter runs over wrench and regressor, a cutoff inside the motion's

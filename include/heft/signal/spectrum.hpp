@@ -5,6 +5,8 @@
 /// cutoff from (docs/cli.md, docs/accuracy.md "The automatic cutoff").
 
 #include <cstddef>
+#include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace heft {
@@ -13,7 +15,9 @@ namespace heft {
 /// each overlapping the previous by half, mean and linear trend removed, weighted by the 4-term
 /// Blackman–Harris window (side lobes below −92 dB, Harris 1978, so a strong low-frequency motion
 /// leaks nothing measurable a few bins away), their periodograms averaged. A trailing part shorter
-/// than a segment is not used. Memory: the segment buffer and the sums, allocated at construction.
+/// than a segment is not used. Memory: the segment buffer, the transform's tables and scratch and the
+/// sums, about 5·channels·segment_length doubles, allocated at construction. Cost: one radix-2 FFT of
+/// segment_length per channel and half segment, O(channels·log segment_length) per sample.
 class WelchSpectrum {
  public:
   /// @throws std::invalid_argument unless channels ≥ 1, segment_length a power of two ≥ 16 and
@@ -22,6 +26,10 @@ class WelchSpectrum {
 
   /// Pushes one sample of `channels()` values.
   void Push(const double* values);
+  /// Pushes `count` samples, row i at rows + i·stride (each `channels()` values): the same spectrum,
+  /// to the last bit, and the same state as `count` calls of Push. On a spectrum with no sample yet
+  /// the segments are read in place (no copy through the ring).
+  void PushRows(const double* rows, std::size_t count, std::size_t stride);
 
   int channels() const noexcept { return channels_; }
   int segment_length() const noexcept { return segment_length_; }
@@ -36,7 +44,7 @@ class WelchSpectrum {
   double Density(int channel, int bin) const;
 
  private:
-  void ProcessSegment();
+  void ProcessSegment();  // transforms the segment in re_ (sample-major) and adds it to the sums
 
   int channels_;
   int segment_length_;
@@ -49,7 +57,10 @@ class WelchSpectrum {
   std::size_t since_segment_ = 0; // samples since the last segment was processed
   int segments_ = 0;
   std::vector<double> sums_;      // channels × bins: Σ |X_k|² over the segments
-  std::vector<double> re_, im_;   // FFT scratch
+  std::vector<double> re_, im_;   // FFT scratch, channels × segment_length, sample-major
+  std::vector<double> twiddle_re_, twiddle_im_;  // per stage (span len at len/2 − 1): w^k, w = exp(−2πi/len)
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> swaps_;  // the bit-reversal permutation
+  std::vector<double> mean_, sny_;  // per channel, scratch of the detrending
 };
 
 /// The band a signal occupies above white noise, per channel and overall.
