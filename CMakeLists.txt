@@ -170,6 +170,7 @@ heft_layer(pipeline DEPENDS core io robot compliant LIBRARIES nlohmann_json::nlo
   src/pipeline/estimation_session.cpp
   src/pipeline/log_health.cpp
   src/pipeline/bag_log.cpp
+  src/pipeline/bag_input.cpp
 )
 # The umbrella: one library of every layer's objects, what the CLI, Python, tests and an installed
 # heft's users link.

@@ -23,7 +23,6 @@ struct EstimateArgs {
   EstimationArgs estimation;
   std::string output;
   bool quiet = false;
-  BagArgs bag;
 };
 
 }  // namespace
@@ -66,7 +65,7 @@ Runner AddEstimateCommand(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_flag("-q,--quiet", args->quiet, "Print nothing but errors");
-  AddBagOptions(cmd, args->bag);
+  AddBagOptions(cmd, args->estimation.bag);
 
   return [args, cmd]() -> int {
     try {
@@ -79,7 +78,7 @@ Runner AddEstimateCommand(CLI::App& app) {
       // Share of the file read, on stderr when it is a terminal (progress.hpp).
       Progress progress("heft estimate", ProgressUnit::kBytes, args->quiet ? ProgressMode::kNever : ProgressMode::kAuto);
       if (progress.enabled()) options.progress = LogReadingProgress(progress);
-      const LogInput input("heft estimate", args->log, args->bag,
+      const LogInput input("heft estimate", args->log, args->estimation.bag,
                            options.robot ? options.robot->joint_names : std::vector<std::string>{}, args->quiet);
       const EstimationResult result = EstimateFromLog(input.path(), options);
       progress.Finish();

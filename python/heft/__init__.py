@@ -139,7 +139,8 @@ def estimate(log=None, *, options=None, **keywords):
     ``noise_force``, ``noise_torque``, ``noise_accel``, ``noise_gyro``, ``noise_angular_accel``,
     ``process_noise``, ``static``, ``detect_changes``, ``false_alarm_interval``,
     ``detector_cutoff``, ``columns``, ``bounds``, ``shape``, ``prior``, ``robot``, ``base_link``,
-    ``tip``, ``trace``, ``trace_interval``), each with the CLI's default; ``options`` an
+    ``tip``, ``wrench_topic``, ``joint_topic``, ``imu_topic``, ``ignore_joints`` (``log`` a ROS
+    bag), ``trace``, ``trace_interval``), each with the CLI's default; ``options`` an
     EstimationOptions to start from. ``robot`` may also be a RobotModel or a Robot. ``cutoff``
     takes a frequency in Hz, "auto" or "none"; None (the default) is heft estimate's default: the
     automatic cutoff for a sensor-frame log with ``dw``, no filter for a joint-space log with

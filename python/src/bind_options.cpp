@@ -1,5 +1,6 @@
 // heft.EstimationOptions: the library's EstimationSettings, the struct `heft estimate` and `heft live`
 // register their estimation flags on, bound field by field under the CLI's names ('-' as '_').
+#include <algorithm>
 #include <cstdio>
 #include <functional>
 #include <string>
@@ -23,6 +24,7 @@ enum class Kind {
   kPath,       ///< a str or os.PathLike; None: ""
   kFrequency,  ///< a number (Hz) or a str ("auto", "none"); None: ""
   kNumbers,    ///< a sequence of numbers; None: empty
+  kTexts,      ///< a sequence of str (or one str of comma-separated items, as the CLI's); None: empty
 };
 
 struct Field {
@@ -81,6 +83,23 @@ Field Bind(const char* name, Kind kind, const char* doc, Ref ref) {
       target = ToNumber(name, value);
     } else if constexpr (std::is_same_v<T, std::string>) {
       target = ToText(name, kind, value);
+    } else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
+      target.clear();
+      if (value.is_none()) return;
+      if (py::isinstance<py::str>(value)) {  // "a,b": the CLI's --ignore-joints a,b
+        const std::string text = value.cast<std::string>();
+        for (std::size_t begin = 0; begin <= text.size();) {
+          const std::size_t end = std::min(text.find(',', begin), text.size());
+          if (end > begin) target.push_back(text.substr(begin, end - begin));
+          begin = end + 1;
+        }
+        return;
+      }
+      if (!py::isinstance<py::iterable>(value)) WrongType(name, "a sequence of str or None", value);
+      for (py::handle item : py::reinterpret_borrow<py::iterable>(value)) {
+        if (!py::isinstance<py::str>(item)) WrongType(name, "a sequence of str", item);
+        target.push_back(item.cast<std::string>());
+      }
     } else {
       static_assert(std::is_same_v<T, std::vector<double>>);
       if (value.is_none()) {
@@ -101,7 +120,7 @@ Field Bind(const char* name, Kind kind, const char* doc, Ref ref) {
 #define HEFT_FIELD(T, name, kind, doc, member) \
   Bind<T>(name, kind, doc, [](Settings& s) -> T& { return s.member; })
 
-/// Every field, in the CLI's order (cli/estimation_options.cpp, then heft estimate's --trace options).
+/// Every field, in the CLI's order (cli/estimation_options.cpp, then heft estimate's bag and trace options).
 const std::vector<Field>& Fields() {
   static const std::vector<Field> fields = {
       HEFT_FIELD(std::string, "method", Kind::kText, "--method: 'batch', 'rls', 'rtls' or 'kf'", method),
@@ -146,6 +165,14 @@ const std::vector<Field>& Fields() {
       HEFT_FIELD(std::string, "robot", Kind::kPath, "--robot: a preset name, a .yaml/.yml or a .urdf path", robot.robot),
       HEFT_FIELD(std::string, "base_link", Kind::kText, "--base-link: URDF: the chain's base link", robot.base_link),
       HEFT_FIELD(std::string, "tip", Kind::kText, "--tip: URDF: the link or joint where the sensor is", robot.tip),
+      HEFT_FIELD(std::string, "wrench_topic", Kind::kText,
+                 "--wrench-topic: the log is a ROS bag (MCAP or ROS 1): its WrenchStamped topic", bag.wrench_topic),
+      HEFT_FIELD(std::string, "joint_topic", Kind::kText,
+                 "--joint-topic: the bag's JointState topic, joints matched to the robot's by name", bag.joint_topic),
+      HEFT_FIELD(std::string, "imu_topic", Kind::kText,
+                 "--imu-topic: the bag's Imu topic at the sensor origin, sensor frame", bag.imu_topic),
+      HEFT_FIELD(std::vector<std::string>, "ignore_joints", Kind::kTexts,
+                 "--ignore-joints: joint-state names that are not the robot's, left out", bag.ignore_joints),
       HEFT_FIELD(std::string, "trace", Kind::kPath, "--trace: write the estimate over time (CSV) here", trace),
       HEFT_FIELD(double, "trace_interval", Kind::kNumber, "--trace-interval: seconds between trace rows",
                  trace_interval),

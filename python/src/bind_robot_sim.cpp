@@ -13,6 +13,7 @@
 #include "heft/compliant/spring_identification.hpp"
 #include "heft/io/csv_log.hpp"
 #include "heft/io/result_json.hpp"
+#include "heft/pipeline/bag_input.hpp"
 #include "heft/pipeline/estimation_session.hpp"
 #include "heft/pipeline/log_estimation.hpp"
 #include "heft/pipeline/payload_prior.hpp"
@@ -142,6 +143,11 @@ std::string EstimateArrays(const std::optional<Array>& t, const std::optional<Ar
                            const std::optional<Array>& q, const std::optional<Array>& dq, const std::optional<Array>& ddq,
                            const EstimationSettings& settings, std::optional<RobotModel> robot) {
   const LogEstimationOptions given = ResolveForPython(settings, std::move(robot));
+  const BagSource& bag = settings.bag;
+  if (!bag.wrench_topic.empty() || !bag.joint_topic.empty() || !bag.imu_topic.empty() || !bag.ignore_joints.empty()) {
+    throw std::invalid_argument("estimate: wrench_topic, joint_topic, imu_topic and ignore_joints apply to a ROS bag "
+                                "given as the log's path, not to arrays");
+  }
   if (!t || !wrench) throw std::invalid_argument("estimate: arrays 't' and 'wrench' are required");
   if (t->ndim() != 1 || t->shape(0) == 0) throw std::invalid_argument("estimate: array 't' must be 1-D and not empty");
   ArrayLog log;
@@ -599,7 +605,9 @@ void InitRobotSimIo(py::module_& m) {
         EstimationResult r;
         {
           py::gil_scoped_release release;
-          r = EstimateFromLog(path, o);
+          // A ROS bag is joined into a temporary log first, as heft estimate does; a CSV is read as it is.
+          const LogInput input(path, settings.bag, o.robot ? o.robot->joint_names : std::vector<std::string>{});
+          r = EstimateFromLog(input.path(), o);
         }
         return ResultToJson(r);
       },

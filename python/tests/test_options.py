@@ -18,11 +18,6 @@ NOT_IN_PYTHON = {
     "--output": "where the CLI writes the result JSON; heft.estimate returns it as a dict",
     "--quiet": "silences the CLI's summary on stdout; heft.estimate prints nothing",
     "--fail-on": "sets the CLI's exit status; Python reads result['diagnostics'] (docs/diagnostics.md)",
-    "--wrench-topic": "ROS bag input: Python reads CSV logs and arrays; `heft join BAG -o LOG.csv --wrench-topic "
-                      "...` makes the log from a bag",
-    "--joint-topic": "ROS bag input, as --wrench-topic",
-    "--imu-topic": "ROS bag input, as --wrench-topic",
-    "--ignore-joints": "ROS bag input, as --wrench-topic",
 }
 
 
@@ -76,7 +71,11 @@ def check_reachable(option, defaults):
             "%s: the CLI's default %r, Python's %s = %r" % (option["name"], option["default"], name, default)
     # Reachable through heft.estimate's keywords: what estimate() would run with carries the value.
     value = other_value(default)
-    got = getattr(heft._estimate_options(None, {name: value}), name)
+    try:
+        got = getattr(heft._estimate_options(None, {name: value}), name)
+    except TypeError:  # a list of names, not of numbers (--ignore-joints)
+        value = ["a", "b"]
+        got = getattr(heft._estimate_options(None, {name: value}), name)
     assert got == value, "%s: estimate(%s=%r) runs with %r" % (option["name"], name, value, got)
 
 
@@ -188,3 +187,33 @@ def test_options_object_and_keywords(logs):
     assert opts.cutoff == "5"
     opts.cutoff = None
     assert opts.cutoff == ""
+
+
+def test_a_ros_bag_equals_cli(heft_cli, logs, tmp_path):
+    """The bag options: a ROS 1 bag written by ROS 1's own rosbag library (as
+    tests/oracle/rosbag1_oracle_test.sh), joints in another order with a gripper joint among them,
+    estimated from Python as by the CLI."""
+    import os
+    import sys
+    pytest.importorskip("rosbag")
+    pytest.importorskip("sensor_msgs.msg")
+    source = os.environ.get("HEFT_SOURCE_DIR", os.path.join(os.path.dirname(__file__), "..", ".."))
+    bag = tmp_path / "joint.bag"
+    names = "shoulder_pan_joint,shoulder_lift_joint,elbow_joint,wrist_1_joint,wrist_2_joint,wrist_3_joint"
+    subprocess.run([sys.executable, os.path.join(source, "tests", "oracle", "rosbag1", "write_bag1.py"),
+                    "--csv", str(logs["joint"]["path"]), "--out", str(bag), "--mode", "joint", "--joint-names", names,
+                    "--order", "6,4,2,1,3,5", "--extra-joint", "robotiq_finger_joint"], check=True)
+    topics = ["--wrench-topic", "/ft_sensor/wrench", "--joint-topic", "/joint_states"]
+    expected = cli_estimate(heft_cli, bag, tmp_path, ["--robot", "ur5e", "--ignore-joints", "robotiq_finger_joint"]
+                            + topics)
+    got = heft.estimate(bag, robot="ur5e", wrench_topic="/ft_sensor/wrench", joint_topic="/joint_states",
+                        ignore_joints=["robotiq_finger_joint"])
+    assert_same(got, expected, "bag")
+    assert heft.estimate(bag, robot=heft.robot_preset("ur5e"), wrench_topic="/ft_sensor/wrench",
+                         joint_topic="/joint_states", ignore_joints="robotiq_finger_joint") == got
+    with pytest.raises(ValueError, match="is a ROS bag: give --wrench-topic"):
+        heft.estimate(bag, robot="ur5e")
+    with pytest.raises(ValueError, match="apply to ROS bags"):
+        heft.estimate(logs["sensor"]["path"], wrench_topic="/ft_sensor/wrench")
+    with pytest.raises(ValueError, match="not to arrays"):
+        heft.estimate(heft.read_log(logs["sensor"]["path"]), wrench_topic="/ft_sensor/wrench")

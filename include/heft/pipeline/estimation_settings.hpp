@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "heft/pipeline/bag_input.hpp"
 #include "heft/pipeline/estimation_options.hpp"
 #include "heft/robot/robot_model.hpp"
 
@@ -52,6 +53,9 @@ struct EstimationSettings {
   bool strict = DefaultLogEstimationOptions().strict;              ///< --strict
   std::string columns;  ///< --columns: a column map (heft/io/column_map.hpp); empty: heft's own names
   bool static_poses = DefaultLogEstimationOptions().static_poses;  ///< --static (Python: static)
+  /// --wrench-topic, --joint-topic, --imu-topic, --ignore-joints: the log is a ROS bag's topics
+  /// (LogInput; heft estimate and Python: heft live has its own --bag source)
+  BagSource bag;
 
   // --- the low-pass filter
   /// --cutoff: a frequency in Hz, "auto" or "none"; empty: the command's default (heft estimate:
@@ -82,7 +86,7 @@ struct EstimationSettings {
   // --- the robot, for joint-space logs
   RobotSource robot;  ///< --robot, --base-link, --tip
 
-  // --- outputs (heft estimate)
+  // --- outputs (heft estimate; not heft live)
   std::string trace;  ///< --trace: the estimate over time (CSV) is written here; empty: not written
   double trace_interval = DefaultLogEstimationOptions().trace_interval_s;  ///< --trace-interval (s)
 };
