@@ -13,3 +13,8 @@ target_link_libraries(heft_accuracy PRIVATE heft)
 add_executable(heft_protocol protocol_benchmark.cpp)
 target_link_libraries(heft_protocol PRIVATE heft)
 target_compile_definitions(heft_protocol PRIVATE HEFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# heft live through a pipe and with a simulated Net F/T, beside heft estimate (issue 24; docs/live.md).
+find_package(Threads REQUIRED)
+add_executable(heft_live_bench live_benchmark.cpp)
+target_link_libraries(heft_live_bench PRIVATE heft Threads::Threads)

@@ -7,10 +7,12 @@
 #include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
+#include <exception>
 #include <csignal>
 #include <cstdio>
-#include <deque>
+#include <chrono>
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
@@ -84,6 +86,12 @@ struct LiveArgs {
 };
 
 constexpr const char* kLiveStateTag = "heft-live/1";
+/// The batches of rows between the reader and the estimator (RowBatchQueue): at most
+/// kBatches * kRowsPerBatch rows parsed ahead of the estimator.
+constexpr std::size_t kBatches = 8, kRowsPerBatch = 256;
+/// --netft: the sleep between two batches of records while records arrive (the latency it adds,
+/// at most), and the longest wait for the socket when none came (docs/netft.md, "CPU and latency").
+constexpr double kNetFtBatchWaitS = 0.002, kNetFtIdleWaitS = 0.002;
 /// The diagnostic code heft live adds when input was lost before the estimator (docs/diagnostics.md,
 /// "input_dropped"); only heft live raises it.
 inline constexpr std::string_view kDiagnosticInputDropped = "input_dropped";
@@ -140,7 +148,13 @@ class LiveRun {
   void Process(const LogSample& s);
   void Report(const char* type, double t);
   void Checkpoint(bool wait);
-  StreamCounts Counts(const LogReader* reader) const;
+  /// The reader's counts as of the last sample processed (reader_mark_, reader_errors_), with those
+  /// restored from a checkpoint.
+  StreamCounts Counts() const;
+  /// Main thread: reads and parses rows into `queue`'s batches until the input ends, fails or a
+  /// stop comes. Consumer thread: processes them (Consume).
+  void Produce(LogReader& reader, RowBatchQueue& queue);
+  void Consume(RowBatchQueue& queue);
   /// What the run reads, never to be written: standard input and the checkpoint.
   std::vector<std::string> FinalInputs() const { return {"-", args_.checkpoint, args_.bag}; }
   Json LiveJson() const;
@@ -158,7 +172,7 @@ class LiveRun {
   /// Whether anything the run should have written is missing: output lines dropped from the
   /// queue, and with --compensate the contact lines of dropped input. Says so on standard error.
   bool LostOutput() const;
-  int Finish(const LogReader* reader);
+  int Finish();
   int StoppedBeforeAnySample();
 
   const LiveArgs& args_;
@@ -179,7 +193,12 @@ class LiveRun {
   std::unique_ptr<NetFtClient> netft_;
   std::unique_ptr<StreamSynchronizer> sync_;
   std::unique_ptr<RdtStampClock> rdt_clock_;
-  const LogReader* reader_ = nullptr;
+  const LogReader* reader_ = nullptr;  // set once the rows go through Consume (its counts: reader_mark_)
+  ReaderMark reader_mark_;               // the reader's counts right after the last row processed
+  std::vector<RowError> reader_errors_;  // its errors() up to then (and beyond: reader_mark_.errors counts)
+  std::exception_ptr input_error_;       // what the reader threw (strict mode, a line too long)
+  std::exception_ptr consumer_error_;    // what processing threw
+  bool output_stop_ = false;             // Process stopped the run: the output was lost
   LiveCounts saved_;              // counts restored from a checkpoint
   double resume_after_t_ = -1e300;
   std::size_t rows_replayed_ = 0; // rows at or before the checkpoint's last sample, skipped
@@ -200,15 +219,17 @@ class LiveRun {
   char line_[512];
 };
 
-StreamCounts LiveRun::Counts(const LogReader* reader) const {
+StreamCounts LiveRun::Counts() const {
   StreamCounts c;
   c.rows_read = saved_.rows_read;
   c.rows_skipped = saved_.rows_skipped;
   c.row_errors = saved_.row_errors;
-  if (reader) {
-    c.rows_read += reader->rows_read() - rows_replayed_;
-    c.rows_skipped += reader->rows_skipped();
-    for (const RowError& e : reader->errors()) {
+  if (reader_) {
+    c.rows_read += reader_mark_.rows_read - rows_replayed_;
+    c.rows_skipped += reader_mark_.rows_skipped;
+    const std::size_t errors = std::min(reader_mark_.errors, reader_errors_.size());
+    for (std::size_t i = 0; i < errors; ++i) {
+      const RowError& e = reader_errors_[i];
       if (c.row_errors.size() < 20) c.row_errors.push_back(e.message);
       if (e.field == "t") ++c.rows_skipped_for_time;
     }
@@ -218,7 +239,7 @@ StreamCounts LiveRun::Counts(const LogReader* reader) const {
 
 Json LiveRun::LiveJson() const {
   Json j;
-  const StreamCounts c = Counts(reader_);
+  const StreamCounts c = Counts();
   j["rows_read"] = c.rows_read;
   j["rows_skipped"] = c.rows_skipped;
   j["rows_replayed"] = rows_replayed_;
@@ -342,7 +363,7 @@ void LiveRun::Checkpoint(bool wait) {
   StateWriter w;
   w.Tag(kLiveStateTag);
   LiveCounts counts;
-  const StreamCounts c = Counts(reader_);
+  const StreamCounts c = Counts();
   counts.rows_read = c.rows_read;
   counts.rows_skipped = c.rows_skipped;
   counts.row_errors = c.row_errors;
@@ -379,7 +400,10 @@ void LiveRun::Open(const StreamLayout& layout, const std::string& source) {
 }
 
 void LiveRun::Process(const LogSample& s) {
-  if (out_->failed()) g_stop = 1;  // the output is lost: end the run (final checkpoint, exit 1)
+  if (out_->failed()) {
+    g_stop = 1;  // the output is lost: end the run (final checkpoint, exit 1)
+    output_stop_ = true;
+  }
   if (!warned_output_drop_ || !warned_input_drop_) WarnOfDrops();
   if (s.t <= resume_after_t_) {
     ++rows_replayed_;  // already in the checkpoint's state
@@ -431,7 +455,7 @@ bool LiveRun::InputDropped() const {
 }
 
 EstimationResult LiveRun::Result() const {
-  EstimationResult r = session_->Result(Counts(reader_));
+  EstimationResult r = session_->Result(Counts());
   if (!InputDropped()) return r;
   const std::size_t joints = joints_dropped_.load();
   std::string what;
@@ -526,8 +550,7 @@ int LiveRun::CloseOutput(int code) {
   return code;
 }
 
-int LiveRun::Finish(const LogReader* reader) {
-  reader_ = reader;
+int LiveRun::Finish() {
   if ((!session_ || session_->samples_pushed() == 0) && g_stop) return StoppedBeforeAnySample();
   if (!session_ || session_->samples_pushed() == 0) {
     std::fprintf(stderr, "heft live: the input ended before any sample\n");
@@ -614,8 +637,12 @@ int LiveRun::Run() {
       double t;
       JointVector q, dq, ddq;
     };
+    // A fixed ring (allocated here, never per state) under one lock the loop below takes once per
+    // wake-up to move every state queued.
+    constexpr std::size_t kJointQueue = 4096;
     std::mutex mutex;
-    std::deque<JointState> queue;
+    std::vector<JointState> queue(kJointQueue);
+    std::size_t queue_head = 0, queue_size = 0;  // under `mutex`
     std::atomic<bool> joints_done{false};
     std::atomic<std::size_t> bad{0};
     std::thread reader([&] {
@@ -632,11 +659,14 @@ int LiveRun::Run() {
           ++bad;  // malformed line: counted and skipped
           continue;
         }
-        std::lock_guard<std::mutex> lock(mutex);
-        if (queue.size() < 4096) {
-          queue.push_back(js);
-        } else {
-          ++joints_dropped_;  // the loop fell behind: counted (input_dropped)
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          if (queue_size < kJointQueue) {
+            queue[(queue_head + queue_size) % kJointQueue] = js;
+            ++queue_size;
+          } else {
+            ++joints_dropped_;  // the loop fell behind: counted (input_dropped)
+          }
         }
         if (g_stop) break;
       }
@@ -653,21 +683,35 @@ int LiveRun::Run() {
     taken.reserve(4096);
     std::vector<std::pair<double, Vec6>> stamped;
     stamped.reserve(2048);
+    // One wake-up per batch, not per datagram: take every record that has arrived (the client reads
+    // the socket kNetFtBatch datagrams per system call), every joint state queued, estimate what the
+    // synchroniser pairs, then sleep kNetFtBatchWaitS while the next ones gather. The records keep
+    // the kernel's arrival stamps, so the wait adds latency (at most about kNetFtBatchWaitS) but no
+    // jitter to their times. With nothing arrived the loop waits for the socket instead (up to
+    // kNetFtIdleWaitS).
     while (!g_stop) {
-      if (netft_->Receive(ft, 0.002) == NetFtReceiveStatus::kOk) {
+      std::size_t records = 0;
+      for (;;) {
+        if (netft_->Receive(ft, 0.0) != NetFtReceiveStatus::kOk) {
+          if (netft_->buffered()) continue;  // a datagram without a record to return ended that call
+          break;
+        }
         rdt_clock_->Push(ft, stamped);
         for (const auto& [t, w] : stamped) sync_->PushWrench(t, w);
         stamped.clear();
+        ++records;
+      }
+      if (records > 0) {
         last_data = SteadySeconds();
       } else if (SteadySeconds() - last_data > 1.0) {
         netft_->Start();  // the start request may have been lost
         last_data = SteadySeconds();
       }
+      bool joints_left = false;
       {
         std::lock_guard<std::mutex> lock(mutex);
-        while (!queue.empty()) {
-          taken.push_back(std::move(queue.front()));
-          queue.pop_front();
+        for (; queue_size > 0; --queue_size, queue_head = (queue_head + 1) % kJointQueue) {
+          taken.push_back(queue[queue_head]);
         }
       }
       for (const JointState& js : taken) sync_->PushJoint(js.t, js.q, js.dq, js.ddq);
@@ -676,7 +720,17 @@ int LiveRun::Run() {
       while (sync_->Pop(joined)) Process(joined);
       if (joints_done.load()) {
         std::lock_guard<std::mutex> lock(mutex);
-        if (queue.empty()) break;
+        joints_left = queue_size > 0;
+        if (!joints_left) break;
+      }
+      if (joints_left || g_stop) continue;
+      if (records > 0) {
+        std::this_thread::sleep_for(std::chrono::duration<double>(kNetFtBatchWaitS));
+      } else if (netft_->Receive(ft, kNetFtIdleWaitS) == NetFtReceiveStatus::kOk) {
+        rdt_clock_->Push(ft, stamped);  // the first of the next batch
+        for (const auto& [t, w] : stamped) sync_->PushWrench(t, w);
+        stamped.clear();
+        last_data = SteadySeconds();
       }
     }
     netft_->Stop();
@@ -689,7 +743,7 @@ int LiveRun::Run() {
       if (!joints_done.load()) reader.detach();  // blocked on standard input; the process ends anyway
       else reader.join();
     }
-    return Finish(nullptr);
+    return Finish();
   }
 
   LogReaderOptions ro;
@@ -704,12 +758,76 @@ int LiveRun::Run() {
     if (g_stop) return StoppedBeforeAnySample();  // the signal ended the input before its header
     throw;
   }
-  reader_ = reader.get();
   Open(StreamLayout::Of(*reader), bag_input_ ? args_.bag : reader->path());
-  LogSample s;
-  while (!g_stop && reader->Next(s)) Process(s);
+  reader_ = reader.get();
+  RowBatchQueue queue(kBatches, kRowsPerBatch);
+  // The consumer runs with the stop signals blocked: they go to this thread, whose reads they end.
+  sigset_t stop_signals, previous;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, &previous);
+  std::thread consumer([&] { Consume(queue); });
+  pthread_sigmask(SIG_SETMASK, &previous, nullptr);
+  Produce(*reader, queue);
+  consumer.join();
   if (udp_) udp_->Stop();
-  return Finish(reader.get());
+  if (consumer_error_) std::rethrow_exception(consumer_error_);
+  if (input_error_) std::rethrow_exception(input_error_);
+  return Finish();
+}
+
+void LiveRun::Produce(LogReader& reader, RowBatchQueue& queue) {
+  std::size_t errors_sent = 0;
+  for (;;) {
+    RowBatchQueue::Batch* b = queue.Acquire();
+    if (b == nullptr) return;  // the consumer ended (it failed)
+    try {
+      // A batch takes the rows already in (a burst, a file) and is handed on before a read that may
+      // wait (a trickle: row by row, no added latency).
+      while (b->count < queue.rows_per_batch() && (b->count == 0 || reader.NextReady())) {
+        if (g_stop || !reader.Next(b->rows[b->count])) {
+          b->last = true;
+          break;
+        }
+        b->marks[b->count] = ReaderMark{reader.rows_read(), reader.rows_skipped(), reader.errors().size()};
+        ++b->count;
+      }
+    } catch (...) {
+      b->last = true;
+      b->error = std::current_exception();
+    }
+    b->end = ReaderMark{reader.rows_read(), reader.rows_skipped(), reader.errors().size()};
+    for (; errors_sent < reader.errors().size(); ++errors_sent) b->errors.push_back(reader.errors()[errors_sent]);
+    const bool last = b->last;
+    queue.Publish();
+    if (last) return;
+  }
+}
+
+void LiveRun::Consume(RowBatchQueue& queue) {
+  try {
+    while (RowBatchQueue::Batch* b = queue.Take()) {
+      // Errors are few (the reader keeps the first max_stored_errors): copying them allocates only then.
+      for (RowError& e : b->errors) reader_errors_.push_back(std::move(e));
+      // Every row handed over is processed, as each row read was before a stop signal was looked at;
+      // a lost output ends the run at once.
+      for (std::size_t i = 0; i < b->count && !output_stop_; ++i) {
+        reader_mark_ = b->marks[i];
+        Process(b->rows[i]);
+      }
+      const bool last = b->last || output_stop_;
+      if (!output_stop_) {
+        reader_mark_ = b->end;
+        input_error_ = b->error;
+      }
+      queue.Release();
+      if (last) break;
+    }
+  } catch (...) {
+    consumer_error_ = std::current_exception();
+  }
+  queue.Close();
 }
 
 void LiveRun::OpenReader(const LogReaderOptions& ro, std::unique_ptr<LogReader>& reader) {

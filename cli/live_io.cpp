@@ -23,7 +23,8 @@
 namespace heft::cli {
 
 // ---------------------------------------------------------------------------------------------
-AsyncLineWriter::AsyncLineWriter(OutputFile& out, std::size_t capacity_bytes) : out_(out), ring_(capacity_bytes) {
+AsyncLineWriter::AsyncLineWriter(OutputFile& out, std::size_t capacity_bytes)
+    : out_(out), ring_(new char[capacity_bytes]), size_(capacity_bytes) {
   thread_ = std::thread([this] { Run(); });
 }
 
@@ -36,26 +37,29 @@ bool AsyncLineWriter::Push(std::string_view line) noexcept {
   const std::size_t n = line.size() + 1;
   const std::size_t head = head_.load(std::memory_order_relaxed);
   const std::size_t tail = tail_.load(std::memory_order_acquire);
-  if (failed() || n > ring_.size() - (head - tail)) {
+  if (failed() || n > size_ - (head - tail)) {
     dropped_.fetch_add(1, std::memory_order_relaxed);
     return false;
   }
-  const std::size_t size = ring_.size();
-  for (std::size_t i = 0; i < line.size(); ++i) ring_[(head + i) % size] = line[i];
-  ring_[(head + line.size()) % size] = '\n';
+  // The line, then its '\n', in at most two pieces (the ring's end, then its start).
+  const std::size_t begin = head % size_;
+  const std::size_t first = std::min(line.size(), size_ - begin);
+  std::memcpy(ring_.get() + begin, line.data(), first);
+  std::memcpy(ring_.get(), line.data() + first, line.size() - first);
+  ring_[(head + line.size()) % size_] = '\n';
   head_.store(head + n, std::memory_order_release);
   lines_pushed_.fetch_add(1, std::memory_order_relaxed);
   return true;
 }
 
 void AsyncLineWriter::PushWaiting(std::string_view line) {
-  if (line.size() + 1 > ring_.size()) {
+  if (line.size() + 1 > size_) {
     dropped_.fetch_add(1);
     return;
   }
   for (;;) {
     const std::size_t used = head_.load() - tail_.load();
-    if (failed() || line.size() + 1 <= ring_.size() - used) break;
+    if (failed() || line.size() + 1 <= size_ - used) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   (void)Push(line);
@@ -66,32 +70,88 @@ void AsyncLineWriter::Flush() {
 }
 
 void AsyncLineWriter::Run() {
-  const std::size_t size = ring_.size();
+  const std::size_t size = size_;
   for (;;) {
     const std::size_t head = head_.load(std::memory_order_acquire);
     std::size_t tail = tail_.load(std::memory_order_relaxed);
     if (head == tail) {
       if (stop_.load()) return;
-      std::this_thread::sleep_for(std::chrono::microseconds(500));
+      std::this_thread::sleep_for(std::chrono::microseconds(kIdleSleepUs));
       continue;
     }
     // Hand the contiguous part from tail, up to the ring's end, to the OutputFile, which writes
     // whole lines only (a line split by the ring's end waits there for its rest).
     const std::size_t begin = tail % size;
     const std::size_t len = std::min(head - tail, size - begin);
-    out_.Write(std::string_view(ring_.data() + begin, len));
+    out_.Write(std::string_view(ring_.get() + begin, len));
     (void)out_.Flush();
     if (out_.failed()) {
       failed_.store(true);
       tail_.store(head, std::memory_order_release);  // discard: the output is lost
       continue;
     }
-    std::size_t newlines = 0;
-    for (std::size_t i = 0; i < len; ++i) newlines += ring_[begin + i] == '\n';
+    const std::size_t newlines =
+        static_cast<std::size_t>(std::count(ring_.get() + begin, ring_.get() + begin + len, '\n'));
     tail += len;
     tail_.store(tail, std::memory_order_release);
     lines_written_.fetch_add(newlines, std::memory_order_relaxed);
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+RowBatchQueue::RowBatchQueue(std::size_t batches, std::size_t rows_per_batch)
+    : ring_(std::max<std::size_t>(batches, 2)), rows_per_batch_(std::max<std::size_t>(rows_per_batch, 1)) {
+  for (Batch& b : ring_) {
+    b.rows.resize(rows_per_batch_);
+    b.marks.resize(rows_per_batch_);
+  }
+}
+
+RowBatchQueue::Batch* RowBatchQueue::Acquire() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  cv_.wait(lock, [&] { return closed_ || published_ - released_ < ring_.size(); });
+  if (closed_) return nullptr;
+  Batch& b = ring_[published_ % ring_.size()];
+  b.count = 0;
+  b.end = ReaderMark{};
+  b.errors.clear();
+  b.last = false;
+  b.error = nullptr;
+  return &b;
+}
+
+void RowBatchQueue::Publish() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++published_;
+  }
+  cv_.notify_all();
+}
+
+RowBatchQueue::Batch* RowBatchQueue::Take() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  cv_.wait(lock, [&] { return closed_ || published_ > released_; });
+  if (closed_) return nullptr;
+  taken_ = true;
+  return &ring_[released_ % ring_.size()];
+}
+
+void RowBatchQueue::Release() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!taken_) return;
+    taken_ = false;
+    ++released_;
+  }
+  cv_.notify_all();
+}
+
+void RowBatchQueue::Close() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    closed_ = true;
+  }
+  cv_.notify_all();
 }
 
 // ---------------------------------------------------------------------------------------------

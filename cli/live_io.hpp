@@ -5,21 +5,28 @@
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <string_view>
 #include <thread>
 #include <vector>
 
+#include "heft/core/log_sample.hpp"
+#include "heft/io/csv_log.hpp"
 #include "heft/io/output_file.hpp"
 
 namespace heft::cli {
 
 /// A single-producer byte ring of whole lines, written to an OutputFile (heft/io/output_file.hpp,
 /// a stream mode: whole lines only) by a background thread. Push never blocks and never allocates:
-/// a line that does not fit is dropped and counted.
+/// a line that does not fit is dropped and counted. The thread looks for new lines every
+/// kIdleSleepUs while the ring is empty, so a line reaches the output within about that much
+/// (plus the write); the ring's memory is touched only as lines fill it.
 class AsyncLineWriter {
  public:
+  static constexpr int kIdleSleepUs = 2000;
   /// `out` stays the caller's and must outlive the writer; the caller commits it after Flush().
   /// @throws std::runtime_error if the thread cannot start.
   AsyncLineWriter(OutputFile& out, std::size_t capacity_bytes);
@@ -42,7 +49,8 @@ class AsyncLineWriter {
  private:
   void Run();
   OutputFile& out_;
-  std::vector<char> ring_;
+  std::unique_ptr<char[]> ring_;  // not zero-filled: pages are mapped as lines reach them
+  std::size_t size_ = 0;
   std::atomic<std::size_t> head_{0};  // total bytes pushed (producer)
   std::atomic<std::size_t> tail_{0};  // total bytes written (consumer)
   std::atomic<std::uint64_t> lines_pushed_{0};
@@ -51,6 +59,56 @@ class AsyncLineWriter {
   std::atomic<bool> failed_{false};
   std::atomic<bool> stop_{false};
   std::thread thread_;
+};
+
+/// What a LogReader had counted right after it returned a row (or at the end of a batch).
+struct ReaderMark {
+  std::size_t rows_read = 0;
+  std::size_t rows_skipped = 0;
+  std::size_t errors = 0;  ///< size of its errors()
+};
+
+/// Rows parsed on one thread (the producer: the reader of the input) and estimated on another (the
+/// consumer), handed over in batches: a fixed ring of batches allocated at construction and reused,
+/// one lock per batch handed over, never one per row. A producer that fills its batch only while
+/// rows are already buffered (LogReader::NextReady) hands a trickle on row by row and a burst in
+/// whole batches.
+class RowBatchQueue {
+ public:
+  struct Batch {
+    std::vector<LogSample> rows;    ///< rows_per_batch slots; [0, count) filled
+    std::vector<ReaderMark> marks;  ///< the reader's counts right after each row
+    std::size_t count = 0;
+    ReaderMark end;                 ///< the reader's counts after the batch (later skipped rows included)
+    std::vector<RowError> errors;   ///< the reader's errors() that came in with this batch
+    bool last = false;              ///< nothing follows: the input ended, failed, or a stop came
+    std::exception_ptr error;       ///< with `last`: what the reader threw, if anything
+  };
+  /// @throws std::bad_alloc.
+  RowBatchQueue(std::size_t batches, std::size_t rows_per_batch);
+  RowBatchQueue(const RowBatchQueue&) = delete;
+  RowBatchQueue& operator=(const RowBatchQueue&) = delete;
+  std::size_t rows_per_batch() const noexcept { return rows_per_batch_; }
+
+  /// Producer: an empty batch to fill (count 0, no errors, not last), waiting while every batch is
+  /// full; nullptr once the consumer has closed the queue.
+  Batch* Acquire();
+  /// Producer: hands the batch from Acquire() to the consumer.
+  void Publish();
+  /// Consumer: the next batch handed over, waiting for it; nullptr after the last one.
+  Batch* Take();
+  /// Consumer: gives the batch from Take() back.
+  void Release();
+  /// Consumer: takes no more batches; a producer waiting in Acquire() gets nullptr.
+  void Close();
+
+ private:
+  std::vector<Batch> ring_;
+  std::size_t rows_per_batch_ = 0;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::size_t published_ = 0, released_ = 0;  // batches handed over / given back, ever
+  bool taken_ = false, closed_ = false;
 };
 
 /// Writes checkpoints (heft/io/state_archive.hpp WriteCheckpointFile) on its own thread, so that the

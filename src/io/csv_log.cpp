@@ -441,6 +441,11 @@ LogReader::~LogReader() = default;
 
 std::size_t LogReader::bytes_read() const noexcept { return impl_->lines->bytes_consumed(); }
 
+bool LogReader::NextReady() const noexcept {
+  const Impl& im = *impl_;
+  return im.has_pending || im.has_replay || im.lines->HasBufferedLine();
+}
+
 void LogReader::Reject(std::size_t line, std::size_t error_field, const std::string& description) {
   const std::size_t num_fields = header_.size();
   ++rows_skipped_;

@@ -130,6 +130,12 @@ std::size_t LineReader::bytes_consumed() const noexcept { return impl_->bytes_in
 
 std::size_t LineReader::line_number() const noexcept { return impl_->line_number; }
 
+bool LineReader::HasBufferedLine() const noexcept {
+  const Impl& im = *impl_;
+  if (im.eof || !im.failure.empty()) return true;
+  return im.scanned < im.end && std::memchr(im.buffer.data() + im.scanned, '\n', im.end - im.scanned) != nullptr;
+}
+
 bool LineReader::Next(TextLine& line) {
   Impl& im = *impl_;
   if (!im.failure.empty()) throw LineTooLongError(name_, im.line_number + 1, 0, "", im.failure);

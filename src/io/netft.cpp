@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <poll.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace heft {
 namespace {
@@ -132,6 +134,17 @@ Vec6 RdtCountsToWrench(const RdtRecord& record, double counts_per_force, double 
   return w;
 }
 
+struct NetFtClient::ReadBatchBuffers {
+  struct Control {
+    alignas(cmsghdr) unsigned char bytes[CMSG_SPACE(sizeof(timespec))];
+  };
+  std::vector<std::uint8_t> datagrams;  // kReadBatch slots of datagram_capacity_ + 1 bytes
+  std::array<iovec, kReadBatch> iovecs{};
+  std::array<mmsghdr, kReadBatch> messages{};
+  std::array<Control, kReadBatch> controls{};
+  std::array<double, kReadBatch> arrivals{};
+};
+
 NetFtClient::NetFtClient(const NetFtOptions& options) : options_(options) {
   if (!(options.counts_per_force > 0.0) || !std::isfinite(options.counts_per_force)) {
     throw std::invalid_argument("NetFtOptions::counts_per_force must be finite and > 0, got " +
@@ -170,8 +183,9 @@ NetFtClient::NetFtClient(const NetFtOptions& options) : options_(options) {
   held_ = std::make_unique<Held[]>(held_capacity_);
   pending_packet_records_ = std::make_unique<std::uint32_t[]>(options.max_records_per_datagram);
   pending_packet_index_ = std::make_unique<std::uint32_t[]>(options.max_records_per_datagram);
-  // One spare byte: a datagram longer than the capacity is then seen as too long, not truncated.
-  datagram_ = std::make_unique<std::uint8_t[]>(datagram_capacity_ + 1);
+  // One spare byte each: a datagram longer than the capacity is then seen as too long, not truncated.
+  batch_ = std::make_unique<ReadBatchBuffers>();
+  batch_->datagrams.resize(kReadBatch * (datagram_capacity_ + 1));
   records_ = std::make_unique<RdtRecord[]>(options.max_records_per_datagram);
 
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
@@ -181,6 +195,10 @@ NetFtClient::NetFtClient(const NetFtOptions& options) : options_(options) {
       const int size = options.receive_buffer_bytes;
       (void)::setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &size, sizeof size);  // a hint; the kernel may cap it
     }
+    // The kernel's receive time of each datagram (socket(7) SO_TIMESTAMPNS): the arrival, however
+    // late a batched read takes it. Without it, the read time stands in.
+    const int on = 1;
+    (void)::setsockopt(fd_, SOL_SOCKET, SO_TIMESTAMPNS, &on, sizeof on);
     sockaddr_in local_addr{};
     local_addr.sin_family = AF_INET;
     local_addr.sin_addr = local;
@@ -327,6 +345,52 @@ void NetFtClient::Fill(const RdtRecord& r, double host_time, std::uint32_t packe
   out.wrench = RdtCountsToWrench(r, options_.counts_per_force, options_.counts_per_torque);
 }
 
+bool NetFtClient::ReadBatch() noexcept {
+  ReadBatchBuffers& b = *batch_;
+  const std::size_t stride = datagram_capacity_ + 1;
+  for (std::size_t i = 0; i < kReadBatch; ++i) {
+    b.iovecs[i].iov_base = b.datagrams.data() + i * stride;
+    b.iovecs[i].iov_len = stride;
+    msghdr& h = b.messages[i].msg_hdr;
+    h = msghdr{};
+    h.msg_iov = &b.iovecs[i];
+    h.msg_iovlen = 1;
+    h.msg_control = b.controls[i].bytes;
+    h.msg_controllen = sizeof b.controls[i].bytes;
+    b.messages[i].msg_len = 0;
+  }
+  const int got = ::recvmmsg(fd_, b.messages.data(), static_cast<unsigned>(kReadBatch), MSG_DONTWAIT, nullptr);
+  if (got <= 0) {
+    if (got < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) ++stats_.socket_errors;
+    return false;
+  }
+  // Kernel stamps are on the real-time clock: moved onto the steady clock by the two clocks'
+  // difference now. A stamp that is missing, or that would lie in the future or more than a second
+  // back (the real-time clock stepped), is replaced by the read time; arrivals never go back.
+  const double steady_now = SteadySeconds();
+  timespec real{};
+  ::clock_gettime(CLOCK_REALTIME, &real);
+  const double real_now = static_cast<double>(real.tv_sec) + 1e-9 * static_cast<double>(real.tv_nsec);
+  for (int i = 0; i < got; ++i) {
+    double arrival = steady_now;
+    msghdr& h = b.messages[static_cast<std::size_t>(i)].msg_hdr;
+    for (cmsghdr* c = CMSG_FIRSTHDR(&h); c != nullptr; c = CMSG_NXTHDR(&h, c)) {
+      if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SCM_TIMESTAMPNS && c->cmsg_len >= CMSG_LEN(sizeof(timespec))) {
+        timespec ts{};
+        std::memcpy(&ts, CMSG_DATA(c), sizeof ts);
+        const double age = real_now - (static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec));
+        if (age >= 0.0 && age <= 1.0) arrival = steady_now - age;
+      }
+    }
+    arrival = std::max(arrival, last_arrival_);
+    last_arrival_ = arrival;
+    b.arrivals[static_cast<std::size_t>(i)] = arrival;
+  }
+  batch_count_ = static_cast<std::size_t>(got);
+  batch_next_ = 0;
+  return true;
+}
+
 NetFtReceiveStatus NetFtClient::Receive(NetFtSample& sample, double timeout_s) noexcept {
   const double deadline = SteadySeconds() + (timeout_s > 0.0 ? timeout_s : 0.0);
   bool read_any = false;
@@ -356,23 +420,28 @@ NetFtReceiveStatus NetFtClient::Receive(NetFtSample& sample, double timeout_s) n
     if (released) continue;
     // A flood of unusable datagrams must not hold the caller past its deadline.
     if (read_any && SteadySeconds() >= deadline) return NetFtReceiveStatus::kTimeout;
-    // Read whatever is queued first; wait only when the socket is empty.
-    const ssize_t n = ::recv(fd_, datagram_.get(), datagram_capacity_ + 1, MSG_DONTWAIT);
-    if (n < 0) {
-      if (errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) ++stats_.socket_errors;
-      const double remaining = deadline - SteadySeconds();
-      if (remaining <= 0.0) return NetFtReceiveStatus::kTimeout;
-      pollfd pfd{fd_, POLLIN, 0};
-      const int ms = static_cast<int>(std::ceil(remaining * 1e3));
-      const int ready = ::poll(&pfd, 1, ms);
-      if (ready == 0 && SteadySeconds() >= deadline) return NetFtReceiveStatus::kTimeout;
-      continue;
+    // The datagrams of the last batched read first; then read whatever is queued (up to kReadBatch
+    // datagrams in one system call); wait only when the socket is empty.
+    if (batch_next_ == batch_count_) {
+      batch_next_ = batch_count_ = 0;
+      if (!ReadBatch()) {
+        const double remaining = deadline - SteadySeconds();
+        if (remaining <= 0.0) return NetFtReceiveStatus::kTimeout;
+        pollfd pfd{fd_, POLLIN, 0};
+        const int ms = static_cast<int>(std::ceil(remaining * 1e3));
+        const int ready = ::poll(&pfd, 1, ms);
+        if (ready == 0 && SteadySeconds() >= deadline) return NetFtReceiveStatus::kTimeout;
+        continue;
+      }
     }
-    const double now = SteadySeconds();
+    const std::size_t slot = batch_next_++;
+    const std::uint8_t* datagram = batch_->datagrams.data() + slot * (datagram_capacity_ + 1);
+    const std::size_t n = batch_->messages[slot].msg_len;
+    const double now = batch_->arrivals[slot];
     read_any = true;
     ++stats_.datagrams;
     std::size_t count = 0;
-    if (DecodeRdtDatagram(datagram_.get(), static_cast<std::size_t>(n), records_.get(),
+    if (DecodeRdtDatagram(datagram, n, records_.get(),
                           options_.max_records_per_datagram, count) != RdtDecodeStatus::kOk) {
       ++stats_.malformed;
       continue;

@@ -102,6 +102,48 @@ TEST(LiveCli, MalformedLinesAreSkippedCountedAndNamed) {
   EXPECT_NE(strict.out.find("stdin:102:2: column 'fx'"), std::string::npos) << strict.out;
 }
 
+// The reader parses ahead of the estimator (batches of rows handed to the estimator's thread), but
+// every line counts the rows as of its own sample: rows_read the good rows up to it, rows_skipped and
+// row_errors the bad lines before it, as a reader in step with the estimator would.
+TEST(LiveCli, EveryLineCountsTheRowsUpToItsOwnSample) {
+  const std::vector<std::string> lines = LogLines(WriteLog("live_counts_src.csv", 3.0, 1000.0));
+  std::string text = lines[0];
+  std::vector<double> good_t;        // times of the good rows, in order
+  std::vector<std::size_t> bad_before;  // per good row: bad lines before it
+  std::size_t bad = 0;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    if (i % 250 == 0) {
+      text += "1.5,abc,3\n";
+      ++bad;
+    }
+    text += lines[i];
+    good_t.push_back(std::stod(lines[i]));
+    bad_before.push_back(bad);
+  }
+  const std::string log = Tmp("live_counts.csv"), out = Tmp("live_counts.jsonl");
+  std::ofstream(log) << text;
+  const CliRun r = Heft("live --report-every 0.1 -o " + out + " < " + log);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::vector<Json> got = ReadLines(out);
+  std::size_t checked = 0;
+  for (const Json& j : got) {
+    if (j["type"] != "estimate") continue;
+    const double t = j["t"].get<double>();
+    const std::size_t k = static_cast<std::size_t>(std::upper_bound(good_t.begin(), good_t.end(), t) - good_t.begin());
+    ASSERT_GT(k, 0u);
+    EXPECT_EQ(j["live"]["rows_read"].get<std::size_t>(), k) << "t " << t;
+    EXPECT_EQ(j["rows_read"].get<std::size_t>(), k) << "t " << t;
+    EXPECT_EQ(j["rows_skipped"].get<std::size_t>(), bad_before[k - 1]) << "t " << t;
+    EXPECT_EQ(j["row_errors"].size(), std::min<std::size_t>(bad_before[k - 1], 20)) << "t " << t;
+    ++checked;
+  }
+  EXPECT_GT(checked, 20u);
+  const Json& final_line = got.back();
+  ASSERT_EQ(final_line["type"], "final");
+  EXPECT_EQ(final_line["rows_read"].get<std::size_t>(), good_t.size());
+  EXPECT_EQ(final_line["rows_skipped"].get<std::size_t>(), bad);
+}
+
 // Must-hold 2: a 7 kHz stream for 60 s through a pipe, paced in real time.
 TEST(LiveCli, KeepsUpWithA7kHzStreamFor60sWithFlatMemory) {
 #if defined(__SANITIZE_ADDRESS__)

@@ -89,6 +89,11 @@ class LogReader {
   /// Reads the next usable row into `sample`. Returns false at the end of the file. Skipped rows are
   /// recorded in errors(). @throws LogFormatError in strict mode, on the first bad row.
   bool Next(LogSample& sample);
+  /// True when Next() would return without reading the input (a row held back or buffered, or the
+  /// end of the input reached), so that a caller that batches rows can hand its batch on before a
+  /// Next() that may wait. A buffered line that turns out to be a bad row or a comment still makes
+  /// it true: Next() then reads on (and may wait).
+  bool NextReady() const noexcept;
 
   const std::string& path() const noexcept { return path_; }
   bool has_angular_acceleration() const noexcept { return has_dw_; }

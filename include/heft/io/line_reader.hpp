@@ -80,6 +80,10 @@ class LineReader {
   /// as soon as its '\n' is in. @throws LineTooLongError (and again on every later call) for a line
   /// beyond the limit; LogFormatError on a read error.
   bool Next(TextLine& line);
+  /// True when Next() would return without reading the input: a whole line is buffered, or the
+  /// input has ended (or failed). A consumer that batches lines hands its batch on when this is
+  /// false, before a Next() that may wait for input.
+  bool HasBufferedLine() const noexcept;
   /// Name used in messages: the path, "stdin", or the descriptor's name.
   const std::string& name() const noexcept { return name_; }
   /// Bytes of the input consumed by the lines returned so far.

@@ -151,7 +151,10 @@ struct NetFtStatistics {
 
 /// One accepted record, converted.
 struct NetFtSample {
-  double host_time = 0.0;          ///< steady clock (s) when its datagram was read; shared by a batch
+  /// Steady clock (s) when its datagram arrived: the kernel's receive stamp (SO_TIMESTAMPNS) moved
+  /// onto the steady clock, else the time it was read; never earlier than the previous datagram's.
+  /// Shared by the records of a datagram.
+  double host_time = 0.0;
   std::uint32_t rdt_sequence = 0;
   std::uint32_t ft_sequence = 0;
   std::uint32_t status = 0;        ///< non-zero: the device reports a problem (also counted)
@@ -197,16 +200,24 @@ class NetFtClient {
 
   /// Waits up to `timeout_s` (≥ 0; poll resolution 1 ms) for the next accepted record; records of a
   /// batched datagram (and records held until a new numbering was confirmed) are returned one per
-  /// call without waiting. Late and duplicate records, junk and malformed datagrams are counted and
+  /// call without waiting. The socket is read up to kReadBatch datagrams per system call
+  /// (recvmmsg(2)), so a caller that lets datagrams gather (drains with timeout 0, then sleeps)
+  /// pays one call per batch, not one per datagram. Late and duplicate records, junk and malformed datagrams are counted and
   /// skipped (NetFtOptions::max_gap gives the rules). Inside one datagram, a record with the same RDT
   /// sequence as its accepted predecessor but a later ft_sequence is accepted too (a device that
   /// numbers packets rather than records).
   NetFtReceiveStatus Receive(NetFtSample& sample, double timeout_s) noexcept;
 
+  /// True while records or datagrams already read are waiting to be examined: Receive(sample, 0)
+  /// gets to them without reading the socket.
+  bool buffered() const noexcept { return releasing_ || pending_next_ < pending_count_ || batch_next_ < batch_count_; }
+
   const NetFtStatistics& statistics() const noexcept { return stats_; }
   const NetFtOptions& options() const noexcept { return options_; }
   /// The local port the socket is bound to (useful with local_port = 0).
   int local_port() const noexcept { return local_port_; }
+  /// Datagrams one system call reads at most.
+  static constexpr std::size_t kReadBatch = 64;
 
  private:
   /// What the sequence rules make of a record.
@@ -217,6 +228,8 @@ class NetFtClient {
             NetFtSample& out) const noexcept;
   void AcceptRecord(const RdtRecord& r) noexcept;  // counts it and makes it the last
   void DropCandidate() noexcept;                   // the held records were junk
+  /// Reads up to kReadBatch queued datagrams without waiting; false when none was queued.
+  bool ReadBatch() noexcept;
 
   NetFtOptions options_;
   int fd_ = -1;
@@ -238,7 +251,12 @@ class NetFtClient {
   bool releasing_ = false;  // confirmed: held_[held_next_ .. held_count_) are returned next
   std::size_t candidate_distinct_ = 0;   // distinct sequences in the candidate
   std::uint32_t candidate_last_ = 0;     // its last sequence
-  std::unique_ptr<std::uint8_t[]> datagram_;  // max_records_per_datagram·36 + 1 bytes
+  // The last batched read: kReadBatch slots of max_records_per_datagram·36 + 1 bytes, with their
+  // recvmmsg(2) headers, control buffers (the receive stamp) and arrival times.
+  struct ReadBatchBuffers;  // defined in netft.cpp
+  std::unique_ptr<ReadBatchBuffers> batch_;
+  std::size_t batch_count_ = 0, batch_next_ = 0;
+  double last_arrival_ = -std::numeric_limits<double>::infinity();
   std::unique_ptr<RdtRecord[]> records_;      // max_records_per_datagram
   std::size_t datagram_capacity_ = 0;
   std::size_t pending_count_ = 0;  // records of the last datagram
