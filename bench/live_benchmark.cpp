@@ -6,7 +6,7 @@
 ///
 /// 1. A sensor-frame log (`heft simulate`, 10 kHz, N rows; or --log FILE) is held in memory. For each
 ///    mode (--method rls, rls --detect-changes, rtls --bias, the default batch method) it runs R times
-///    `heft estimate LOG MODE` (the same rows from the file) and `heft live MODE` with the log written
+///    `heft estimate LOG --cutoff none MODE` (the same rows from the file, the same estimate) and `heft live MODE` with the log written
 ///    into its standard input through a pipe by this process, and prints the median rows/s (wall
 ///    time from the start of the child to its exit) and CPU per row (the child's getrusage).
 /// 2. A simulated ATI Net F/T (RDT over UDP on 127.0.0.1, one record per datagram at each --netft-rate,
@@ -237,7 +237,8 @@ int main(int argc, char** argv) {
   for (const std::string& mode : modes) {
     std::vector<double> est_rate, est_cpu, live_rate, live_cpu;
     for (int k = 0; k < repeat; ++k) {
-      std::vector<std::string> e = {heft, "estimate", log, "-q", "-o", tmp + ".json"};
+      // --cutoff none: what heft live does with a stream (unfiltered; on the same rows the same estimate).
+      std::vector<std::string> e = {heft, "estimate", log, "--cutoff", "none", "-q", "-o", tmp + ".json"};
       for (const std::string& w : Split(mode)) e.push_back(w);
       const ChildRun er = Spawn(e, -1, -1, out, [] {});
       if (!Ok(er, "heft estimate " + mode, out)) return 1;

@@ -30,6 +30,8 @@ AsyncLineWriter::AsyncLineWriter(OutputFile& out, std::size_t capacity_bytes)
 
 AsyncLineWriter::~AsyncLineWriter() {
   stop_.store(true);
+  wake_.fetch_add(1);
+  wake_.notify_one();
   if (thread_.joinable()) thread_.join();
 }
 
@@ -47,8 +49,14 @@ bool AsyncLineWriter::Push(std::string_view line) noexcept {
   std::memcpy(ring_.get() + begin, line.data(), first);
   std::memcpy(ring_.get(), line.data() + first, line.size() - first);
   ring_[(head + line.size()) % size_] = '\n';
-  head_.store(head + n, std::memory_order_release);
+  head_.store(head + n, std::memory_order_seq_cst);
   lines_pushed_.fetch_add(1, std::memory_order_relaxed);
+  // The thread looks at head_ after it says it sleeps, and this looks at sleeping_ after head_ is
+  // stored (both sequentially consistent): one of the two sees the other, so no line waits unseen.
+  if (sleeping_.load(std::memory_order_seq_cst)) {
+    wake_.fetch_add(1);
+    wake_.notify_one();
+  }
   return true;
 }
 
@@ -71,14 +79,24 @@ void AsyncLineWriter::Flush() {
 
 void AsyncLineWriter::Run() {
   const std::size_t size = size_;
+  bool wrote = false;  // the last look found lines: look again after kBusyPollUs
   for (;;) {
     const std::size_t head = head_.load(std::memory_order_acquire);
     std::size_t tail = tail_.load(std::memory_order_relaxed);
     if (head == tail) {
       if (stop_.load()) return;
-      std::this_thread::sleep_for(std::chrono::microseconds(kIdleSleepUs));
+      if (wrote) {
+        wrote = false;
+        std::this_thread::sleep_for(std::chrono::microseconds(kBusyPollUs));
+        continue;
+      }
+      const std::uint32_t seen = wake_.load();
+      sleeping_.store(true, std::memory_order_seq_cst);
+      if (head_.load(std::memory_order_seq_cst) == tail && !stop_.load()) wake_.wait(seen);
+      sleeping_.store(false, std::memory_order_relaxed);
       continue;
     }
+    wrote = true;
     // Hand the contiguous part from tail, up to the ring's end, to the OutputFile, which writes
     // whole lines only (a line split by the ring's end waits there for its rest).
     const std::size_t begin = tail % size;

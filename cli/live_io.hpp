@@ -21,12 +21,14 @@ namespace heft::cli {
 
 /// A single-producer byte ring of whole lines, written to an OutputFile (heft/io/output_file.hpp,
 /// a stream mode: whole lines only) by a background thread. Push never blocks and never allocates:
-/// a line that does not fit is dropped and counted. The thread looks for new lines every
-/// kIdleSleepUs while the ring is empty, so a line reaches the output within about that much
-/// (plus the write); the ring's memory is touched only as lines fill it.
+/// a line that does not fit is dropped and counted. While lines come, the thread looks for more
+/// every kBusyPollUs (at most that much latency, and at most 1/kBusyPollUs wake-ups a second
+/// however many lines); once a look finds none it blocks until the next Push wakes it (no wake-ups
+/// while no line comes; that first line goes out at once). The ring's memory is touched only as
+/// lines fill it.
 class AsyncLineWriter {
  public:
-  static constexpr int kIdleSleepUs = 2000;
+  static constexpr int kBusyPollUs = 1000;
   /// `out` stays the caller's and must outlive the writer; the caller commits it after Flush().
   /// @throws std::runtime_error if the thread cannot start.
   AsyncLineWriter(OutputFile& out, std::size_t capacity_bytes);
@@ -58,6 +60,8 @@ class AsyncLineWriter {
   std::atomic<std::uint64_t> dropped_{0};
   std::atomic<bool> failed_{false};
   std::atomic<bool> stop_{false};
+  std::atomic<bool> sleeping_{false};   // the thread blocks (or is about to) on wake_
+  std::atomic<std::uint32_t> wake_{0};  // bumped to wake it: a Push while it sleeps, the destructor
   std::thread thread_;
 };
 
