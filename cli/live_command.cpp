@@ -5,6 +5,7 @@
 #include <fcntl.h>
 #include <pthread.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -88,7 +89,7 @@ struct LiveArgs {
 constexpr const char* kLiveStateTag = "heft-live/1";
 /// The batches of rows between the reader and the estimator (RowBatchQueue): at most
 /// kBatches * kRowsPerBatch rows parsed ahead of the estimator.
-constexpr std::size_t kBatches = 8, kRowsPerBatch = 256;
+constexpr std::size_t kBatches = 16, kRowsPerBatch = 256;
 /// --netft: the sleep between two batches of records while records arrive (the latency it adds,
 /// at most), and the longest wait for the socket when none came (docs/netft.md, "CPU and latency").
 constexpr double kNetFtBatchWaitS = 0.002, kNetFtIdleWaitS = 0.002;
@@ -846,6 +847,11 @@ void LiveRun::OpenReader(const LogReaderOptions& ro, std::unique_ptr<LogReader>&
     if (!bag_input_->is_bag()) throw BagUsageError("--bag " + args_.bag + ": not a ROS bag (MCAP or ROS 1)");
     reader = std::make_unique<LogReader>(bag_input_->path(), ro);
   } else {
+    // A pipe on standard input: 1 MiB instead of 64 KiB (best effort; the unprivileged maximum,
+    // /proc/sys/fs/pipe-max-size), so that a driver and heft hand over 16 times fewer chunks, each a
+    // wake-up of the other (on a loaded machine the wait for it, not the parsing, sets the rate).
+    struct stat st {};
+    if (::fstat(STDIN_FILENO, &st) == 0 && S_ISFIFO(st.st_mode)) (void)::fcntl(STDIN_FILENO, F_SETPIPE_SZ, 1 << 20);
     reader = std::make_unique<LogReader>("-", ro);
   }
 }
