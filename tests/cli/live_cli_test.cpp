@@ -530,9 +530,9 @@ TEST(LiveCli, StopSignalBeforeTheFirstReadEndsPromptly) {
 // Output lines that do not fit the queue are lost output: heft live says so on standard error and
 // exits 1, having written whole lines only and the final line. The writer is held up for certain:
 // -o is a FIFO nobody reads until the whole input has been fed, so the 64 KiB queue and the FIFO's
-// buffer take about 900 of the ~5500 contact lines --compensate writes. (Before, exit 0.)
+// buffer take about 900 of the ~19 500 contact lines --compensate writes. (Before, exit 0.)
 TEST(LiveCli, DroppedOutputLinesAreLostOutputAndExitOne) {
-  const std::vector<std::string> lines = LogLines(WriteLog("live_drop_out.csv", 6.0, 1000.0));
+  const std::vector<std::string> lines = LogLines(WriteLog("live_drop_out.csv", 20.0, 1000.0));
   const std::string fifo = Tmp("live_drop_out.fifo"), err = Tmp("live_drop_out.err");
   std::remove(fifo.c_str());
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
@@ -545,7 +545,10 @@ TEST(LiveCli, DroppedOutputLinesAreLostOutputAndExitOne) {
   for (const std::string& line : lines) fed = fed && live.Write(line);
   std::signal(SIGPIPE, previous);
   ASSERT_TRUE(fed) << ReadFile(err);
-  // All but at most a pipe's worth of input is read and processed by now; nothing was taken out.
+  // Every line is read (heft asks for a 1 MiB pipe, which holds much of the stream) while nothing
+  // takes the output out; at most 16 x 256 rows parsed ahead may still be estimated after the output
+  // is read from here, a fraction of the 20 000.
+  ASSERT_TRUE(live.WaitUntilInputRead(60.0));
   live.CloseInput();
   ASSERT_EQ(::fcntl(reader, F_SETFL, 0), 0);  // blocking reads from here
   std::string got;

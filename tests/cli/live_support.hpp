@@ -4,6 +4,7 @@
 // file helpers those tests share. Needs cli_support.hpp's Tmp() and HEFT_CLI_PATH.
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/ioctl.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -74,6 +75,16 @@ class LiveProcess {
     return true;
   }
   bool Write(const std::string& s) { return Write(s.data(), s.size()); }
+  /// Waits (up to timeout_s) until the child has read everything written into its standard input
+  /// (the pipe is empty: FIONREAD); false on timeout.
+  bool WaitUntilInputRead(double timeout_s) const {
+    for (double waited = 0.0; waited < timeout_s; waited += 0.01) {
+      int pending = 0;
+      if (stdin_ < 0 || (::ioctl(stdin_, FIONREAD, &pending) == 0 && pending == 0)) return true;
+      ::usleep(10000);
+    }
+    return false;
+  }
   void CloseInput() {
     if (stdin_ >= 0) ::close(stdin_);
     stdin_ = -1;
