@@ -14,19 +14,20 @@ LIBS := -lyaml-cpp -lurdfdom_model -lconsole_bridge -lnlopt -lzstd -llz4 -lbz2 -
 TARGETS := fuzz_csv_log fuzz_live_lines fuzz_robot_yaml fuzz_robot_urdf fuzz_payload_json fuzz_rdt \
   fuzz_checkpoint fuzz_join fuzz_output fuzz_mcap fuzz_shape
 
-# The library sources the targets reach (the closure of what they call; a missing one shows as an
-# undefined symbol at link time).
-LIB_SRCS := io/csv_log.cpp io/shape_file.cpp pipeline/payload_prior.cpp io/mcap_reader.cpp io/ros_messages.cpp io/rosbag1_reader.cpp pipeline/bag_log.cpp io/column_map.cpp io/line_reader.cpp io/output_file.cpp io/netft.cpp io/state_archive.cpp io/export.cpp io/model_export.cpp io/result_json.cpp io/payload_json.cpp \
-  robot/robot.cpp robot/robot_dynamics.cpp robot/robot_mass_matrix.cpp robot/robot_conditioning.cpp \
+# The library sources the targets reach: exactly the archive members some target's link pulls in
+# (checked with -Wl,-Map on all targets; a missing one shows as an undefined symbol at link time, an
+# unneeded one only costs build time).
+LIB_SRCS := io/csv_log.cpp io/shape_file.cpp pipeline/payload_prior.cpp io/mcap_reader.cpp io/ros_messages.cpp io/rosbag1_reader.cpp pipeline/bag_log.cpp io/column_map.cpp io/line_reader.cpp io/output_file.cpp io/netft.cpp io/state_archive.cpp io/export.cpp io/model_export.cpp io/payload_json.cpp \
+  robot/robot.cpp robot/robot_dynamics.cpp \
   robot/robot_model.cpp robot/robot_presets.cpp robot/robot_urdf.cpp robot/robot_yaml.cpp \
-  pipeline/estimation_session.cpp pipeline/estimation_options.cpp pipeline/log_estimation.cpp pipeline/sample_conditioner.cpp \
+  pipeline/estimation_session.cpp pipeline/estimation_options.cpp pipeline/sample_conditioner.cpp \
   pipeline/joint_conditioner.cpp pipeline/synchronizer.cpp pipeline/compensation.cpp pipeline/log_health.cpp \
   estimation/batch_least_squares.cpp estimation/recursive_least_squares.cpp \
   estimation/recursive_least_squares_biased.cpp estimation/recursive_total_least_squares.cpp \
   estimation/recursive_total_least_squares_biased.cpp estimation/parameter_kalman_filter.cpp \
   estimation/parameter_uncertainty.cpp estimation/excitation.cpp estimation/consistent_estimation.cpp estimation/bounded_estimation.cpp estimation/change_detection.cpp estimation/identifiability.cpp estimation/static_poses.cpp estimation/offset_drift.cpp \
-  inertia/inertial_parameters.cpp inertia/converters.cpp model/regressor.cpp model/rigid_payload.cpp \
-  signal/spectrum.cpp signal/zero_phase_filter.cpp sim/payload_source.cpp sim/workshop_tools_data.cpp
+  inertia/inertial_parameters.cpp inertia/converters.cpp model/regressor.cpp \
+  signal/zero_phase_filter.cpp
 
 LIB_OBJS := $(addprefix $(OUT)/obj/,$(LIB_SRCS:.cpp=.o))
 
