@@ -1,9 +1,10 @@
 find_package(benchmark REQUIRED)
 find_package(orocos_kdl REQUIRED)
 # Orocos KDL is the reference the robot benchmarks are measured against, in the same run.
-add_executable(heft_bench bench_regressor.cpp bench_estimators.cpp bench_csv.cpp bench_robot.cpp)
+# bench_main.cpp: the main, which ends the run with the ratios to the references (bench_reference.hpp).
+add_executable(heft_bench bench_main.cpp bench_regressor.cpp bench_estimators.cpp bench_csv.cpp bench_robot.cpp)
 target_include_directories(heft_bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})
-target_link_libraries(heft_bench PRIVATE heft benchmark::benchmark_main ${orocos_kdl_LIBRARIES})
+target_link_libraries(heft_bench PRIVATE heft benchmark::benchmark ${orocos_kdl_LIBRARIES})
 
 # The accuracy benchmark of issue 5 (docs/accuracy.md; scripts/accuracy.sh regenerates the tables).
 add_executable(heft_accuracy accuracy_benchmark.cpp)

@@ -1,14 +1,17 @@
 // ns per sample of the estimators' Update (batch, RLS, RTLS, Kalman filter, change detector), for 10 and 16
-// parameters. The references in the same run: one 6×N by N×6 product (the cheapest thing an
-// update must at least do), and the full (N+1)×(N+1) generalised eigendecomposition that RTLS's
-// per-sample inverse iteration replaces.
+// parameters. The references in the same run: the plain information-form RLS step (below; the
+// run ends with each estimator's ratio to it, bench_reference.hpp), one 6×N by N×6 product (the
+// cheapest thing an update must at least do), and the full (N+1)×(N+1) generalised
+// eigendecomposition that RTLS's per-sample inverse iteration replaces.
 #include <benchmark/benchmark.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include <random>
 #include <vector>
 
+#include "bench_reference.hpp"
 #include "heft/estimation/batch_least_squares.hpp"
 #include "heft/estimation/change_detection.hpp"
 #include "heft/estimation/parameter_kalman_filter.hpp"
@@ -36,6 +39,55 @@ struct Data {
     }
   }
 };
+
+/// The reference: the plainest information-form recursive least squares a competent engineer
+/// writes with Eigen, written here for the comparison (not heft's code): accumulate Λ += YᵀWY and
+/// η += YᵀWF, then solve Λ·θ = η with one Cholesky, every sample. No forgetting, no checks of the
+/// sample, no equilibration, no rejection: the least a per-sample solve costs.
+template <int N>
+class ReferenceRlsStep {
+ public:
+  ReferenceRlsStep()
+      : info_(1e-4 * heft::ParamMatrix<N>::Identity()),
+        eta_(heft::ParamVector<N>::Zero()),
+        w_(heft::DefaultChannelSigma().cwiseAbs2().cwiseInverse()) {}
+  const heft::ParamVector<N>& Update(const heft::RegressorMatrix<N>& Y, const heft::Vec6& F) {
+    info_.noalias() += Y.transpose() * w_.asDiagonal() * Y;
+    eta_.noalias() += Y.transpose() * w_.asDiagonal() * F;
+    theta_ = info_.llt().solve(eta_);
+    return theta_;
+  }
+
+ private:
+  heft::ParamMatrix<N> info_;
+  heft::ParamVector<N> eta_, theta_;
+  heft::Vec6 w_;
+};
+
+template <int N>
+void BM_ReferenceRlsStep(benchmark::State& state) {
+  const Data<N> d;
+  ReferenceRlsStep<N> e;
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const auto i = k++ & 1023;
+    benchmark::DoNotOptimize(e.Update(d.Y[i], d.F[i]).data());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_ReferenceRlsStep<10>);
+BENCHMARK(BM_ReferenceRlsStep<16>);
+
+// The ratios issue 24 asks for, against the reference step of the same N (N = 10 with bounds).
+[[maybe_unused]] const bool kRatios = heft::bench::CompareToReference("BM_RlsUpdate<10>", "BM_ReferenceRlsStep<10>", 0.5) &&
+                     heft::bench::CompareToReference("BM_KalmanUpdate<10>", "BM_ReferenceRlsStep<10>", 1.0) &&
+                     heft::bench::CompareToReference("BM_RtlsUpdate<10>", "BM_ReferenceRlsStep<10>", 2.0) &&
+                     heft::bench::CompareToReference("BM_ChangeDetectorUpdate<10>", "BM_ReferenceRlsStep<10>", 2.0) &&
+                     heft::bench::CompareToReference("BM_BatchUpdate<10>", "BM_ReferenceRlsStep<10>") &&
+                     heft::bench::CompareToReference("BM_RlsUpdate<16>", "BM_ReferenceRlsStep<16>") &&
+                     heft::bench::CompareToReference("BM_KalmanUpdate<16>", "BM_ReferenceRlsStep<16>") &&
+                     heft::bench::CompareToReference("BM_RtlsUpdate<16>", "BM_ReferenceRlsStep<16>") &&
+                     heft::bench::CompareToReference("BM_ChangeDetectorUpdate<16>", "BM_ReferenceRlsStep<16>");
 
 template <int N>
 void BM_BatchUpdate(benchmark::State& state) {

@@ -187,13 +187,12 @@ Mat6 ChangeDetector<N>::noise_covariance() const noexcept {
 
 template <int N>
 bool ChangeDetector<N>::PredictionCovariance(const RegressorMatrix<N>& Y, Mat6& YPYt) const noexcept {
-  const ParamMatrix<N>& info = rls_.information();
-  const ParamVector<N> d = info.diagonal().cwiseSqrt().cwiseInverse();
-  const Eigen::LLT<ParamMatrix<N>> llt(d.asDiagonal() * info * d.asDiagonal());
-  if (llt.info() != Eigen::Success) return false;
+  // The factor the RLS's last solve computed (no factorisation here).
+  const detail::EquilibratedFactor<N>* factor = rls_.factor();
+  if (factor == nullptr) return false;
   // Y·P·Yᵀ = (D·Yᵀ)ᵀ·(D·Λ·D)⁻¹·(D·Yᵀ) = XᵀX with X = L⁻¹·D·Yᵀ.
-  Eigen::Matrix<double, N, 6> X = d.asDiagonal() * Y.transpose();
-  llt.matrixL().solveInPlace(X);
+  Eigen::Matrix<double, N, 6> X = factor->d.asDiagonal() * Y.transpose();
+  factor->llt.matrixL().solveInPlace(X);
   YPYt.noalias() = X.transpose() * X;
   return YPYt.allFinite();
 }
@@ -207,13 +206,11 @@ double ChangeDetector<N>::WeightedRatio(const Mat6& YPYt) const noexcept {
 
 template <int N>
 double ChangeDetector<N>::MassSigma() const noexcept {
-  const ParamMatrix<N>& info = rls_.information();
-  const ParamVector<N> d = info.diagonal().cwiseSqrt().cwiseInverse();
-  const Eigen::LLT<ParamMatrix<N>> llt(d.asDiagonal() * info * d.asDiagonal());
-  if (llt.info() != Eigen::Success) return 0.0;
+  const detail::EquilibratedFactor<N>* factor = rls_.factor();
+  if (factor == nullptr) return 0.0;
   ParamVector<N> e = ParamVector<N>::Zero();
-  e[kMass] = d[kMass];
-  llt.matrixL().solveInPlace(e);
+  e[kMass] = factor->d[kMass];
+  factor->llt.matrixL().solveInPlace(e);
   return std::sqrt(p_scale_ * e.squaredNorm());
 }
 
@@ -259,7 +256,8 @@ void ChangeDetector<N>::Restart(std::uint64_t from_index) noexcept {
     const Buffered& b = buffer_[(first + i) % cap];
     if (b.index < from_index) continue;
     FilterStep(filter_, b.Y, b.F, next);
-    if (rls_.Update(next.Y[kFilterStages - 1], next.F[kFilterStages - 1]) == UpdateStatus::kOk) {
+    if (rls_.Update(next.Y[kFilterStages - 1], next.F[kFilterStages - 1]) == UpdateStatus::kOk &&
+        rls_.Solve() == UpdateStatus::kOk) {
       filter_ = next;
       ++replayed;
     }
@@ -334,7 +332,10 @@ ChangeDetectorStep ChangeDetector<N>::Update(double t, const RegressorMatrix<N>&
   EstimateFilter next_filter;
   if (!alarm) {
     FilterStep(filter_, Y, F, next_filter);
-    const UpdateStatus s = rls_.Update(next_filter.Y[kFilterStages - 1], next_filter.F[kFilterStages - 1]);
+    UpdateStatus s = rls_.Update(next_filter.Y[kFilterStages - 1], next_filter.F[kFilterStages - 1]);
+    // Solved now, so that a sample that leaves Λ indefinite is this sample's rejection (the RLS
+    // rolls it back) and the next sample's prediction reuses this factor.
+    if (s == UpdateStatus::kOk) s = rls_.Solve();
     if (s != UpdateStatus::kOk) return reject(s);
   }
 

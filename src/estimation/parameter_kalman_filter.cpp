@@ -6,7 +6,6 @@
 #include <string>
 
 #include "heft/inertia/inertial_parameters.hpp"
-#include "information_covariance.hpp"
 
 namespace heft {
 
@@ -53,16 +52,8 @@ ParameterKalmanFilter<N>::ParameterKalmanFilter(const ParameterKalmanFilterOptio
 
 template <int N>
 void ParameterKalmanFilter<N>::Reset() noexcept {
-  info_ = (1.0 / options_.initial_covariance) * ParamMatrix<N>::Identity();
-  eta_ = (1.0 / options_.initial_covariance) * theta0_;
-  theta_ = theta0_;
-  samples_used_ = 0;
-  samples_rejected_ = 0;
-}
-
-template <int N>
-ParamMatrix<N> ParameterKalmanFilter<N>::covariance() const noexcept {
-  return detail::CovarianceFromInformation<N>(info_);
+  const double prior = 1.0 / options_.initial_covariance;
+  state_.Reset(prior * ParamMatrix<N>::Identity(), prior * theta0_, theta0_);
 }
 
 template <int N>
@@ -70,47 +61,57 @@ UpdateStatus ParameterKalmanFilter<N>::Update(const RegressorMatrix<N>& Y, const
   UpdateStatus status = CheckSample<N>(Y, F, options_.limits);
   if (status == UpdateStatus::kOk && !(dt >= 0.0 && std::isfinite(dt))) status = UpdateStatus::kNumericalFailure;
   if (status != UpdateStatus::kOk) {
-    ++samples_rejected_;
+    state_.CountRejected();
     return status;
   }
-  // Everything into temporaries; the state changes only once the result is known good.
-  ParamMatrix<N> info = info_;
-  ParamVector<N> eta = eta_;
+  const Eigen::Matrix<double, N, 6> YtW = Y.transpose() * w_.asDiagonal();
   const ParamVector<N> g = (dt * q2_).cwiseSqrt();
   if (g.maxCoeff() > 0.0) {
-    // Predict, P + G·G: Λ − (G·Λ)ᵀ·M⁻¹·(G·Λ) with M = 1 + G·Λ·G ≥ 1 (well conditioned).
-    const ParamMatrix<N> GL = g.asDiagonal() * info_;
+    // Predict, P + G·G: Λ − (G·Λ)ᵀ·M⁻¹·(G·Λ) with M = 1 + G·Λ·G ≥ 1 (well conditioned), and
+    // η = Λ·θ with θ of the state before the sample (solved here). Into temporaries; the state
+    // changes only once the result is known good.
+    (void)state_.Solve();
+    const ParamMatrix<N>& info_now = state_.current_info();
+    const ParamMatrix<N> GL = g.asDiagonal() * info_now;
     ParamMatrix<N> M = GL * g.asDiagonal();
     M.diagonal().array() += 1.0;
     const Eigen::LLT<ParamMatrix<N>> mllt(0.5 * (M + M.transpose()));
     if (mllt.info() != Eigen::Success) {
-      ++samples_rejected_;
+      state_.CountRejected();
       return UpdateStatus::kNumericalFailure;
     }
     const ParamMatrix<N> Z = mllt.matrixL().solve(GL);
+    ParamMatrix<N> info = info_now;
     info.noalias() -= Z.transpose() * Z;
     info = (0.5 * (info + info.transpose())).eval();
-    eta.noalias() = info * theta_;
+    ParamVector<N> eta;
+    eta.noalias() = info * state_.theta();
+    info.noalias() += YtW * Y;
+    eta.noalias() += YtW * F;
+    if (!info.allFinite() || !eta.allFinite()) {
+      state_.CountRejected();
+      return UpdateStatus::kNumericalFailure;
+    }
+    state_.next_info() = info;
+    state_.next_eta() = eta;
+    return state_.Commit();
   }
-  const Eigen::Matrix<double, N, 6> YtW = Y.transpose() * w_.asDiagonal();
-  info.noalias() += YtW * Y;
-  eta.noalias() += YtW * F;
-  const ParamVector<N> d = info.diagonal().cwiseSqrt().cwiseInverse();
-  const Eigen::LLT<ParamMatrix<N>> llt(d.asDiagonal() * info * d.asDiagonal());
-  if (llt.info() != Eigen::Success || !d.allFinite()) {
-    ++samples_rejected_;
+  // No prediction: Λ ← Λ + YᵀWY, η ← η + YᵀWF, the solve waits for a reader. The products into
+  // temporaries first (summed over the six rows in order, as the per-sample form did), so that an
+  // overflowing sample is rejected before the state changes.
+  ParamMatrix<N> gram;
+  gram.noalias() = YtW.lazyProduct(Y);
+  ParamVector<N> rhs;
+  rhs.noalias() = YtW * F;
+  const ParamMatrix<N>& info = state_.current_info();
+  const ParamVector<N>& eta = state_.current_eta();
+  if (!rhs.allFinite() || !(info.diagonal() + gram.diagonal()).allFinite() || !(eta + rhs).allFinite()) {
+    state_.CountRejected();
     return UpdateStatus::kNumericalFailure;
   }
-  const ParamVector<N> theta = d.asDiagonal() * llt.solve(d.asDiagonal() * eta);
-  if (!theta.allFinite()) {
-    ++samples_rejected_;
-    return UpdateStatus::kNumericalFailure;
-  }
-  info_ = info;
-  eta_ = eta;
-  theta_ = theta;
-  ++samples_used_;
-  return UpdateStatus::kOk;
+  state_.next_info() = info + gram;  // elementwise: next_info() may be `info` itself
+  state_.next_eta() = eta + rhs;
+  return state_.Commit();
 }
 
 template class ParameterKalmanFilter<kNumInertialParams>;

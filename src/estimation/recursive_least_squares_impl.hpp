@@ -10,23 +10,8 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
-#include "information_covariance.hpp"
 
 namespace heft {
-
-namespace {
-
-/// θ = D·(D·Λ·D)⁻¹·D·η with D = diag(Λ)^(−1/2); false if Λ is not numerically positive definite.
-template <int N>
-bool EquilibratedSolve(const ParamMatrix<N>& info, const ParamVector<N>& eta, ParamVector<N>& theta) noexcept {
-  const ParamVector<N> d = info.diagonal().cwiseSqrt().cwiseInverse();
-  const Eigen::LLT<ParamMatrix<N>> llt(d.asDiagonal() * info * d.asDiagonal());
-  if (llt.info() != Eigen::Success) return false;
-  theta = d.asDiagonal() * llt.solve(d.asDiagonal() * eta);
-  return true;
-}
-
-}  // namespace
 
 template <int N>
 RecursiveLeastSquares<N>::RecursiveLeastSquares(const RecursiveLeastSquaresOptions& options,
@@ -54,16 +39,7 @@ RecursiveLeastSquares<N>::RecursiveLeastSquares(const RecursiveLeastSquaresOptio
 
 template <int N>
 void RecursiveLeastSquares<N>::Reset() noexcept {
-  info_ = prior_info_ * ParamMatrix<N>::Identity();
-  eta_ = prior_info_ * theta0_;
-  theta_ = theta0_;
-  samples_used_ = 0;
-  samples_rejected_ = 0;
-}
-
-template <int N>
-ParamMatrix<N> RecursiveLeastSquares<N>::covariance() const noexcept {
-  return detail::CovarianceFromInformation<N>(info_);
+  state_.Reset(prior_info_ * ParamMatrix<N>::Identity(), prior_info_ * theta0_, theta0_);
 }
 
 template <int N>
@@ -77,7 +53,7 @@ UpdateStatus RecursiveLeastSquares<N>::UpdateHuber(const RegressorMatrix<N>& Y, 
   if (!(huber_threshold > 0.0) || !std::isfinite(huber_threshold)) return UpdateWithWeights(Y, F, weight_);
   // A non-finite sample gives a non-finite z here (weights unchanged); UpdateWithWeights rejects it.
   const ParamMatrix<N> P = covariance();
-  const Vec6 e = F - Y * theta_;
+  const Vec6 e = F - Y * theta();
   const Eigen::Matrix<double, 6, N> YP = Y * P;
   Vec6 weight = weight_;
   for (int c = 0; c < 6; ++c) {
@@ -93,25 +69,30 @@ UpdateStatus RecursiveLeastSquares<N>::UpdateWithWeights(const RegressorMatrix<N
                                                          const Vec6& weight) noexcept {
   const UpdateStatus status = CheckSample<N>(Y, F, options_.limits);
   if (status != UpdateStatus::kOk) {
-    ++samples_rejected_;
+    state_.CountRejected();
     return status;
   }
   const double lambda = options_.forgetting;
-  // Into temporaries first; the state changes only once the solve has succeeded.
   const Eigen::Matrix<double, N, 6> YtW = Y.transpose() * weight.asDiagonal();
-  ParamMatrix<N> info;
-  ParamVector<N> eta;
   if (lambda < 1.0 && options_.forgetting_mode == ForgettingMode::kDirectional) {
     // Forget (1 − λ) of Yᵀ(Y·P·Yᵀ)⁺Y, the information about this sample's predicted wrench, in
     // whitened rows (the header). G = W^½·Y (with the prior weights: what is forgotten does not
-    // depend on a Huber down-weighting of this sample).
+    // depend on a Huber down-weighting of this sample). Needs θ and P of the state before the
+    // sample: solved here (a failure there rejects the samples pending before this one).
+    (void)state_.Solve();
+    const detail::EquilibratedFactor<N>* factor = state_.factor();
+    if (factor == nullptr) {
+      state_.CountRejected();
+      return UpdateStatus::kNumericalFailure;
+    }
+    const ParamMatrix<N> P = factor->Inverse();
+    const ParamVector<N>& theta = state_.theta();
     const Vec6 root_w = weight_.cwiseSqrt();
     const Eigen::Matrix<double, 6, N> G = root_w.asDiagonal() * Y;
-    const ParamMatrix<N> P = covariance();
     const Mat6 S = G * P * G.transpose();
     const Eigen::SelfAdjointEigenSolver<Mat6> eig(0.5 * (S + S.transpose()));
     if (eig.info() != Eigen::Success || !S.allFinite()) {
-      ++samples_rejected_;
+      state_.CountRejected();
       return UpdateStatus::kNumericalFailure;
     }
     const double largest = eig.eigenvalues().maxCoeff();
@@ -122,25 +103,47 @@ UpdateStatus RecursiveLeastSquares<N>::UpdateWithWeights(const RegressorMatrix<N
     }
     const Eigen::Matrix<double, N, 6> GtU = G.transpose() * eig.eigenvectors();
     const ParamMatrix<N> seen = GtU * inverse.asDiagonal() * GtU.transpose();
-    info = info_ - (1.0 - lambda) * seen;
-    eta = eta_ - (1.0 - lambda) * (seen * theta_);
-  } else {
-    info = lambda * info_;
-    info.diagonal().array() += (1.0 - lambda) * prior_info_;
-    eta = lambda * eta_ + (1.0 - lambda) * prior_info_ * theta0_;
+    // Into temporaries: the state changes only if the result is finite.
+    ParamMatrix<N> info = state_.current_info() - (1.0 - lambda) * seen;
+    ParamVector<N> eta = state_.current_eta() - (1.0 - lambda) * (seen * theta);
+    info.noalias() += YtW * Y;
+    eta.noalias() += YtW * F;
+    if (!info.allFinite() || !eta.allFinite()) {
+      state_.CountRejected();
+      return UpdateStatus::kNumericalFailure;
+    }
+    state_.next_info() = info;
+    state_.next_eta() = eta;
+    return state_.Commit();
   }
-  info.noalias() += YtW * Y;
-  eta.noalias() += YtW * F;
-  ParamVector<N> theta;
-  if (!EquilibratedSolve<N>(info, eta, theta) || !theta.allFinite()) {
-    ++samples_rejected_;
+  // Exponential forgetting (or none): Λ ← λ·Λ + (1 − λ)·P₀⁻¹ + YᵀWY, η likewise; the solve waits
+  // for a reader. The product into a temporary first (coefficient-wise, summed over the six rows
+  // in order, as the previous per-sample form did), so that a sample that would overflow Λ or η is
+  // rejected before the state changes.
+  ParamMatrix<N> gram;
+  gram.noalias() = YtW.lazyProduct(Y);
+  ParamVector<N> rhs;
+  rhs.noalias() = YtW * F;
+  const ParamMatrix<N>& info = state_.current_info();
+  const ParamVector<N>& eta = state_.current_eta();
+  if (!rhs.allFinite() || !(lambda * info.diagonal() + gram.diagonal()).allFinite() ||
+      !(lambda * eta + rhs).allFinite()) {
+    state_.CountRejected();
     return UpdateStatus::kNumericalFailure;
   }
-  info_ = info;
-  eta_ = eta;
-  theta_ = theta;
-  ++samples_used_;
-  return UpdateStatus::kOk;
+  ParamMatrix<N>& next_info = state_.next_info();  // may be `info` itself: written elementwise
+  ParamVector<N>& next_eta = state_.next_eta();
+  if (lambda < 1.0) {
+    next_info = lambda * info;
+    next_info.diagonal().array() += (1.0 - lambda) * prior_info_;
+    next_info += gram;
+    next_eta = lambda * eta + (1.0 - lambda) * prior_info_ * theta0_;
+    next_eta += rhs;
+  } else {
+    next_info = info + gram;
+    next_eta = eta + rhs;
+  }
+  return state_.Commit();
 }
 
 }  // namespace heft

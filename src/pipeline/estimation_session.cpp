@@ -572,12 +572,16 @@ class CoreImpl final : public EstimationSession::Core {
     }
     if (recursive() && batch_status == UpdateStatus::kOk) {
       UpdateStatus st;
+      // RLS and the Kalman filter solve θ when it is read; solved here, as the residual below reads
+      // it, so that a sample leaving Λ indefinite is rejected on its own (information_solve.hpp).
       if (rls_) {
         st = options_.huber_threshold > 0.0 ? rls_->UpdateHuber(Y, F, options_.huber_threshold) : rls_->Update(Y, F);
+        if (st == UpdateStatus::kOk) st = rls_->Solve();
       } else if (rtls_) {
         st = rtls_->Update(Y, F);
       } else {
         st = kf_->Update(Y, F, std::isnan(previous_t_) ? 0.0 : std::max(0.0, t - previous_t_));
+        if (st == UpdateStatus::kOk) st = kf_->Solve();
       }
       if (st == UpdateStatus::kOk) {
         const Vec6 residual = F - Y * recursive_theta();

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <cmath>
 #include <cstdio>
@@ -266,6 +267,128 @@ TEST(ParameterKalmanFilter, RejectsBadOptionsNamingThem) {
   o.channel_sigma[1] = -0.1;
   throws_naming(o, "channel_sigma[1]");
   EXPECT_THROW(ParameterKalmanFilter<10>({}, Vector10d::Constant(std::nan(""))), std::invalid_argument);
+}
+
+
+/// The filter of parameter_kalman_filter.hpp evaluated the straightforward way, solving
+/// θ = D·(D·Λ·D)⁻¹·D·η after every sample (a sample whose solve fails rejected).
+template <int N>
+class EagerKalman {
+ public:
+  explicit EagerKalman(const ParameterKalmanFilterOptions& o, const ParamVector<N>& q2)
+      : o_(o), q2_(q2), w_(o.channel_sigma.cwiseAbs2().cwiseInverse()) {
+    Reset();
+  }
+  void Reset() {
+    info_ = (1.0 / o_.initial_covariance) * ParamMatrix<N>::Identity();
+    eta_.setZero();
+    theta_.setZero();
+    used_ = rejected_ = 0;
+  }
+  UpdateStatus Update(const RegressorMatrix<N>& Y, const Vec6& F, double dt) {
+    UpdateStatus status = CheckSample<N>(Y, F, o_.limits);
+    if (status == UpdateStatus::kOk && !(dt >= 0.0 && std::isfinite(dt))) status = UpdateStatus::kNumericalFailure;
+    if (status != UpdateStatus::kOk) {
+      ++rejected_;
+      return status;
+    }
+    ParamMatrix<N> info = info_;
+    ParamVector<N> eta = eta_;
+    const ParamVector<N> g = (dt * q2_).cwiseSqrt();
+    if (g.maxCoeff() > 0.0) {  // P ← P + G², by Woodbury in Λ; η = Λ·θ
+      const ParamMatrix<N> GL = g.asDiagonal() * info_;
+      ParamMatrix<N> M = GL * g.asDiagonal();
+      M.diagonal().array() += 1.0;
+      const Eigen::LLT<ParamMatrix<N>> mllt(0.5 * (M + M.transpose()));
+      const ParamMatrix<N> Z = mllt.matrixL().solve(GL);
+      info.noalias() -= Z.transpose() * Z;
+      info = (0.5 * (info + info.transpose())).eval();
+      eta.noalias() = info * theta_;
+    }
+    const Eigen::Matrix<double, N, 6> YtW = Y.transpose() * w_.asDiagonal();
+    info.noalias() += YtW * Y;
+    eta.noalias() += YtW * F;
+    const ParamVector<N> d = info.diagonal().cwiseSqrt().cwiseInverse();
+    const Eigen::LLT<ParamMatrix<N>> llt(d.asDiagonal() * info * d.asDiagonal());
+    const ParamVector<N> theta = d.asDiagonal() * llt.solve(d.asDiagonal() * eta);
+    if (llt.info() != Eigen::Success || !theta.allFinite()) {
+      ++rejected_;
+      return UpdateStatus::kNumericalFailure;
+    }
+    info_ = info;
+    eta_ = eta;
+    theta_ = theta;
+    ++used_;
+    return UpdateStatus::kOk;
+  }
+  ParamMatrix<N> covariance() const {
+    const ParamVector<N> d = info_.diagonal().cwiseSqrt().cwiseInverse();
+    const Eigen::LLT<ParamMatrix<N>> llt(d.asDiagonal() * info_ * d.asDiagonal());
+    ParamMatrix<N> P = d.asDiagonal() * llt.solve(ParamMatrix<N>::Identity()) * d.asDiagonal();
+    return 0.5 * (P + P.transpose());
+  }
+  ParamMatrix<N> info_;
+  ParamVector<N> eta_, theta_;
+  std::size_t used_, rejected_;
+
+ private:
+  ParameterKalmanFilterOptions o_;
+  ParamVector<N> q2_;
+  Vec6 w_;
+};
+
+/// Long noisy sequences with bad samples (non-finite, out of range, negative dt), resets and reads
+/// at random intervals: θ, P, Λ and the counts equal the eager filter's at every read, bit for bit.
+template <int N>
+void ExpectSolveWhenReadEqualsEager(const ParameterKalmanFilterOptions& o, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  Vec6 bias = Vec6::Zero();
+  if constexpr (N == 16) bias << 0.3, -0.2, 0.5, 0.01, -0.02, 0.015;
+  const auto samples = test::TrajectorySamples(test::RandomPayload(rng), 6000, 1000.0, seed, 0.1, 0.005, seed + 1, bias);
+  ParameterKalmanFilter<N> lazy(o);
+  EagerKalman<N> eager(o, lazy.process_noise_variance());
+  std::uniform_int_distribution<int> gap(1, 40), pick(0, 999);
+  int next_read = gap(rng);
+  std::size_t bad = 0;
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    RegressorMatrix<N> y = Y<N>(samples[k].motion);
+    Vec6 f = samples[k].wrench;
+    double dt = k == 0 ? 0.0 : 1e-3;
+    const int event = pick(rng);
+    if (event < 8) f[event % 6] = std::numeric_limits<double>::quiet_NaN();
+    if (event >= 8 && event < 12) y(event % 6, 2) = -1e7;
+    if (event >= 12 && event < 15) dt = -1e-3;
+    if (event == 15) dt = 0.0;
+    if (event == 999) {
+      lazy.Reset();
+      eager.Reset();
+    }
+    const UpdateStatus ls = lazy.Update(y, f, dt);
+    bad += ls != UpdateStatus::kOk;
+    ASSERT_EQ(ls, eager.Update(y, f, dt)) << k;
+    if (--next_read == 0 || k + 1 == samples.size()) {
+      next_read = gap(rng);
+      ASSERT_TRUE((lazy.theta().array() == eager.theta_.array()).all()) << k;
+      ASSERT_TRUE((lazy.covariance().array() == eager.covariance().array()).all()) << k;
+      ASSERT_TRUE((lazy.information().array() == eager.info_.array()).all()) << k;
+      ASSERT_EQ(lazy.samples_used(), eager.used_) << k;
+      ASSERT_EQ(lazy.samples_rejected(), eager.rejected_) << k;
+    }
+  }
+  EXPECT_GT(bad, 40u);  // the bad samples were there (the counts restart at each reset)
+}
+
+TEST(ParameterKalmanFilterSolveWhenRead, EqualsAnEagerSolveWithoutProcessNoise) {
+  ExpectSolveWhenReadEqualsEager<10>({}, 401);
+  ExpectSolveWhenReadEqualsEager<16>({}, 402);
+}
+TEST(ParameterKalmanFilterSolveWhenRead, EqualsAnEagerSolveWithProcessNoise) {
+  ParameterKalmanFilterOptions o;
+  o.process_noise = {1e-3, 1e-4, 1e-5, 0.02, 0.001};
+  ExpectSolveWhenReadEqualsEager<10>(o, 403);
+  ExpectSolveWhenReadEqualsEager<16>(o, 404);
+  o.process_noise = {0.0, 0.0, 0.0, 0.02, 0.001};  // only the offsets drift
+  ExpectSolveWhenReadEqualsEager<16>(o, 405);
 }
 
 }  // namespace

@@ -210,6 +210,47 @@ ParameterKalmanFilterOptions DriftingOptions() {
   o.process_noise = {1e-3, 1e-4, 1e-5, 0.02, 0.001};  // the prediction step runs on every block
   return o;
 }
+/// The solve when read (information_solve.hpp): Update, Solve and every accessor that may solve,
+/// in a pattern that leaves samples pending, solves full blocks, and reads mid-block.
+template <int N, typename Estimator, typename UpdateFn>
+void ReadWhileUpdatingWithoutAllocation(Estimator& estimator, UpdateFn update) {
+  std::mt19937_64 rng(73);
+  const auto samples = test::TrajectorySamples(test::RandomPayload(rng), 3000, 1000.0, 5, 0.05, 0.0025);
+  RegressorMatrix<N> Y;
+  double sink = 0.0;
+  {
+    NoAllocationScope scope;
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      Regressor<N>(samples[k].motion, Y);
+      ASSERT_EQ(update(estimator, Y, samples[k].wrench), UpdateStatus::kOk);
+      if (k % 37 == 0) sink += estimator.theta()[0];
+      if (k % 101 == 0) sink += estimator.covariance()(0, 0) + estimator.information()(0, 0);
+      if (k % 53 == 0) sink += static_cast<double>(estimator.samples_used() + estimator.samples_rejected());
+      if (k % 71 == 0) ASSERT_EQ(estimator.Solve(), UpdateStatus::kOk);
+    }
+    EXPECT_EQ(scope.count(), 0);
+  }
+  EXPECT_TRUE(std::isfinite(sink));
+  EXPECT_EQ(estimator.samples_used(), samples.size());
+}
+TEST(NoAllocation, RlsSolveWhenRead) {
+  const auto update = [](auto& e, const auto& Y, const Vec6& F) { return e.Update(Y, F); };
+  RecursiveLeastSquaresOptions o;
+  o.forgetting = 0.999;
+  RecursiveLeastSquares<10> e10(o);
+  ReadWhileUpdatingWithoutAllocation<10>(e10, update);
+  RecursiveLeastSquares<16> e16;
+  ReadWhileUpdatingWithoutAllocation<16>(e16, update);
+  RecursiveLeastSquares<16> huber(o);
+  ReadWhileUpdatingWithoutAllocation<16>(huber, [](auto& e, const auto& Y, const Vec6& F) { return e.UpdateHuber(Y, F, 2.5); });
+}
+TEST(NoAllocation, KalmanSolveWhenRead) {
+  ParameterKalmanFilter<10> still;
+  ReadWhileUpdatingWithoutAllocation<10>(still, [](auto& e, const auto& Y, const Vec6& F) { return e.Update(Y, F, 1e-3); });
+  ParameterKalmanFilter<16> drifting(DriftingOptions());
+  ReadWhileUpdatingWithoutAllocation<16>(drifting, [](auto& e, const auto& Y, const Vec6& F) { return e.Update(Y, F, 1e-3); });
+}
+
 TEST(NoAllocation, KalmanUpdate10) {
   KalmanAtFixedRate<10> e{ParameterKalmanFilter<10>(DriftingOptions())};
   RunWithoutAllocation<10>(e);

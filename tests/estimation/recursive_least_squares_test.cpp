@@ -2,13 +2,18 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cstdio>
 #include <limits>
 #include <random>
+#include <type_traits>
+#include <utility>
+#include <vector>
 
 #include "heft/estimation/batch_least_squares.hpp"
+#include "heft/io/state_archive.hpp"
 #include "heft/model/regressor.hpp"
 #include "support/test_payloads.hpp"
 
@@ -285,6 +290,290 @@ TEST(RecursiveLeastSquares, RejectsBadOptions) {
   o = {};
   o.initial_covariance = -1;
   EXPECT_THROW(RecursiveLeastSquares<10>{o}, std::invalid_argument);
+}
+
+
+// --- The solve when read (information_solve.hpp) against an eager solve after every sample ---
+
+/// The recursion of recursive_least_squares.hpp evaluated the straightforward way: Λ, η and
+/// θ = D·(D·Λ·D)⁻¹·D·η (D = diag(Λ)^(−1/2)) after every sample; a sample whose solve fails is
+/// rejected and leaves the state as it was. `block` > 1 is the documented batched form: the solve
+/// only after every `block` accepted samples (or a read), a failure rejecting all of them.
+template <int N>
+class EagerRls {
+ public:
+  explicit EagerRls(const RecursiveLeastSquaresOptions& o, std::size_t block = 1)
+      : o_(o), w_(o.channel_sigma.cwiseAbs2().cwiseInverse()), prior_(1.0 / o.initial_covariance), block_(block) {
+    Reset();
+  }
+  void Reset() {
+    info_ = prior_ * ParamMatrix<N>::Identity();
+    eta_.setZero();
+    theta_.setZero();
+    good_info_ = info_;
+    good_eta_ = eta_;
+    pending_ = used_ = rejected_ = 0;
+  }
+  static ParamMatrix<N> Covariance(const ParamMatrix<N>& info) {
+    const ParamVector<N> d = info.diagonal().cwiseSqrt().cwiseInverse();
+    const Eigen::LLT<ParamMatrix<N>> llt(d.asDiagonal() * info * d.asDiagonal());
+    ParamMatrix<N> P = d.asDiagonal() * llt.solve(ParamMatrix<N>::Identity()) * d.asDiagonal();
+    return 0.5 * (P + P.transpose());
+  }
+  /// kOk, a CheckSample status, or kNumericalFailure when this sample's solve failed (for block > 1:
+  /// the solve it triggered; the samples since the last solve are then rejected).
+  UpdateStatus Update(const RegressorMatrix<N>& Y, const Vec6& F, double huber = 0.0) {
+    const UpdateStatus status = CheckSample<N>(Y, F, o_.limits);
+    if (status != UpdateStatus::kOk) {
+      ++rejected_;
+      return status;
+    }
+    const double lambda = o_.forgetting;
+    const bool directional = lambda < 1.0 && o_.forgetting_mode == ForgettingMode::kDirectional;
+    if (huber > 0.0 || directional) Solve();  // these need θ and P of the state before the sample
+    Vec6 weight = w_;
+    if (huber > 0.0) {
+      const ParamMatrix<N> P = Covariance(good_info_);
+      const Vec6 e = F - Y * theta_;
+      const Eigen::Matrix<double, 6, N> YP = Y * P;
+      for (int c = 0; c < 6; ++c) {
+        const double z = std::abs(e[c]) / std::sqrt(1.0 / w_[c] + YP.row(c).dot(Y.row(c)));
+        if (std::isfinite(z) && z > huber) weight[c] *= huber / z;
+      }
+    }
+    const Eigen::Matrix<double, N, 6> YtW = Y.transpose() * weight.asDiagonal();
+    ParamMatrix<N> info;
+    ParamVector<N> eta;
+    if (directional) {
+      const Eigen::Matrix<double, 6, N> G = w_.cwiseSqrt().asDiagonal() * Y;
+      const Mat6 S = G * Covariance(info_) * G.transpose();
+      const Eigen::SelfAdjointEigenSolver<Mat6> eig(0.5 * (S + S.transpose()));
+      Vec6 inverse = Vec6::Zero();
+      const double largest = eig.eigenvalues().maxCoeff();
+      for (int i = 0; i < 6; ++i) {
+        if (largest > 0.0 && eig.eigenvalues()[i] > 1e-12 * largest) inverse[i] = 1.0 / eig.eigenvalues()[i];
+      }
+      const Eigen::Matrix<double, N, 6> GtU = G.transpose() * eig.eigenvectors();
+      const ParamMatrix<N> seen = GtU * inverse.asDiagonal() * GtU.transpose();
+      info = info_ - (1.0 - lambda) * seen;
+      eta = eta_ - (1.0 - lambda) * (seen * theta_);
+    } else {
+      info = lambda * info_;
+      info.diagonal().array() += (1.0 - lambda) * prior_;
+      eta = lambda * eta_;  // θ₀ = 0
+    }
+    info.noalias() += YtW * Y;
+    eta.noalias() += YtW * F;
+    info_ = info;
+    eta_ = eta;
+    ++pending_;
+    return pending_ >= block_ ? Solve() : UpdateStatus::kOk;
+  }
+  UpdateStatus Solve() {
+    if (pending_ == 0) return UpdateStatus::kOk;
+    const ParamVector<N> d = info_.diagonal().cwiseSqrt().cwiseInverse();
+    const Eigen::LLT<ParamMatrix<N>> llt(d.asDiagonal() * info_ * d.asDiagonal());
+    const ParamVector<N> theta = d.asDiagonal() * llt.solve(d.asDiagonal() * eta_);
+    if (llt.info() != Eigen::Success || !theta.allFinite()) {
+      rejected_ += pending_;
+      pending_ = 0;
+      info_ = good_info_;
+      eta_ = good_eta_;
+      return UpdateStatus::kNumericalFailure;
+    }
+    theta_ = theta;
+    good_info_ = info_;
+    good_eta_ = eta_;
+    used_ += pending_;
+    pending_ = 0;
+    return UpdateStatus::kOk;
+  }
+  const ParamVector<N>& theta() { Solve(); return theta_; }
+  ParamMatrix<N> covariance() { Solve(); return Covariance(info_); }
+  const ParamMatrix<N>& information() { Solve(); return info_; }
+  const ParamVector<N>& eta() { Solve(); return eta_; }
+  std::size_t used() { Solve(); return used_; }
+  std::size_t rejected() { Solve(); return rejected_; }
+
+ private:
+  RecursiveLeastSquaresOptions o_;
+  Vec6 w_;
+  double prior_;
+  std::size_t block_;
+  ParamMatrix<N> info_, good_info_;
+  ParamVector<N> eta_, good_eta_, theta_;
+  std::size_t pending_, used_, rejected_;
+};
+
+/// Every entry equal (==: the same double, ±0 alike).
+template <class A, class B>
+bool Same(const A& a, const B& b) {
+  return (a.array() == b.array()).all();
+}
+
+/// Long noisy sequences with non-finite and out-of-range samples, resets, and reads at random
+/// intervals (1 … 40 samples; every read forces the pending solve): θ, P, Λ and the counts of the
+/// estimator equal the eager solve's at every read, to the last bit.
+template <int N>
+void ExpectLazyEqualsEager(const RecursiveLeastSquaresOptions& o, double huber, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  const RigidPayload payload = test::RandomPayload(rng);
+  Vec6 bias = Vec6::Zero();
+  if constexpr (N == 16) bias << 0.3, -0.2, 0.5, 0.01, -0.02, 0.015;
+  const auto samples = test::TrajectorySamples(payload, 6000, 500.0, seed, 0.1, 0.005, seed + 1, bias);
+  RecursiveLeastSquares<N> lazy(o);
+  EagerRls<N> eager(o);
+  std::uniform_int_distribution<int> gap(1, 40), pick(0, 999);
+  int next_read = gap(rng);
+  std::size_t bad = 0;
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    RegressorMatrix<N> y = Y<N>(samples[k].motion);
+    Vec6 f = samples[k].wrench;
+    const int event = pick(rng);
+    if (event < 10) f[event % 6] = std::numeric_limits<double>::quiet_NaN();
+    if (event >= 10 && event < 15) y(event % 6, 1) = 1e7;  // beyond max_abs_regressor
+    if (event == 999) {
+      lazy.Reset();
+      eager.Reset();
+    }
+    const UpdateStatus ls = huber > 0.0 ? lazy.UpdateHuber(y, f, huber) : lazy.Update(y, f);
+    bad += ls != UpdateStatus::kOk;
+    const UpdateStatus es = eager.Update(y, f, huber);
+    ASSERT_EQ(ls, es) << k;
+    if (--next_read == 0 || k + 1 == samples.size()) {
+      next_read = gap(rng);
+      ASSERT_TRUE(Same(lazy.theta(), eager.theta())) << k << "\n" << (lazy.theta() - eager.theta()).transpose();
+      ASSERT_TRUE(Same(lazy.covariance(), eager.covariance())) << k;
+      ASSERT_TRUE(Same(lazy.information(), eager.information())) << k;
+      ASSERT_EQ(lazy.samples_used(), eager.used()) << k;
+      ASSERT_EQ(lazy.samples_rejected(), eager.rejected()) << k;
+    }
+  }
+  EXPECT_GT(bad, 40u);  // the bad samples were there (the counts restart at each reset)
+}
+
+TEST(RecursiveLeastSquaresSolveWhenRead, EqualsAnEagerSolveWithoutForgetting) {
+  ExpectLazyEqualsEager<10>({}, 0.0, 301);
+  ExpectLazyEqualsEager<16>({}, 0.0, 302);
+}
+TEST(RecursiveLeastSquaresSolveWhenRead, EqualsAnEagerSolveWithExponentialForgetting) {
+  RecursiveLeastSquaresOptions o;
+  o.forgetting = 0.999;
+  ExpectLazyEqualsEager<10>(o, 0.0, 303);
+  ExpectLazyEqualsEager<16>(o, 0.0, 304);
+}
+TEST(RecursiveLeastSquaresSolveWhenRead, EqualsAnEagerSolveWithDirectionalForgetting) {
+  RecursiveLeastSquaresOptions o;
+  o.forgetting = 0.995;
+  o.forgetting_mode = ForgettingMode::kDirectional;
+  ExpectLazyEqualsEager<10>(o, 0.0, 305);
+  ExpectLazyEqualsEager<16>(o, 0.0, 306);
+}
+TEST(RecursiveLeastSquaresSolveWhenRead, EqualsAnEagerSolveWithHuberWeights) {
+  ExpectLazyEqualsEager<10>({}, 2.5, 307);
+  RecursiveLeastSquaresOptions o;
+  o.forgetting = 0.998;
+  ExpectLazyEqualsEager<16>(o, 2.0, 308);
+  o.forgetting_mode = ForgettingMode::kDirectional;
+  ExpectLazyEqualsEager<10>(o, 2.5, 309);
+}
+
+/// Standing still, tilted, without forgetting: the first moment along gravity is not observable and
+/// its information stays at the prior's while the rest grows, so the equilibrated Λ loses positive
+/// definiteness in floating point after some samples (with p₀ = 2e6, after about a thousand; with
+/// the default p₀ = 1e4 after about 2e5, 200 s at 1 kHz) and every later sample is rejected.
+std::vector<std::pair<Regressor10, Vec6>> StillTiltedSamples(std::size_t count) {
+  std::mt19937_64 rng(311);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  SensorMotion still;
+  still.specific_force_S = Vec3(3.0, 4.0, 8.0);
+  const RigidPayload payload{1.2, Vec3(0.01, -0.02, 0.07), Vec3(4e-3, 3e-3, 2e-3).asDiagonal()};
+  const Vec6 F0 = PayloadWrench(payload, still);
+  std::vector<std::pair<Regressor10, Vec6>> out;
+  for (std::size_t k = 0; k < count; ++k) {
+    Vec6 F = F0;
+    for (int c = 0; c < 6; ++c) F[c] += (c < 3 ? 0.1 : 0.005) * noise(rng);
+    out.emplace_back(Y<10>(still), F);
+  }
+  return out;
+}
+
+TEST(RecursiveLeastSquaresSolveWhenRead, ANumericalFailureRejectsExactlyTheFailingSampleWhenSolvedEachSample) {
+  RecursiveLeastSquaresOptions o;
+  o.initial_covariance = 2e6;
+  const auto samples = StillTiltedSamples(3000);
+  RecursiveLeastSquares<10> lazy(o);
+  EagerRls<10> eager(o);
+  std::size_t failures = 0;
+  for (const auto& [y, f] : samples) {
+    ASSERT_EQ(lazy.Update(y, f), UpdateStatus::kOk);
+    const UpdateStatus ls = lazy.Solve();
+    ASSERT_EQ(ls, eager.Update(y, f));
+    failures += ls == UpdateStatus::kNumericalFailure;
+    ASSERT_TRUE(Same(lazy.theta(), eager.theta()));
+    ASSERT_TRUE(Same(lazy.information(), eager.information()));
+  }
+  std::printf("[ still, tilted, p0 = 2e6 ] %zu of %zu samples rejected as numerical failures\n", failures,
+              samples.size());
+  EXPECT_GT(failures, 100u);  // the case is exercised
+  EXPECT_LT(failures, samples.size() - 10);
+  EXPECT_EQ(lazy.samples_rejected(), failures);
+  EXPECT_EQ(lazy.samples_used() + lazy.samples_rejected(), samples.size());
+}
+
+TEST(RecursiveLeastSquaresSolveWhenRead, ANumericalFailureUnreadRejectsTheBlockSinceTheLastSolve) {
+  RecursiveLeastSquaresOptions o;
+  o.initial_covariance = 2e6;
+  const auto samples = StillTiltedSamples(3000);
+  RecursiveLeastSquares<10> lazy(o);
+  EagerRls<10> blocks(o, detail::InformationSolve<10>::kMaxPendingSamples);
+  std::size_t k = 0;
+  for (const auto& [y, f] : samples) {
+    ASSERT_EQ(lazy.Update(y, f), blocks.Update(y, f)) << k;  // the 16th of a block reports the failure
+    if (++k % 700 == 0) {  // an occasional read, mid-block
+      ASSERT_TRUE(Same(lazy.theta(), blocks.theta()));
+      ASSERT_EQ(lazy.samples_rejected(), blocks.rejected());
+    }
+  }
+  EXPECT_TRUE(Same(lazy.theta(), blocks.theta()));
+  EXPECT_TRUE(Same(lazy.covariance(), blocks.covariance()));
+  EXPECT_EQ(lazy.samples_rejected(), blocks.rejected());
+  EXPECT_EQ(lazy.samples_used(), blocks.used());
+  EXPECT_GT(lazy.samples_rejected(), 100u);
+}
+
+TEST(RecursiveLeastSquaresSolveWhenRead, SaveAndRestoreSolvesFirstAndKeepsTheFormat) {
+  // VisitState writes the solved state; a restored estimator continues bit-identically.
+  std::mt19937_64 rng(312);
+  const auto samples = test::TrajectorySamples(test::RandomPayload(rng), 400, 500.0, 5, 0.1, 0.005);
+  RecursiveLeastSquaresOptions o;
+  o.forgetting = 0.999;
+  RecursiveLeastSquares<10> a(o), b(o);
+  for (std::size_t k = 0; k < 205; ++k) ASSERT_EQ(a.Update(Y<10>(samples[k].motion), samples[k].wrench), UpdateStatus::kOk);
+  StateWriter w;
+  a.VisitState(w);
+  // The format is the eager one's: the tag, Λ, η, θ and the two counts of the solved state.
+  EagerRls<10> eager(o);
+  for (std::size_t k = 0; k < 205; ++k) ASSERT_EQ(eager.Update(Y<10>(samples[k].motion), samples[k].wrench), UpdateStatus::kOk);
+  StateWriter expected;
+  expected.Tag("RecursiveLeastSquares");
+  expected.Value(eager.information());
+  expected.Value(eager.eta());
+  expected.Value(eager.theta());
+  std::size_t used = eager.used(), rejected = eager.rejected();
+  expected.Value(used);
+  expected.Value(rejected);
+  EXPECT_EQ(w.bytes(), expected.bytes());
+  StateReader r(w.bytes());
+  b.VisitState(r);
+  EXPECT_TRUE(Same(b.theta(), eager.theta()));
+  EXPECT_EQ(b.samples_used(), 205u);
+  for (std::size_t k = 205; k < samples.size(); ++k) {
+    ASSERT_EQ(a.Update(Y<10>(samples[k].motion), samples[k].wrench), UpdateStatus::kOk);
+    ASSERT_EQ(b.Update(Y<10>(samples[k].motion), samples[k].wrench), UpdateStatus::kOk);
+  }
+  EXPECT_TRUE(Same(a.theta(), b.theta()));
+  EXPECT_TRUE(Same(a.covariance(), b.covariance()));
 }
 
 }  // namespace

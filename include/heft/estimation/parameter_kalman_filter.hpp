@@ -17,6 +17,11 @@
 /// recursive least squares without forgetting (same θ₀, P₀ = p₀·1). Cost per sample: the RLS
 /// update plus, with Q ≠ 0, one N×N Cholesky and two N×N products for the prediction.
 ///
+/// When θ is solved: as in RecursiveLeastSquares (information_solve.hpp), θ = Λ⁻¹·η is solved when
+/// read, by Solve(), or every 16 samples; bit-identical to a solve after every sample, and a state
+/// that is not numerically positive definite rejects the samples since the last solve. With Q·dt ≠ 0
+/// the prediction needs θ of the state before the sample, so such an Update solves first.
+///
 /// Choosing Q (scalar continuous-time picture): with process-noise density q and a measurement
 /// information rate J (Σ y²/σ² per second) in a parameter's direction, the steady-state variance is
 /// P = q/√J, the filter's time constant τ = 1/(q·√J), and a linear drift at rate r is followed with
@@ -30,6 +35,7 @@
 
 #include "heft/core/status.hpp"
 #include "heft/core/types.hpp"
+#include "heft/estimation/information_solve.hpp"
 #include "heft/estimation/sample_check.hpp"
 
 namespace heft {
@@ -63,33 +69,38 @@ class ParameterKalmanFilter {
   /// One sample: regressor Y (6×N), measured wrench F (N, N·m), and the time dt (s) since the
   /// previous sample (the prediction step; dt = 0 for the first). Allocation-free and noexcept. A
   /// rejected sample leaves the state unchanged: a non-finite or out-of-range sample (as
-  /// CheckSample), or a negative or non-finite dt, or an update that fails (kNumericalFailure).
+  /// CheckSample), or a negative or non-finite dt, or an update that would make the state not
+  /// finite (kNumericalFailure). Whether Λ stays positive definite is known at the next solve.
   [[nodiscard]] UpdateStatus Update(const RegressorMatrix<N>& Y, const Vec6& F, double dt) noexcept;
 
   /// Back to θ₀, P₀.
   void Reset() noexcept;
 
-  const ParamVector<N>& theta() const noexcept { return theta_; }
+  /// Solves θ for the samples accumulated since the last solve, now (reading anything does it too);
+  /// kNumericalFailure if Λ was not numerically positive definite: those samples are then rejected
+  /// and counted, and the state is the last solved one (as RecursiveLeastSquares::Solve).
+  UpdateStatus Solve() noexcept { return state_.Solve(); }
+
+  /// θ = Λ⁻¹·η (solved now if samples are pending: the const accessors may solve, so they are not
+  /// for concurrent calls from several threads on one filter).
+  const ParamVector<N>& theta() const noexcept { return state_.theta(); }
   /// P = Λ⁻¹, the state covariance after the last update. Allocation-free, O(N³).
-  ParamMatrix<N> covariance() const noexcept;
+  ParamMatrix<N> covariance() const noexcept { return state_.Covariance(); }
   /// Λ, the information matrix after the last update.
-  const ParamMatrix<N>& information() const noexcept { return info_; }
+  const ParamMatrix<N>& information() const noexcept { return state_.info(); }
   /// q_i², the diagonal of Q (parameter units squared per second).
   const ParamVector<N>& process_noise_variance() const noexcept { return q2_; }
-  std::size_t samples_used() const noexcept { return samples_used_; }
-  std::size_t samples_rejected() const noexcept { return samples_rejected_; }
+  std::size_t samples_used() const noexcept { return state_.samples_used(); }
+  std::size_t samples_rejected() const noexcept { return state_.samples_rejected(); }
   const ParameterKalmanFilterOptions& options() const noexcept { return options_; }
 
-  /// Saves or restores the estimate (io/state_archive.hpp): Λ, η, θ and the counts. θ₀ and the
-  /// options (and Q, W from them) are not saved: restore into a filter built with the same ones.
+  /// Saves or restores the estimate (io/state_archive.hpp): Λ, η, θ and the counts (after solving
+  /// what is pending). θ₀ and the options (and Q, W from them) are not saved: restore into a filter
+  /// built with the same ones.
   template <class Archive>
   void VisitState(Archive& ar) {
     ar.Tag("ParameterKalmanFilter");
-    ar.Value(info_);
-    ar.Value(eta_);
-    ar.Value(theta_);
-    ar.Value(samples_used_);
-    ar.Value(samples_rejected_);
+    state_.Visit(ar);
   }
 
  private:
@@ -97,11 +108,7 @@ class ParameterKalmanFilter {
   ParamVector<N> theta0_;
   ParamVector<N> q2_;
   Vec6 w_;  // 1/σ²
-  ParamMatrix<N> info_;
-  ParamVector<N> eta_;
-  ParamVector<N> theta_;
-  std::size_t samples_used_ = 0;
-  std::size_t samples_rejected_ = 0;
+  detail::InformationSolve<N> state_;
 };
 
 extern template class ParameterKalmanFilter<kNumInertialParams>;

@@ -16,13 +16,25 @@
 /// orders of magnitude (here from p₀ = 10⁴ to ~10⁻¹⁰ within a few samples of a precise sensor) and
 /// loses positive definiteness even in Joseph form; accumulating Λ only adds positive semidefinite
 /// terms, and the solve is Jacobi-equilibrated (θ = D·(D·Λ·D)⁻¹·D·η with D = diag(Λ)^(−1/2)), so it
-/// is as accurate as the batch solution. Cost per sample: one 6×N·N×6 product and one N×N Cholesky.
+/// is as accurate as the batch solution.
+///
+/// When θ is solved: Update only accumulates Λ and η (exponential forgetting: one 6×N·N×6 product
+/// per sample); θ = Λ⁻¹·η (one N×N Cholesky) is solved when it is read (theta(), covariance(),
+/// information(), the counts, a save), by Solve(), and at least every 16 samples
+/// (information_solve.hpp). θ and P are bit-identical to a solve after every sample. A sample that
+/// would make Λ numerically indefinite (equilibrated Cholesky fails) is rejected when that solve
+/// runs, together with the other samples since the previous solve (at most 16; exactly that one
+/// sample when the estimate is read after every Update, or Solve() is called): the state returns
+/// to the last solved one and they are counted in samples_rejected(), while Update returned kOk for
+/// them. Directional forgetting and UpdateHuber need θ and P of the state before the sample, so
+/// they solve in every Update.
 
 #include <cstddef>
 #include <string>
 
 #include "heft/core/status.hpp"
 #include "heft/core/types.hpp"
+#include "heft/estimation/information_solve.hpp"
 #include "heft/estimation/sample_check.hpp"
 
 namespace heft {
@@ -71,7 +83,9 @@ class RecursiveLeastSquares {
                                  const ParamVector<N>& initial_theta = ParamVector<N>::Zero());
 
   /// One sample: regressor Y (6×N) and measured wrench F (N, N·m). Allocation-free and noexcept; a
-  /// rejected sample (non-finite, out of range, or a solve that fails) leaves the state unchanged.
+  /// rejected sample (non-finite, out of range, or one that would make Λ or η non-finite) leaves the
+  /// state unchanged. kOk means accumulated: whether Λ stays positive definite is known when the
+  /// next solve runs (the file comment); Update then returns kNumericalFailure if it ran that solve.
   [[nodiscard]] UpdateStatus Update(const RegressorMatrix<N>& Y, const Vec6& F) noexcept;
 
   /// The same update with Huber down-weighting of outlying channels (contacts, bumps, spikes): with
@@ -88,26 +102,33 @@ class RecursiveLeastSquares {
   /// Back to θ₀, P₀.
   void Reset() noexcept;
 
-  const ParamVector<N>& theta() const noexcept { return theta_; }
+  /// Solves θ for the samples accumulated since the last solve, now (reading anything does it too).
+  /// kOk, or kNumericalFailure when Λ was not numerically positive definite: those samples are then
+  /// rejected and counted, and the state is the last solved one (the file comment).
+  UpdateStatus Solve() noexcept { return state_.Solve(); }
+
+  /// θ = Λ⁻¹·η (solved now if samples are pending). The const accessors may solve: not for
+  /// concurrent calls from several threads on one estimator.
+  const ParamVector<N>& theta() const noexcept { return state_.theta(); }
   /// P = Λ⁻¹: the parameter covariance when channel_sigma is the true noise (and λ = 1).
-  /// Allocation-free, O(N³).
-  ParamMatrix<N> covariance() const noexcept;
+  /// Allocation-free, O(N³) (the factor of the last solve is reused).
+  ParamMatrix<N> covariance() const noexcept { return state_.Covariance(); }
   /// Λ, the (forgetting) information matrix including the prior.
-  const ParamMatrix<N>& information() const noexcept { return info_; }
-  std::size_t samples_used() const noexcept { return samples_used_; }
-  std::size_t samples_rejected() const noexcept { return samples_rejected_; }
+  const ParamMatrix<N>& information() const noexcept { return state_.info(); }
+  /// The equilibrated Cholesky factor of Λ (information_solve.hpp), for a caller that needs Y·P·Yᵀ
+  /// without another factorisation; nullptr if Λ is not numerically positive definite.
+  const detail::EquilibratedFactor<N>* factor() const noexcept { return state_.factor(); }
+  std::size_t samples_used() const noexcept { return state_.samples_used(); }
+  std::size_t samples_rejected() const noexcept { return state_.samples_rejected(); }
   const RecursiveLeastSquaresOptions& options() const noexcept { return options_; }
 
-  /// Saves or restores the estimate (io/state_archive.hpp): Λ, η, θ and the counts. θ₀ and the
-  /// options are not saved: restore into an estimator built with the same ones.
+  /// Saves or restores the estimate (io/state_archive.hpp): Λ, η, θ and the counts (after solving
+  /// what is pending). θ₀ and the options are not saved: restore into an estimator built with the
+  /// same ones.
   template <class Archive>
   void VisitState(Archive& ar) {
     ar.Tag("RecursiveLeastSquares");
-    ar.Value(info_);
-    ar.Value(eta_);
-    ar.Value(theta_);
-    ar.Value(samples_used_);
-    ar.Value(samples_rejected_);
+    state_.Visit(ar);
   }
 
  private:
@@ -117,11 +138,7 @@ class RecursiveLeastSquares {
   ParamVector<N> theta0_;
   double prior_info_;  // 1 / p₀
   Vec6 weight_;        // 1 / σ²
-  ParamMatrix<N> info_;
-  ParamVector<N> eta_;
-  ParamVector<N> theta_;
-  std::size_t samples_used_ = 0;
-  std::size_t samples_rejected_ = 0;
+  detail::InformationSolve<N> state_;
 };
 
 extern template class RecursiveLeastSquares<kNumInertialParams>;
