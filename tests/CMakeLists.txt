@@ -59,6 +59,7 @@ add_executable(heft_unit_tests
   pipeline/offset_drift_test.cpp
   pipeline/static_poses_test.cpp
   pipeline/diagnostics_test.cpp
+  pipeline/estimation_settings_test.cpp
   faults/library_faults_test.cpp
   estimation/identifiability_test.cpp
   compliant/spring_a19_test.cpp
