@@ -102,6 +102,48 @@ TEST(LiveCli, MalformedLinesAreSkippedCountedAndNamed) {
   EXPECT_NE(strict.out.find("stdin:102:2: column 'fx'"), std::string::npos) << strict.out;
 }
 
+// The reader parses ahead of the estimator (batches of rows handed to the estimator's thread), but
+// every line counts the rows as of its own sample: rows_read the good rows up to it, rows_skipped and
+// row_errors the bad lines before it, as a reader in step with the estimator would.
+TEST(LiveCli, EveryLineCountsTheRowsUpToItsOwnSample) {
+  const std::vector<std::string> lines = LogLines(WriteLog("live_counts_src.csv", 3.0, 1000.0));
+  std::string text = lines[0];
+  std::vector<double> good_t;        // times of the good rows, in order
+  std::vector<std::size_t> bad_before;  // per good row: bad lines before it
+  std::size_t bad = 0;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    if (i % 250 == 0) {
+      text += "1.5,abc,3\n";
+      ++bad;
+    }
+    text += lines[i];
+    good_t.push_back(std::stod(lines[i]));
+    bad_before.push_back(bad);
+  }
+  const std::string log = Tmp("live_counts.csv"), out = Tmp("live_counts.jsonl");
+  std::ofstream(log) << text;
+  const CliRun r = Heft("live --report-every 0.1 -o " + out + " < " + log);
+  ASSERT_EQ(r.code, 0) << r.out;
+  const std::vector<Json> got = ReadLines(out);
+  std::size_t checked = 0;
+  for (const Json& j : got) {
+    if (j["type"] != "estimate") continue;
+    const double t = j["t"].get<double>();
+    const std::size_t k = static_cast<std::size_t>(std::upper_bound(good_t.begin(), good_t.end(), t) - good_t.begin());
+    ASSERT_GT(k, 0u);
+    EXPECT_EQ(j["live"]["rows_read"].get<std::size_t>(), k) << "t " << t;
+    EXPECT_EQ(j["rows_read"].get<std::size_t>(), k) << "t " << t;
+    EXPECT_EQ(j["rows_skipped"].get<std::size_t>(), bad_before[k - 1]) << "t " << t;
+    EXPECT_EQ(j["row_errors"].size(), std::min<std::size_t>(bad_before[k - 1], 20)) << "t " << t;
+    ++checked;
+  }
+  EXPECT_GT(checked, 20u);
+  const Json& final_line = got.back();
+  ASSERT_EQ(final_line["type"], "final");
+  EXPECT_EQ(final_line["rows_read"].get<std::size_t>(), good_t.size());
+  EXPECT_EQ(final_line["rows_skipped"].get<std::size_t>(), bad);
+}
+
 // Must-hold 2: a 7 kHz stream for 60 s through a pipe, paced in real time.
 TEST(LiveCli, KeepsUpWithA7kHzStreamFor60sWithFlatMemory) {
 #if defined(__SANITIZE_ADDRESS__)
@@ -488,9 +530,9 @@ TEST(LiveCli, StopSignalBeforeTheFirstReadEndsPromptly) {
 // Output lines that do not fit the queue are lost output: heft live says so on standard error and
 // exits 1, having written whole lines only and the final line. The writer is held up for certain:
 // -o is a FIFO nobody reads until the whole input has been fed, so the 64 KiB queue and the FIFO's
-// buffer take about 900 of the ~5500 contact lines --compensate writes. (Before, exit 0.)
+// buffer take about 900 of the ~19 500 contact lines --compensate writes. (Before, exit 0.)
 TEST(LiveCli, DroppedOutputLinesAreLostOutputAndExitOne) {
-  const std::vector<std::string> lines = LogLines(WriteLog("live_drop_out.csv", 6.0, 1000.0));
+  const std::vector<std::string> lines = LogLines(WriteLog("live_drop_out.csv", 20.0, 1000.0));
   const std::string fifo = Tmp("live_drop_out.fifo"), err = Tmp("live_drop_out.err");
   std::remove(fifo.c_str());
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
@@ -503,7 +545,10 @@ TEST(LiveCli, DroppedOutputLinesAreLostOutputAndExitOne) {
   for (const std::string& line : lines) fed = fed && live.Write(line);
   std::signal(SIGPIPE, previous);
   ASSERT_TRUE(fed) << ReadFile(err);
-  // All but at most a pipe's worth of input is read and processed by now; nothing was taken out.
+  // Every line is read (heft asks for a 1 MiB pipe, which holds much of the stream) while nothing
+  // takes the output out; at most 16 x 256 rows parsed ahead may still be estimated after the output
+  // is read from here, a fraction of the 20 000.
+  ASSERT_TRUE(live.WaitUntilInputRead(60.0));
   live.CloseInput();
   ASSERT_EQ(::fcntl(reader, F_SETFL, 0), 0);  // blocking reads from here
   std::string got;
