@@ -6,6 +6,8 @@
 #include "heft/estimation/recursive_total_least_squares.hpp"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -57,6 +59,19 @@ Mat3 OmegaOuterFromRegressor(const RegressorMatrix<N>& Y) noexcept {
   const Mat3 B = Y.template block<3, 3>(0, kMcx);
   const Mat3 sym = 0.5 * (B + B.transpose());
   return sym - (0.5 * sym.trace()) * Mat3::Identity();
+}
+
+/// Storage position s of the row products holds M's column kStorageOrder<N>[s]: heft's regressor
+/// rows are nonzero on [mass, F, first moment] (force rows) and [F, first moment, inertia] (torque
+/// rows), each then a contiguous range; with offsets, each force row's offset before its range and
+/// each torque row's after it.
+template <int N>
+constexpr std::array<int, N + 1> StorageOrder() noexcept {
+  if constexpr (N == kI) {
+    return {kMass, kI, kMcx, kMcy, kMcz, kIxx, kIxy, kIxz, kIyy, kIyz, kIzz};
+  } else {
+    return {kI + 0, kI + 1, kI + 2, kMass, N, kMcx, kMcy, kMcz, kIxx, kIxy, kIxz, kIyy, kIyz, kIzz, kI + 3, kI + 4, kI + 5};
+  }
 }
 
 /// Jacobi equilibration of a symmetric matrix: d = diag^(−1/2); false if a diagonal entry is not
@@ -113,6 +128,7 @@ RecursiveTotalLeastSquares<N>::RecursiveTotalLeastSquares(const RecursiveTotalLe
   Eigen::Matrix<double, N, N + 1> prior_rows;
   prior_rows << ParamMatrix<N>::Identity(), theta0_;
   prior_ = prior_info_ * prior_rows.transpose() * prior_rows;
+  prior_forget_ = (1.0 - options.forgetting) * prior_;
 
   const Vec6& w = weight_;
   const double ss = options.sigma_specific_force * options.sigma_specific_force;
@@ -149,6 +165,10 @@ void RecursiveTotalLeastSquares<N>::Reset() noexcept {
   count_ = 0.0;
   omega_moments_.setZero();
   for (Aug& T : row_products_) T.setZero();
+  for (int r = 0; r < 6; ++r) {
+    row_first_[r] = N + 1;
+    row_last_[r] = -1;
+  }
   theta_ = theta0_;
   v_ << theta0_, -1.0;
   samples_used_ = 0;
@@ -163,6 +183,48 @@ void RecursiveTotalLeastSquares<N>::NoiseMatrixInto(double count, const Mat3& om
   block += omega(0, 0) * noise_omega_[0] + omega(0, 1) * noise_omega_[1] + omega(0, 2) * noise_omega_[2] +
            omega(1, 1) * noise_omega_[3] + omega(1, 2) * noise_omega_[4] + omega(2, 2) * noise_omega_[5];
   C(N, N) = 6.0 * count;
+}
+
+template <int N>
+ParamMatrix<N + 1> RecursiveTotalLeastSquares<N>::RowProduct(int p) const noexcept {
+  constexpr std::array<int, N + 1> order = StorageOrder<N>();
+  static constexpr std::array<bool, 21> kSymmetric = {true,  false, false, false, false, false, true,
+                                                      false, false, false, false, true,  false, false,
+                                                      false, true,  false, false, true,  false, true};
+  const Aug& S = row_products_[p];
+  Aug T;
+  for (int j = 0; j <= N; ++j) {
+    for (int i = 0; i <= N; ++i) T(order[i], order[j]) = kSymmetric[p] && i < j ? S(j, i) : S(i, j);
+  }
+  return T;
+}
+
+template <int N>
+void RecursiveTotalLeastSquares<N>::StoreRowProducts(const Aug (&row_products)[21]) noexcept {
+  constexpr std::array<int, N + 1> order = StorageOrder<N>();
+  for (int r = 0; r < 6; ++r) {
+    row_first_[r] = N + 1;
+    row_last_[r] = -1;
+  }
+  const auto extend = [this](int r, int s) {
+    row_first_[r] = std::min(row_first_[r], s);
+    row_last_[r] = std::max(row_last_[r], s);
+  };
+  int p = 0;
+  for (int r = 0; r < 6; ++r) {
+    for (int q = r; q < 6; ++q, ++p) {
+      for (int j = 0; j <= N; ++j) {
+        for (int i = 0; i <= N; ++i) {
+          const double t = row_products[p](order[i], order[j]);
+          row_products_[p](i, j) = t;
+          if (t != 0.0) {
+            extend(r, i);
+            extend(q, j);
+          }
+        }
+      }
+    }
+  }
 }
 
 template <int N>
@@ -215,7 +277,7 @@ ParamMatrix<N> RecursiveTotalLeastSquares<N>::covariance() const noexcept {
     int p = 0;
     for (int r = 0; r < 6; ++r) {
       for (int q = r; q < 6; ++q, ++p) {
-        const Aug& T = row_products_[p];
+        const Aug T = RowProduct(p);
         const double R = v_.dot(T * v_) / dof;
         const double c = weight_[r] * weight_[q] * R;
         if (q == r) {
@@ -257,7 +319,7 @@ UpdateStatus RecursiveTotalLeastSquares<N>::Update(const RegressorMatrix<N>& Y, 
   M << Y, F;
   const Eigen::Matrix<double, N + 1, 6> MtW = M.transpose() * weight_.asDiagonal();
   Aug A = lambda * info_;
-  if (lambda < 1.0) A += (1.0 - lambda) * prior_;
+  if (lambda < 1.0) A += prior_forget_;
   A.noalias() += MtW * M;
   const double count = lambda * count_ + 1.0;
   const Mat3 omega = lambda * omega_moments_ + OmegaOuterFromRegressor<N>(Y);
@@ -290,11 +352,42 @@ UpdateStatus RecursiveTotalLeastSquares<N>::Update(const RegressorMatrix<N>& Y, 
     return UpdateStatus::kNumericalFailure;
   }
   info_ = A;
+  // The row products, T ← λ·T + m_r·m_qᵀ entry by entry (the same two products and sum per entry
+  // as scaling the whole matrix and adding the outer product), on the rows' supports only; the
+  // entries outside are 0 and would stay 0. Rows in the storage order, supports extended by this
+  // sample's nonzeros first.
+  constexpr std::array<int, N + 1> order = StorageOrder<N>();
+  Eigen::Matrix<double, N + 1, 6> rows;  // column r: row r of M in storage order
+  for (int s = 0; s <= N; ++s) rows.row(s) = M.col(order[s]).transpose();
+  for (int r = 0; r < 6; ++r) {
+    for (int s = 0; s <= N; ++s) {
+      if (rows(s, r) != 0.0) {
+        row_first_[r] = std::min(row_first_[r], s);
+        row_last_[r] = std::max(row_last_[r], s);
+      }
+    }
+  }
   int p = 0;
   for (int r = 0; r < 6; ++r) {
+    const double* a = rows.col(r).data();
     for (int q = r; q < 6; ++q, ++p) {
-      row_products_[p] *= lambda;
-      row_products_[p].noalias() += M.row(r).transpose() * M.row(q);
+      const double* b = rows.col(q).data();
+      double* T = row_products_[p].data();
+      for (int j = row_first_[q]; j <= row_last_[q]; ++j) {
+        double* col = T + j * (N + 1);
+        const double bj = b[j];
+        const int last = row_last_[r];
+        int i = q == r ? std::max(j, row_first_[r]) : row_first_[r];  // T_rr: the lower triangle
+        using Pair = Eigen::Map<Eigen::Vector2d>;  // two entries at a time (one SIMD packet)
+        using ConstPair = Eigen::Map<const Eigen::Vector2d>;
+        if (lambda < 1.0) {
+          for (; i + 1 <= last; i += 2) Pair(col + i) = lambda * Pair(col + i) + bj * ConstPair(a + i);
+          if (i <= last) col[i] = lambda * col[i] + a[i] * bj;
+        } else {
+          for (; i + 1 <= last; i += 2) Pair(col + i) += bj * ConstPair(a + i);
+          if (i <= last) col[i] += a[i] * bj;
+        }
+      }
     }
   }
   count_ = count;

@@ -113,7 +113,10 @@ class RecursiveTotalLeastSquares {
     ar.Value(info_);
     ar.Value(count_);
     ar.Value(omega_moments_);
-    ar.Value(row_products_);
+    Aug row_products[21];  // in M's column order (the storage permutes it)
+    for (int p = 0; p < 21; ++p) row_products[p] = RowProduct(p);
+    ar.Value(row_products);
+    if constexpr (Archive::kReading) StoreRowProducts(row_products);
     ar.Value(v_);
     ar.Value(theta_);
     ar.Value(samples_used_);
@@ -125,12 +128,17 @@ class RecursiveTotalLeastSquares {
   using AugVec = ParamVector<N + 1>;
   // C = count·C0 (+ 6·count at (N, N)) + Σ_{i≤l} Ω_il·G_il, with C0, G_il on parameters 0 … 9.
   void NoiseMatrixInto(double count, const Mat3& omega_moments, Aug& C) const noexcept;
+  /// T_p = Σ λ^(n−k)·m_r·m_r'ᵀ of row pair p, in M's column order (from the permuted storage).
+  Aug RowProduct(int p) const noexcept;
+  /// Sets the row products from T_p in M's column order, and the row supports from their nonzeros.
+  void StoreRowProducts(const Aug (&row_products)[21]) noexcept;
 
   RecursiveTotalLeastSquaresOptions options_;
   ParamVector<N> theta0_;
   double prior_info_;  // 1 / p₀
   Vec6 weight_;        // 1 / σ²
   Aug prior_;          // A₀
+  Aug prior_forget_;   // (1 − λ)·A₀
   ParamMatrix<kNumInertialParams> noise_const_;  // C0: the s and α shares per sample
   ParamMatrix<kNumInertialParams> noise_omega_[6];  // σ_ω²·G_il for (i, l) = 00 01 02 11 12 22
   Aug info_;
@@ -138,7 +146,13 @@ class RecursiveTotalLeastSquares {
   Mat3 omega_moments_ = Mat3::Zero();   // Σ λ^(n−k)·ω·ωᵀ
   // Σ λ^(n−k)·m_r·m_r'ᵀ for the 21 row pairs r ≤ r' of M = [Y F] (unweighted), in the order of
   // RowPairIndex: the residual covariance across rows and the sandwich's meat come from them.
+  // Stored with M's columns permuted (kStorageOrder) so that each row of heft's regressor is
+  // nonzero on one contiguous range, [row_first_[r], row_last_[r]] (every column row r has ever
+  // been nonzero in since the reset): the per-sample update touches only those ranges, and only
+  // the lower triangle of the six symmetric T_rr. Entries outside stay exactly 0, as the full
+  // update leaves them; RowProduct gives back the full matrices, bit for bit.
   Aug row_products_[21];
+  int row_first_[6], row_last_[6];
   AugVec v_;                            // [θ; −1]
   ParamVector<N> theta_;
   std::size_t samples_used_ = 0;
