@@ -24,7 +24,7 @@ namespace heft::cli {
 
 // ---------------------------------------------------------------------------------------------
 AsyncLineWriter::AsyncLineWriter(OutputFile& out, std::size_t capacity_bytes)
-    : out_(out), ring_(new char[capacity_bytes]), size_(capacity_bytes) {
+    : out_(out), ring_(new char[capacity_bytes]()), size_(capacity_bytes) {  // zeroed: every page resident from the start (flat RSS)
   thread_ = std::thread([this] { Run(); });
 }
 
