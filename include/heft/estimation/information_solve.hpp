@@ -31,6 +31,10 @@ namespace heft::detail {
 /// Λ = D⁻¹·L·Lᵀ·D⁻¹, the Cholesky factor L of the Jacobi-equilibrated D·Λ·D with D = diag(Λ)^(−1/2).
 template <int N>
 struct EquilibratedFactor {
+  /// The factor of the identity: every member set, so that a factor never computed is copied and
+  /// moved without reading indeterminate values (Eigen's LLT leaves its status unset until it
+  /// factors: an estimator assigned before its first solve copied that status, UBSan's finding).
+  EquilibratedFactor() noexcept : d(ParamVector<N>::Ones()) { llt.compute(ParamMatrix<N>::Identity()); }
   ParamVector<N> d;
   Eigen::LLT<ParamMatrix<N>> llt;
   /// Factors Λ; false if Λ is not numerically positive definite (or d is not finite).
