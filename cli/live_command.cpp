@@ -175,6 +175,8 @@ class LiveRun {
   bool LostOutput() const;
   int Finish();
   int StoppedBeforeAnySample();
+  /// --netft: tells on stderr that no record came for a second (none yet, or none any more).
+  void ReportNetFtSilence(bool had_records) const;
 
   const LiveArgs& args_;
   const CLI::App* cmd_;
@@ -525,6 +527,24 @@ bool LiveRun::LostOutput() const {
   return lost;
 }
 
+void LiveRun::ReportNetFtSilence(bool had_records) const {
+  const NetFtStatistics& s = netft_->statistics();
+  if (had_records) {
+    std::fprintf(stderr,
+                 "heft live: the Net F/T at %s:%d sent no record for 1 s; asking it to start again every second "
+                 "(was the box restarted, or its cable pulled?)\n",
+                 args_.netft.c_str(), args_.netft_port);
+    return;
+  }
+  std::fprintf(stderr,
+               "heft live: no record from the Net F/T at %s:%d within 1 s of the start request "
+               "(%llu datagrams received, %llu failed receives); still waiting, asking again every second. "
+               "Check the address, that the box's RDT output is enabled, and that UDP port %d is not blocked "
+               "(docs/netft.md)\n",
+               args_.netft.c_str(), args_.netft_port, static_cast<unsigned long long>(s.datagrams),
+               static_cast<unsigned long long>(s.socket_errors), args_.netft_port);
+}
+
 int LiveRun::StoppedBeforeAnySample() {
   // Stopping is not an error (exit 0, as after any SIGINT / SIGTERM), but a reader of the lines
   // must learn that nothing was estimated: the final line says so.
@@ -554,7 +574,12 @@ int LiveRun::CloseOutput(int code) {
 int LiveRun::Finish() {
   if ((!session_ || session_->samples_pushed() == 0) && g_stop) return StoppedBeforeAnySample();
   if (!session_ || session_->samples_pushed() == 0) {
-    std::fprintf(stderr, "heft live: the input ended before any sample\n");
+    if (netft_ && netft_->statistics().received == 0) {
+      std::fprintf(stderr, "heft live: the input ended before any sample: no record came from the Net F/T at %s:%d\n",
+                   args_.netft.c_str(), args_.netft_port);
+    } else {
+      std::fprintf(stderr, "heft live: the input ended before any sample\n");
+    }
     return CloseOutput(kExitFailure);
   }
   Report("final", last_t_);
@@ -678,6 +703,7 @@ int LiveRun::Run() {
     rdt_clock_ = std::make_unique<RdtStampClock>(clock_options);
     netft_->Start();
     double last_data = SteadySeconds();
+    bool any_record = false, silence_reported = false;  // a silence is told once on stderr, and its end
     NetFtSample ft;
     LogSample joined;
     std::vector<JointState> taken;
@@ -704,9 +730,17 @@ int LiveRun::Run() {
       }
       if (records > 0) {
         last_data = SteadySeconds();
+        if (silence_reported) {
+          std::fprintf(stderr, "heft live: the Net F/T at %s:%d sends records again\n", args_.netft.c_str(),
+                       args_.netft_port);
+          silence_reported = false;
+        }
+        any_record = true;
       } else if (SteadySeconds() - last_data > 1.0) {
         netft_->Start();  // the start request may have been lost
         last_data = SteadySeconds();
+        if (!silence_reported) ReportNetFtSilence(any_record);
+        silence_reported = true;
       }
       bool joints_left = false;
       {

@@ -733,6 +733,7 @@ TEST(LiveCli, NetFtWrenchJoinedWithJointStatesFromStdin) {
   }
   live.CloseInput();
   ASSERT_EQ(live.Wait(), 0) << ReadFile(err);
+  EXPECT_EQ(ReadFile(err).find("Net F/T at"), std::string::npos) << ReadFile(err);  // no silence told
   const Json final_line = ReadLines(out).back();
   ASSERT_EQ(final_line["type"], "final") << final_line.dump();
   const Json& netft = final_line["live"]["netft"];
@@ -744,6 +745,51 @@ TEST(LiveCli, NetFtWrenchJoinedWithJointStatesFromStdin) {
   // One static pose identifies the mass (and the COM across gravity): the estimate must find it.
   EXPECT_GT(final_line["samples_used"].get<int>(), 2500);
   EXPECT_NEAR(final_line["mass"].get<double>(), payload.mass, 0.01);
+}
+
+// A box that does not answer (wrong address, RDT output off: here a bound UDP port that never
+// replies) is told on stderr after a second, while joint states keep coming, not only when the input
+// ends; the end then names the Net F/T as the reason nothing was estimated. A box that streams raises
+// no such message (NetFtWrenchJoinedWithJointStatesFromStdin).
+TEST(LiveCli, NetFtWithNoBoxAnsweringSaysSoWhileWaitingAndAtTheEnd) {
+  const int silent = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(silent, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = 0;
+  ASSERT_EQ(::bind(silent, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0);
+  socklen_t len = sizeof addr;
+  ASSERT_EQ(::getsockname(silent, reinterpret_cast<sockaddr*>(&addr), &len), 0);
+  const int port = ntohs(addr.sin_port);
+  const std::string out = Tmp("live_netft_silent.jsonl"), err = Tmp("live_netft_silent.err");
+  LiveProcess live({"--netft", "127.0.0.1", "--netft-port", std::to_string(port), "--robot", "ur5e", "-o", out},
+                   out + ".stdout", err);
+  ASSERT_TRUE(live.Write("t,q1,q2,q3,q4,q5,q6\n"));
+  const auto start = std::chrono::steady_clock::now();
+  double told_after = -1.0;
+  char line[160];
+  // Up to 30 s (a slow sanitizer build starts late); heft tells after 1 s of silence.
+  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(30)) {
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    std::snprintf(line, sizeof line, "%.9f,0.3,-1.2,1.4,-1.7,-1.5,0.4\n", t);
+    ASSERT_TRUE(live.Write(line));
+    if (ReadFile(err).find("no record from the Net F/T at 127.0.0.1:" + std::to_string(port)) != std::string::npos) {
+      told_after = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::printf("told after %.2f s of silence\n", told_after);
+  ASSERT_GT(told_after, 0.0) << "no message on stderr in 30 s: " << ReadFile(err);
+  EXPECT_GE(told_after, 0.9);  // not before the second of silence has passed
+  live.CloseInput();
+  EXPECT_EQ(live.Wait(), 1);
+  const std::string e = ReadFile(err);
+  EXPECT_NE(e.find("the input ended before any sample: no record came from the Net F/T at 127.0.0.1"), std::string::npos)
+      << e;
+  EXPECT_NE(e.find("RDT output is enabled"), std::string::npos) << e;  // what to check
+  ::close(silent);
 }
 
 // Must-hold 5 through heft live: the box numbers packets (4 records each), reboots after 1500
