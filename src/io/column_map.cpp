@@ -1,9 +1,11 @@
 #include "heft/io/column_map.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <string>
 #include <system_error>
+#include <utility>
 
 #include "heft/core/closest_name.hpp"
 #include "heft/core/types.hpp"
@@ -329,6 +331,19 @@ std::string DescribeColumnsFound(const std::vector<std::string>& header, const s
     if (!c.empty() && c != w) hints += (hints.empty() ? "" : ", ") + ("'" + w + "' ~ '" + c + "'");
   }
   if (!hints.empty()) s += "; closest: " + hints;
+  // One column holding another separator: a file written with ';' (and often decimal commas, as
+  // spreadsheets in many locales write CSV) or tabs. No mapping reads that; the file needs converting.
+  if (header.size() == 1) {
+    for (const auto& [sep, name] : {std::pair{';', "';'"}, std::pair{'\t', "tab"}, std::pair{'|', "'|'"}}) {
+      const auto n = std::count(header[0].begin(), header[0].end(), sep);
+      if (n < 2) continue;
+      s += "; the header has no comma but " + std::to_string(n) + " " + name +
+           " separators: heft reads comma-separated values with '.' as the decimal point, so convert the file";
+      if (sep == ';') s += " (decimal commas too: sed -e 's/,/./g' -e 's/;/,/g' IN > OUT)";
+      if (sep == '\t') s += " (tr '\\t' ',' < IN > OUT)";
+      break;
+    }
+  }
   s += ". Map other names with --columns HEFT=NAME,… or a preset (";
   for (std::size_t i = 0; i < Presets().size(); ++i) s += (i ? ", " : "") + std::string(Presets()[i].name);
   s += "; docs/log_format.md)";

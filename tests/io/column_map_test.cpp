@@ -130,5 +130,28 @@ TEST(ColumnMap, HeaderlessRos2WrenchFileReadsItsFirstLineAsARow) {
   }
 }
 
+// A file separated by ';' (with decimal commas, as spreadsheets in many locales write CSV) or by
+// tabs is one column to heft: the refusal says which separator it found and how to convert the file,
+// and a comma-separated header with a stray ';' in a name gets no such advice.
+TEST(ColumnMap, AHeaderSeparatedBySemicolonsOrTabsIsRefusedSayingHowToConvertIt) {
+  const auto message = [](const std::string& name, const std::string& text) {
+    try {
+      LogReader reader(WriteFile(name, text));
+    } catch (const LogFormatError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no throw");
+  };
+  const std::string semi = message("semi.csv", "t;fx;fy;fz;tx;ty;tz;sx;sy;sz;wx;wy;wz\n0;1,5;0;0;0;0;0;0;0;9,81;0;0;0\n");
+  EXPECT_NE(semi.find("the header has no comma but 12 ';' separators"), std::string::npos) << semi;
+  EXPECT_NE(semi.find("sed -e 's/,/./g' -e 's/;/,/g'"), std::string::npos) << semi;
+  const std::string tab = message("tab.csv", "t\tfx\tfy\tfz\ttx\tty\ttz\tsx\tsy\tsz\twx\twy\twz\n");
+  EXPECT_NE(tab.find("the header has no comma but 12 tab separators"), std::string::npos) << tab;
+  EXPECT_NE(tab.find("tr '\\t' ','"), std::string::npos) << tab;
+  const std::string comma = message("comma.csv", "t,fx;x,fy,fz,tx,ty,tz\n");
+  EXPECT_NE(comma.find("missing column"), std::string::npos) << comma;
+  EXPECT_EQ(comma.find("separators"), std::string::npos) << comma;
+}
+
 }  // namespace
 }  // namespace heft
