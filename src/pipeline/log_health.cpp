@@ -544,7 +544,8 @@ void AddFitDiagnostics(const FitCheckInput& in, EstimationResult& result) {
       d.message = std::string("the residuals are far above the noise the log itself shows (") + in.noise_source + "): " +
                   detail + (offsets_fired ? " (after fitting offsets)" : "") +
                   "; the rigid-payload model does not explain the data, and the std understate the error";
-      d.remedy = "check the wrench sign (--wrench-sign), the sensor frame and mounting (docs/conventions.md), the "
+      d.remedy = "check the wrench sign (--wrench-sign), the log's units (SI: N, N m, m/s^2, rad/s, rad/s^2; not N mm, "
+                 "g or deg/s), the sensor frame and mounting (docs/conventions.md), the "
                  "robot model (--robot) and the log's time alignment; cables, contacts or a swinging item (heft "
                  "spring) are not rigid payload; motion too fast for the log's rate needs --cutoff";
       result.diagnostics.push_back(std::move(d));
