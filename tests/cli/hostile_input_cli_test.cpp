@@ -47,33 +47,46 @@ struct Measured {
 };
 
 /// Runs `bash -c "exec heft ARGS"` (ARGS may hold redirections and process substitutions) with a
-/// 30 s kill timer; wait4 gives the peak RSS of heft itself. Outside a sanitizer build the address
-/// space is capped at 2 GB, so that a heft without the bounds fails instead of filling the machine.
+/// 30 s kill timer, and measures heft's own peak RSS. Outside a sanitizer build the address space is
+/// capped at 2 GB, so that a heft without the bounds fails instead of filling the machine.
+/// The peak comes from a small Python process in between, which starts bash and reads its children's
+/// peak (RUSAGE_CHILDREN): a process forked from this test process, however it then execs, keeps the
+/// test process's resident size as its own peak (Linux carries ru_maxrss across fork and exec), which
+/// after heavy suites in one gtest process exceeds the bound by itself.
 Measured RunMeasured(const std::string& args) {
-  const std::string out_path = Path("run.out");
+  const std::string out_path = Path("run.out"), result_path = Path("run.result");
   std::string limit;
 #if !defined(__SANITIZE_ADDRESS__)
   if (!HeftIsSanitized()) limit = "ulimit -v 2000000; ";
 #endif
   const std::string script = limit + "exec " + HeftPath() + " " + args;
+  const char* measure =
+      "import resource, subprocess, sys\n"
+      "try:\n"
+      "    code = subprocess.run(sys.argv[2:], timeout=30).returncode\n"
+      "except subprocess.TimeoutExpired:\n"
+      "    code = -9\n"
+      "open(sys.argv[1], 'w').write('%d %d' % (code, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss))\n";
+  std::filesystem::remove(result_path);
   const auto start = std::chrono::steady_clock::now();
   const pid_t pid = ::fork();
   if (pid == 0) {
     const int out = ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ::dup2(out, STDOUT_FILENO);
     ::dup2(out, STDERR_FILENO);
-    ::alarm(30);  // SIGALRM kills heft if it hangs (exec keeps the timer)
-    ::execl("/bin/bash", "bash", "-c", script.c_str(), static_cast<char*>(nullptr));
+    ::execlp("python3", "python3", "-c", measure, result_path.c_str(), "/bin/bash", "-c", script.c_str(),
+             static_cast<char*>(nullptr));
     ::_exit(127);
   }
   Measured m;
   int status = 0;
-  rusage ru{};
-  ::wait4(pid, &status, 0, &ru);
+  ::waitpid(pid, &status, 0);
   m.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  m.peak_rss_kib = ru.ru_maxrss;
-  m.code = WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
   m.out = ReadFile(out_path);
+  std::istringstream result(ReadFile(result_path));
+  if (!(result >> m.code >> m.peak_rss_kib)) {
+    ADD_FAILURE() << "the measuring python3 failed (status " << status << "): " << m.out;
+  }
   return m;
 }
 
