@@ -28,6 +28,35 @@ Mat3 SolidCylinderInertia(double m, double r, double L, int axis) {
   return I;
 }
 
+/// The preset `name`: its links base to tip, their joints named `joint_names` (as the maker's ROS driver publishes
+/// them), the sensor at `X_NS` in the last link's frame; `source` says where the numbers come from.
+RobotModel PresetModel(const std::string& name, DhConvention convention, std::vector<std::string> joint_names,
+                       std::vector<LinkParameters> links, const Pose& X_NS, const std::string& source) {
+  RobotModel m;
+  m.name = name;
+  m.joint_names = std::move(joint_names);
+  m.convention = convention;
+  m.links = std::move(links);
+  m.X_NS = X_NS;
+  m.source = source;
+  return m;
+}
+
+/// A link in DH form: its row (a, α, d) of the maker's DH table, its mass, COM and inertia about the COM in the
+/// link's DH frame, and its joint's limits.
+LinkParameters DhLink(double a, double alpha, double d, double mass, const Vec3& com, const Mat3& inertia_com,
+                      const JointLimits& limits) {
+  LinkParameters l;
+  l.a = a;
+  l.alpha = alpha;
+  l.d = d;
+  l.mass = mass;
+  l.com = com;
+  l.inertia_com = inertia_com;
+  l.limits = limits;
+  return l;
+}
+
 // ---------------------------------------------------------------------------------------------------------------------
 // UR5e.
 // Kinematics (standard DH), masses and centres of mass: Universal Robots, "DH Parameters for calculations of
@@ -58,31 +87,24 @@ RobotModel Ur5e() {
       {0.0, -kPi / 2, 0.0997, 1.3, Vec3(0, 0.0018, 0.01634), 0.045, 0.120, 2, 28.0},
       {0.0, 0.0, 0.0996, 0.365, Vec3(0, 0, -0.001159), 0.045, 0.040, 2, 28.0},
   }};
-  RobotModel m;
-  m.name = "ur5e";
-  // As Universal Robots' ROS 2 driver (Universal_Robots_ROS2_Driver, ur_description) names them.
-  m.joint_names = {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-                   "wrist_1_joint",      "wrist_2_joint",       "wrist_3_joint"};
-  m.convention = DhConvention::kStandard;
+  std::vector<LinkParameters> links;
   for (const UrLink& r : rows) {
-    LinkParameters l;
-    l.a = r.a;
-    l.alpha = r.alpha;
-    l.d = r.d;
-    l.mass = r.mass;
-    l.com = r.com;
-    l.inertia_com = SolidCylinderInertia(r.mass, r.radius, r.length, r.axis);
-    l.limits.q_min = -2.0 * kPi;
-    l.limits.q_max = 2.0 * kPi;
-    l.limits.dq_max = kPi;
-    l.limits.tau_max = r.tau_max;
-    m.links.push_back(l);
+    JointLimits limits;
+    limits.q_min = -2.0 * kPi;
+    limits.q_max = 2.0 * kPi;
+    limits.dq_max = kPi;
+    limits.tau_max = r.tau_max;
+    links.push_back(DhLink(r.a, r.alpha, r.d, r.mass, r.com, SolidCylinderInertia(r.mass, r.radius, r.length, r.axis),
+                           limits));
   }
-  m.X_NS = Pose::Identity();  // the sensor at the tool flange (DH frame 6)
-  m.source =
+  // The joint names as Universal Robots' ROS 2 driver (Universal_Robots_ROS2_Driver, ur_description) publishes them;
+  // the sensor at the tool flange (DH frame 6).
+  return PresetModel(
+      "ur5e", DhConvention::kStandard,
+      {"shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint"},
+      std::move(links), Pose::Identity(),
       "preset ur5e: Universal Robots, 'DH Parameters for calculations of kinematics and dynamics' (UR5e: DH, masses, "
-      "COMs); inertias approximated by solid cylinders; limits from the UR5e technical specification";
-  return m;
+      "COMs); inertias approximated by solid cylinders; limits from the UR5e technical specification");
 }
 
 // ---------------------------------------------------------------------------------------------------------------------
@@ -128,33 +150,21 @@ RobotModel Panda() {
        {1.2516e-02, -4.2800e-04, -1.1960e-03, 1.0027e-02, -7.4100e-04, 4.8150e-03},
        -2.8973, 2.8973, 2.6100, 20.0, 12.0},
   }};
-  RobotModel m;
-  m.name = "panda";
-  // As franka_ros / franka_ros2 (franka_description) name them.
-  m.joint_names = {"panda_joint1", "panda_joint2", "panda_joint3", "panda_joint4",
-                   "panda_joint5", "panda_joint6", "panda_joint7"};
-  m.convention = DhConvention::kModified;
+  std::vector<LinkParameters> links;
   for (const PandaLink& r : rows) {
-    LinkParameters l;
-    l.a = r.a;
-    l.alpha = r.alpha;
-    l.d = r.d;
-    l.mass = r.mass;
-    l.com = r.com;
-    l.inertia_com = InertiaFromElements(Eigen::Matrix<double, 6, 1>(r.inertia.data()));
-    l.limits.q_min = r.q_min;
-    l.limits.q_max = r.q_max;
-    l.limits.dq_max = r.dq_max;
-    l.limits.ddq_max = r.ddq_max;
-    l.limits.tau_max = r.tau_max;
-    m.links.push_back(l);
+    links.push_back(DhLink(r.a, r.alpha, r.d, r.mass, r.com,
+                           InertiaFromElements(Eigen::Matrix<double, 6, 1>(r.inertia.data())),
+                           {r.q_min, r.q_max, r.dq_max, r.ddq_max, r.tau_max}));
   }
-  m.X_NS = Pose::Identity();
-  m.X_NS.translation() = Vec3(0.0, 0.0, 0.107);  // the flange, along z7
-  m.source =
-      "preset panda: Franka Emika modified DH and 'Limits for Panda' (frankaemika.github.io/docs/"
-      "control_parameters.html); link dynamics from Gaz et al., IEEE RA-L 2019";
-  return m;
+  Pose flange = Pose::Identity();
+  flange.translation() = Vec3(0.0, 0.0, 0.107);  // along z7
+  // The joint names as franka_ros / franka_ros2 (franka_description) publish them.
+  return PresetModel("panda", DhConvention::kModified,
+                     {"panda_joint1", "panda_joint2", "panda_joint3", "panda_joint4", "panda_joint5", "panda_joint6",
+                      "panda_joint7"},
+                     std::move(links), flange,
+                     "preset panda: Franka Emika modified DH and 'Limits for Panda' (frankaemika.github.io/docs/"
+                     "control_parameters.html); link dynamics from Gaz et al., IEEE RA-L 2019");
 }
 
 // ---------------------------------------------------------------------------------------------------------------------
@@ -164,6 +174,7 @@ RobotModel Panda() {
 // origin rpy) and <limit>. tests/data/robots/<name>.urdf holds the same chain, expanded from the maker's files, and
 // tests/robot/kdl_oracle_test.cpp checks every preset against KDL on that URDF.
 struct UrdfJointRow {
+  const char* preset;             // the preset whose joint it is
   Vec3 xyz, rpy;                  // joint origin in the previous link frame (m, rad)
   Vec3 axis;                      // unit axis in the joint frame
   double mass;                    // child link (kg)
@@ -186,16 +197,15 @@ Pose RpyPose(const Vec3& xyz, const Vec3& rpy) {
   return X;
 }
 
-/// The kJointOrigins model of `rows`, whose URDF joints are named `joint_names`; the sensor at `X_NS` in the last
-/// moving link's frame.
-template <std::size_t N>
-RobotModel JointOriginModel(const std::string& name, const std::array<UrdfJointRow, N>& rows,
-                            std::vector<std::string> joint_names, const Pose& X_NS, const std::string& source) {
-  RobotModel m;
-  m.name = name;
-  m.joint_names = std::move(joint_names);
-  m.convention = DhConvention::kJointOrigins;
-  for (const UrdfJointRow& r : rows) {
+const std::vector<UrdfJointRow>& UrdfJointRows();
+
+/// The kJointOrigins preset `name` from its rows of UrdfJointRows(), its URDF joints named `joint_names`; the sensor
+/// at `X_NS` in the last moving link's frame.
+RobotModel JointOriginModel(const std::string& name, std::vector<std::string> joint_names, const Pose& X_NS,
+                            const std::string& source) {
+  std::vector<LinkParameters> links;
+  for (const UrdfJointRow& r : UrdfJointRows()) {
+    if (name != r.preset) continue;
     LinkParameters l;
     l.origin = RpyPose(r.xyz, r.rpy);
     l.axis = r.axis;
@@ -207,11 +217,9 @@ RobotModel JointOriginModel(const std::string& name, const std::array<UrdfJointR
     l.limits.q_max = r.q_max;
     l.limits.dq_max = r.dq_max;
     l.limits.tau_max = r.tau_max;
-    m.links.push_back(l);
+    links.push_back(l);
   }
-  m.X_NS = X_NS;
-  m.source = source;
-  return m;
+  return PresetModel(name, DhConvention::kJointOrigins, std::move(joint_names), std::move(links), X_NS, source);
 }
 
 constexpr double kInf = JointLimits::kInf;
@@ -254,58 +262,15 @@ std::string UrSource(const std::string& model) {
 }
 
 RobotModel Ur3e() {
-  const std::array<UrdfJointRow, 6> rows{{
-      {Vec3(0, 0, 0.15185), Vec3(0, 0, 0), Vec3::UnitZ(), 1.98, Vec3(0, 0, -0.02), Vec3(0, 0, 0),
-       {0.008093166666666665, 0, 0, 0.008093166666666665, 0, 0.005625}, -2 * kPi, 2 * kPi, kPi, 54.0},
-      {Vec3(0, 0, 0), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 3.4445, Vec3(-0.11355, 0, 0.1157), Vec3(0, kHalfPi, 0),
-       {0.021728491912499998, 0, 0, 0.021728491912499998, 0, 0.00961875}, -2 * kPi, 2 * kPi, kPi, 54.0},
-      {Vec3(-0.24355, 0, 0), Vec3(0, 0, 0), Vec3::UnitZ(), 1.437, Vec3(-0.1632, 0, 0.0238), Vec3(0, kHalfPi, 0),
-       {0.006544570199999999, 0, 0, 0.006544570199999999, 0, 0.00354375}, -kPi, kPi, kPi, 28.0},
-      {Vec3(-0.2132, 0, 0.13105), Vec3(0, 0, 0), Vec3::UnitZ(), 0.871, Vec3(0, -0.01, 0), Vec3(0, 0, 0),
-       {0.0020849999999999996, 0, 0, 0.0020849999999999996, 0, 0.00225}, -2 * kPi, 2 * kPi, 2 * kPi, 9.0},
-      {Vec3(0, -0.08535, -1.750557762378351e-11), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 0.805, Vec3(0, 0.01, 0),
-       Vec3(0, 0, 0), {0.0020849999999999996, 0, 0, 0.0020849999999999996, 0, 0.00225}, -2 * kPi, 2 * kPi, 2 * kPi,
-       9.0},
-      {Vec3(0, 0.0921, -1.8890025766262e-11), Vec3(kUrWrist3Roll, kPi, kPi), Vec3::UnitZ(), 0.261, Vec3(0, 0, -0.02),
-       Vec3(0, 0, 0), {0.00013626666666666665, 0, 0, 0.00013626666666666665, 0, 0.0001792}, -kInf, kInf, 2 * kPi, 9.0},
-  }};
-  return JointOriginModel("ur3e", rows, UrJointNames(), UrToolFlange(), UrSource("ur3e"));
+  return JointOriginModel("ur3e", UrJointNames(), UrToolFlange(), UrSource("ur3e"));
 }
 
 RobotModel Ur10e() {
-  const std::array<UrdfJointRow, 6> rows{{
-      {Vec3(0, 0, 0.1807), Vec3(0, 0, 0), Vec3::UnitZ(), 7.369, Vec3(0.021, -0.027, 0), Vec3(kHalfPi, 0, 0),
-       {0.03408, 0.00002, -0.00425, 0.03529, 0.00008, 0.02156}, -2 * kPi, 2 * kPi, 2 * kPi / 3, 330.0},
-      {Vec3(0, 0, 0), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 13.051, Vec3(-0.2327, 0, 0.158), Vec3(0, 0, 0),
-       {0.02814, 0.00005, -0.01561, 0.77068, 0.00002, 0.76943}, -2 * kPi, 2 * kPi, 2 * kPi / 3, 330.0},
-      {Vec3(-0.6127, 0, 0), Vec3(0, 0, 0), Vec3::UnitZ(), 3.989, Vec3(-0.33155, 0, 0.068), Vec3(0, 0, 0),
-       {0.01014, 0.00008, 0.00916, 0.30928, 0.0, 0.30646}, -kPi, kPi, kPi, 150.0},
-      {Vec3(-0.57155, 0, 0.17415), Vec3(0, 0, 0), Vec3::UnitZ(), 2.1, Vec3(0, -0.018, 0.007), Vec3(kHalfPi, 0, 0),
-       {0.00296, -0.00001, 0.0, 0.00222, -0.00024, 0.00258}, -2 * kPi, 2 * kPi, kPi, 54.0},
-      {Vec3(0, -0.11985, -2.458164590756244e-11), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 1.98, Vec3(0, 0.018, -0.007),
-       Vec3(-kHalfPi, 0, 0), {0.00296, -0.00001, 0.0, 0.00222, -0.00024, 0.00258}, -2 * kPi, 2 * kPi, kPi, 54.0},
-      {Vec3(0, 0.11655, -2.390480459346185e-11), Vec3(kUrWrist3Roll, kPi, kPi), Vec3::UnitZ(), 0.615,
-       Vec3(0, 0, -0.026), Vec3(0, 0, 0), {0.00040, 0.0, 0.0, 0.00041, 0.0, 0.00034}, -2 * kPi, 2 * kPi, kPi, 54.0},
-  }};
-  return JointOriginModel("ur10e", rows, UrJointNames(), UrToolFlange(), UrSource("ur10e"));
+  return JointOriginModel("ur10e", UrJointNames(), UrToolFlange(), UrSource("ur10e"));
 }
 
 RobotModel Ur16e() {
-  const std::array<UrdfJointRow, 6> rows{{
-      {Vec3(0, 0, 0.1807), Vec3(0, 0, 0), Vec3::UnitZ(), 7.369, Vec3(0, -0.030, -0.016), Vec3(kHalfPi, 0, 0),
-       {0.03351, 0.00002, -0.00001, 0.03374, 0.00374, 0.02100}, -2 * kPi, 2 * kPi, 2 * kPi / 3, 330.0},
-      {Vec3(0, 0, 0), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 10.450, Vec3(-0.1764, 0, 0.16), Vec3(0, 0, 0),
-       {0.02796, -0.00010, -0.00720, 0.47558, 0.00003, 0.47635}, -2 * kPi, 2 * kPi, 2 * kPi / 3, 330.0},
-      {Vec3(-0.4784, 0, 0), Vec3(0, 0, 0), Vec3::UnitZ(), 4.321, Vec3(-0.166, 0, 0.065), Vec3(0, 0, 0),
-       {0.01091, 0.00006, 0.01012, 0.12060, 0.00001, 0.11714}, -kPi, kPi, kPi, 150.0},
-      {Vec3(-0.36, 0, 0.17415), Vec3(0, 0, 0), Vec3::UnitZ(), 2.180, Vec3(0, -0.011, -0.009), Vec3(kHalfPi, 0, 0),
-       {0.00609, -0.00001, 0.0, 0.00245, 0.00083, 0.00579}, -2 * kPi, 2 * kPi, kPi, 54.0},
-      {Vec3(0, -0.11985, -2.458164590756244e-11), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 2.033, Vec3(0, 0.012, -0.018),
-       Vec3(-kHalfPi, 0, 0), {0.00389, -0.00001, 0.0, 0.00219, -0.00045, 0.00363}, -2 * kPi, 2 * kPi, kPi, 54.0},
-      {Vec3(0, 0.11655, -2.390480459346185e-11), Vec3(kUrWrist3Roll, kPi, kPi), Vec3::UnitZ(), 0.907,
-       Vec3(0, 0, -0.044), Vec3(0, 0, 0), {0.00117, 0.0, 0.0, 0.00118, 0.0, 0.00084}, -2 * kPi, 2 * kPi, kPi, 54.0},
-  }};
-  return JointOriginModel("ur16e", rows, UrJointNames(), UrToolFlange(), UrSource("ur16e"));
+  return JointOriginModel("ur16e", UrJointNames(), UrToolFlange(), UrSource("ur16e"));
 }
 
 // ---------------------------------------------------------------------------------------------------------------------
@@ -317,45 +282,8 @@ RobotModel Ur16e() {
 // flange, 0.107 m along z7 (kinematics.yaml's joint8), with no hand and no hand rotation. The joint origins are
 // Franka's modified DH table (the same as the Panda's). Acceleration limits are not in the description: infinite.
 RobotModel Fr3() {
-  const std::array<UrdfJointRow, 7> rows{{
-      {Vec3(0, 0, 0.333), Vec3(0, 0, 0), Vec3(0, 0, 1), 2.9274653454,
-       Vec3(0.0000004128, -0.0181251324, -0.0386035970), Vec3(0, 0, 0),
-       {0.023927316485107913, 1.3317903455714081e-05, -0.00011404774918616684,
-        0.0224821613275756, -0.0019950320628240115, 0.006350098258530016},
-       -2.7437, 2.7437, 2.62, 87.0},
-      {Vec3(0, 0, 0), Vec3(-1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.9355370338,
-       Vec3(0.0031828864, -0.0743221644, 0.0088146084), Vec3(0, 0, 0),
-       {0.041938946257609425, 0.00020257331521090626, 0.004077784227179924,
-        0.02514514885014724, -0.0042252158006570156, 0.06170214472888839},
-       -1.7837, 1.7837, 2.62, 87.0},
-      {Vec3(0, -0.316, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.2449013699,
-       Vec3(0.0407015686, -0.0048200565, -0.0289730823), Vec3(0, 0, 0),
-       {0.02410142547240885, 0.002404694559042109, -0.002856269270114313,
-        0.01974053266708178, -0.002104212683891874, 0.019044494482244823},
-       -2.9007, 2.9007, 2.62, 87.0},
-      {Vec3(0.0825, 0, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.6155955791,
-       Vec3(-0.0459100965, 0.0630492960, -0.0085187868), Vec3(0, 0, 0),
-       {0.03452998321913202, 0.01322552265982813, 0.01015142998484113,
-        0.028881621933049058, -0.0009762833870704552, 0.04125471171146641},
-       -3.0421, -0.1518, 2.62, 87.0},
-      {Vec3(-0.0825, 0.384, 0), Vec3(-1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.3271207594,
-       Vec3(-0.0016039605, 0.0292536262, -0.0972965990), Vec3(0, 0, 0),
-       {0.051610278463662895, -0.005715173387783472, -0.0035673167625872135,
-        0.04787729713371481, 0.010673985108535986, 0.016423625579357254},
-       -2.8065, 2.8065, 5.26, 12.0},
-      {Vec3(0, 0, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 1.8170376524,
-       Vec3(0.0597131221, -0.0410294666, -0.0101692726), Vec3(0, 0, 0),
-       {0.005412333594383447, 0.006193456360285834, 0.0014219289306117652,
-        0.014058329545509979, -0.0013140753741120031, 0.016080817924212554},
-       0.5445, 4.5169, 4.18, 12.0},
-      {Vec3(0.088, 0, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 0.6271432862,
-       Vec3(0.0045225817, 0.0086261921, -0.0161633251), Vec3(0, 0, 0),
-       {0.00021092389150104718, -2.433299114461931e-05, 4.564480393778983e-05,
-        0.00017718568002411474, 8.744070223226438e-05, 5.993190599659971e-05},
-       -3.0159, 3.0159, 5.26, 12.0},
-  }};
   const Pose flange = RpyPose(Vec3(0, 0, 0.107), Vec3::Zero());
-  return JointOriginModel("fr3", rows,
+  return JointOriginModel("fr3",
                           {"fr3_joint1", "fr3_joint2", "fr3_joint3", "fr3_joint4", "fr3_joint5", "fr3_joint6",
                            "fr3_joint7"},
                           flange,
@@ -389,72 +317,12 @@ std::string LbrSource(const std::string& model) {
 }
 
 RobotModel Iiwa7() {
-  const std::array<UrdfJointRow, 7> rows{{
-      {Vec3(0.0, 0.0, 0.1475), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 3.394011,
-       Vec3(0.0, -0.034819, 0.123299), Vec3(0, 0, 0),
-       {0.021383, 0.0, 0.0, 0.020403, 0.003797, 0.007563},
-       -2.9670597283903604, 2.9670597283903604, 1.710422666954443, kInf},
-      {Vec3(0.0, -0.0105, 0.1925), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 4.031991,
-       Vec3(0.0, 0.039793, 0.086944), Vec3(0, 0, 0),
-       {0.031697, 0.0, 0.0, 0.03008, 0.005889, 0.009666},
-       -2.0943951023931953, 2.0943951023931953, 1.710422666954443, kInf},
-      {Vec3(0.0, 0.0105, 0.2075), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 3.394011,
-       Vec3(0.0, 0.034819, 0.123299), Vec3(0, 0, 0),
-       {0.021383, 0.0, 0.0, 0.020403, -0.003797, 0.007563},
-       -2.9670597283903604, 2.9670597283903604, 1.7453292519943295, kInf},
-      {Vec3(0.0, 0.0105, 0.1925), Vec3(0, 0, 0), Vec3(0.0, -1.0, 0.0), 4.031989,
-       Vec3(0.0, -0.039793, 0.086944), Vec3(0, 0, 0),
-       {0.031695, 0.0, 0.0, 0.030079, -0.005889, 0.009665},
-       -2.0943951023931953, 2.0943951023931953, 2.2689280275926285, kInf},
-      {Vec3(0.0, -0.0105, 0.2075), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 1.529239,
-       Vec3(0.0, -0.029824, 0.076267), Vec3(0, 0, 0),
-       {0.008485, 0.0, 0.0, 0.007136, 0.002806, 0.003848},
-       -2.9670597283903604, 2.9670597283903604, 2.443460952792061, kInf},
-      {Vec3(0.0, -0.0707, 0.1925), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 2.403626,
-       Vec3(0.0, 0.07102, 0.00495), Vec3(0, 0, 0),
-       {0.007067, 0.0, 0.0, 0.006804, 0.000311, 0.004629},
-       -2.0943951023931953, 2.0943951023931953, 3.141592653589793, kInf},
-      {Vec3(0.0, 0.0707, 0.091), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 0.259474,
-       Vec3(3.0000e-06, -2.0000e-06, 1.3782e-02), Vec3(0, 0, 0),
-       {0.000171, 0.0, 0.0, 0.000171, 0.0, 0.000299},
-       -3.0543261909900763, 3.0543261909900763, 3.141592653589793, kInf},
-  }};
-  return JointOriginModel("iiwa7", rows, LbrJointNames(), RpyPose(Vec3(0, 0, 0.035), Vec3::Zero()),
+  return JointOriginModel("iiwa7", LbrJointNames(), RpyPose(Vec3(0, 0, 0.035), Vec3::Zero()),
                           LbrSource("iiwa7"));
 }
 
 RobotModel Iiwa14() {
-  const std::array<UrdfJointRow, 7> rows{{
-      {Vec3(0.0, 0.0, 0.1475), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 5.289529,
-       Vec3(0.0, -0.033795, 0.132404), Vec3(0, 0, 0),
-       {0.042462, 0.0, 0.0, 0.042838, 0.006341, 0.01587},
-       -2.9670597283903604, 2.9670597283903604, 1.4835298641951802, kInf},
-      {Vec3(0.0, -0.01, 0.2125), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 5.688888,
-       Vec3(0.000136, 0.047548, 0.076322), Vec3(0, 0, 0),
-       {0.055182, -3.3e-05, 5.6e-05, 0.053983, 0.010034, 0.016523},
-       -2.0943951023931953, 2.0943951023931953, 1.4835298641951802, kInf},
-      {Vec3(0.0, 0.01, 0.228), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 3.461245,
-       Vec3(0.0, 0.034913, 0.123108), Vec3(0, 0, 0),
-       {0.02172, 0.0, 0.0, 0.02073, -0.003845, 0.007701},
-       -2.9670597283903604, 2.9670597283903604, 1.7453292519943295, kInf},
-      {Vec3(0.0, 0.0105, 0.192), Vec3(0, 0, 0), Vec3(0.0, -1.0, 0.0), 4.122995,
-       Vec3(0.0, -0.039793, 0.086944), Vec3(0, 0, 0),
-       {0.03241, 0.0, 0.0, 0.030758, -0.006022, 0.009883},
-       -2.0943951023931953, 2.0943951023931953, 1.3089969389957472, kInf},
-      {Vec3(0.0, -0.0105, 0.2075), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 1.563756,
-       Vec3(0.0, -0.029824, 0.076267), Vec3(0, 0, 0),
-       {0.008677, 0.0, 0.0, 0.007297, 0.002869, 0.003935},
-       -2.9670597283903604, 2.9670597283903604, 2.2689280275926285, kInf},
-      {Vec3(0.0, -0.0707, 0.1925), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 2.457878,
-       Vec3(0.0, 0.07102, 0.00495), Vec3(0, 0, 0),
-       {0.007227, 0.0, 0.0, 0.006958, 0.000318, 0.004734},
-       -2.0943951023931953, 2.0943951023931953, 2.356194490192345, kInf},
-      {Vec3(0.0, 0.0707, 0.091), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 0.265331,
-       Vec3(3.0000e-06, -2.0000e-06, 1.3782e-02), Vec3(0, 0, 0),
-       {0.000175, 0.0, 0.0, 0.000175, 0.0, 0.000306},
-       -3.0543261909900763, 3.0543261909900763, 2.356194490192345, kInf},
-  }};
-  return JointOriginModel("iiwa14", rows, LbrJointNames(), RpyPose(Vec3(0, 0, 0.035), Vec3::Zero()),
+  return JointOriginModel("iiwa14", LbrJointNames(), RpyPose(Vec3(0, 0, 0.035), Vec3::Zero()),
                           LbrSource("iiwa14"));
 }
 
@@ -468,38 +336,8 @@ RobotModel Iiwa14() {
 // angles are rounded (3.1416, 1.5708 rad), so its kinematics differ from Kinova's DH table (user guide) by about
 // 1e-5 rad; the preset is the description. Acceleration limits are not given: infinite.
 RobotModel Gen3() {
-  const std::array<UrdfJointRow, 7> rows{{
-      {Vec3(0, 0, 0.15643), Vec3(3.1416, 2.7629E-18, -4.9305E-36), Vec3(0, 0, 1), 1.3773,
-       Vec3(-2.3E-05, -0.010364, -0.07336), Vec3(0, 0, 0),
-       {0.00457, 1E-06, 2E-06, 0.004831, 0.000448, 0.001409},
-       -kInf, kInf, 1.3963, 39},
-      {Vec3(0, 0.005375, -0.12838), Vec3(1.5708, 2.1343E-17, -1.1102E-16), Vec3(0, 0, 1), 1.1636,
-       Vec3(-4.4E-05, -0.09958, -0.013278), Vec3(0, 0, 0),
-       {0.011088, 5E-06, 0, 0.001072, -0.000691, 0.011255},
-       -2.24, 2.24, 1.3963, 39},
-      {Vec3(0, -0.21038, -0.006375), Vec3(-1.5708, 1.2326E-32, -2.9122E-16), Vec3(0, 0, 1), 1.1636,
-       Vec3(-4.4E-05, -0.006641, -0.117892), Vec3(0, 0, 0),
-       {0.010932, 0, -7E-06, 0.011127, 0.000606, 0.001043},
-       -kInf, kInf, 1.3963, 39},
-      {Vec3(0, 0.006375, -0.21038), Vec3(1.5708, -6.6954E-17, -1.6653E-16), Vec3(0, 0, 1), 0.9302,
-       Vec3(-1.8E-05, -0.075478, -0.015006), Vec3(0, 0, 0),
-       {0.008147, -1E-06, 0, 0.000631, -0.0005, 0.008316},
-       -2.57, 2.57, 1.3963, 39},
-      {Vec3(0, -0.20843, -0.006375), Vec3(-1.5708, 2.2204E-16, -6.373E-17), Vec3(0, 0, 1), 0.6781,
-       Vec3(1E-06, -0.009432, -0.063883), Vec3(0, 0, 0),
-       {0.001596, 0, 0, 0.001607, 0.000256, 0.000399},
-       -kInf, kInf, 1.2218, 9},
-      {Vec3(0, 0.00017505, -0.10593), Vec3(1.5708, 9.2076E-28, -8.2157E-15), Vec3(0, 0, 1), 0.6781,
-       Vec3(1E-06, -0.045483, -0.00965), Vec3(0, 0, 0),
-       {0.001641, 0, 0, 0.00041, -0.000278, 0.001641},
-       -2.09, 2.09, 1.2218, 9},
-      {Vec3(0, -0.10593, -0.00017505), Vec3(-1.5708, -5.5511E-17, 9.6396E-17), Vec3(0, 0, 1), 0.364,
-       Vec3(-9.3E-05, 0.000132, -0.022905), Vec3(0, 0, 0),
-       {0.000214, 0, 1E-06, 0.000223, -2E-06, 0.00024},
-       -kInf, kInf, 1.2218, 9},
-  }};
   const Pose tool = RpyPose(Vec3(0, 0, -0.0615250000000001), Vec3(3.14159265358979, 1.09937075168372E-32, 0));
-  return JointOriginModel("gen3", rows, {"joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6", "joint_7"},
+  return JointOriginModel("gen3", {"joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6", "joint_7"},
                           tool,
                           "preset gen3: Kinova's ros2_kortex (github.com/Kinovarobotics/ros2_kortex@1fdbef3, "
                           "BSD-3-Clause), kortex_description/arms/gen3/7dof/urdf/gen3_macro.xacro (no vision module); "
@@ -531,69 +369,242 @@ std::string XarmSource(const std::string& model) {
 }
 
 RobotModel Xarm6() {
-  const std::array<UrdfJointRow, 6> rows{{
-      {Vec3(0.0, 0.0, 0.267), Vec3(0.0, 0.0, 0.0), Vec3(0, 0, 1), 2.3814,
-       Vec3(0.00022, 0.02951, -0.0124), Vec3(0, 0, 0),
-       {0.0058562, -1.79e-05, 3.55e-06, 0.0050316, -0.000888336, 0.003536652},
-       -6.283185307179586, 6.283185307179586, 3.14, 50.0},
-      {Vec3(0.0, 0.0, 0.0), Vec3(-1.5708, 0.0, 0.0), Vec3(0, 0, 1), 2.2675,
-       Vec3(0.03881, -0.22783, 0.03496), Vec3(0, 0, 0),
-       {0.028315776, 0.005, 0.00066546, 0.0058, -0.0045741, 0.0273447},
-       -2.059, 2.0944, 3.14, 50.0},
-      {Vec3(0.0535, -0.2845, 0.0), Vec3(0.0, 0.0, 0.0), Vec3(0, 0, 1), 1.875,
-       Vec3(0.07041, 0.11631, 0.0107), Vec3(0, 0, 0),
-       {0.0063483, -0.0015397, 0.00096858, 0.00379758, 0.00186567, 0.00595768},
-       -3.927, 0.19198, 3.14, 32.0},
-      {Vec3(0.0775, 0.3425, 0.0), Vec3(-1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.3192,
-       Vec3(-0.00018, 0.01798, -0.02291), Vec3(0, 0, 0),
-       {0.004896, -6.925e-06, -1.418e-05, 0.00445694, -0.00023186, 0.00134332},
-       -6.283185307179586, 6.283185307179586, 3.14, 32.0},
-      {Vec3(0.0, 0.0, 0.0), Vec3(1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.33854,
-       Vec3(0.0651, 0.03096, 0.00315), Vec3(0, 0, 0),
-       {0.00146378, -0.000450624, 0.000284306, 0.00184192, 0.000130866, 0.002333524},
-       -1.69297, 3.141592653589793, 3.14, 32.0},
-      {Vec3(0.076, 0.097, 0.0), Vec3(-1.5708, 0.0, 0.0), Vec3(0, 0, 1), 0.17,
-       Vec3(0.0, -0.00677, -0.01098), Vec3(0, 0, 0),
-       {9.3e-05, -0.0, -0.0, 5.87e-05, -3.6e-06, 0.000132},
-       -6.283185307179586, 6.283185307179586, 3.14, 20.0},
-  }};
-  return JointOriginModel("xarm6", rows, {"joint1", "joint2", "joint3", "joint4", "joint5", "joint6"}, Pose::Identity(),
+  return JointOriginModel("xarm6", {"joint1", "joint2", "joint3", "joint4", "joint5", "joint6"}, Pose::Identity(),
                           XarmSource("xarm6"));
 }
 
 RobotModel Xarm7() {
-  const std::array<UrdfJointRow, 7> rows{{
-      {Vec3(0.0, 0.0, 0.267), Vec3(0.0, 0.0, 0.0), Vec3(0, 0, 1), 2.382,
-       Vec3(-0.0002, 0.02905, -0.01233), Vec3(0, 0, 0),
-       {0.0056905, -1.579e-05, 5.125e-06, 0.0049566, -0.000873378, 0.003316654},
+  return JointOriginModel("xarm7", {"joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7"},
+                          Pose::Identity(), XarmSource("xarm7"));
+}
+
+/// Every joint-origin preset's moving joints in one table, preset by preset, base to tip (the row layout is
+/// UrdfJointRow's; each preset's source is given above its function).
+const std::vector<UrdfJointRow>& UrdfJointRows() {
+  static const std::vector<UrdfJointRow> rows{
+      // ur3e
+      {"ur3e", Vec3(0, 0, 0.15185), Vec3(0, 0, 0), Vec3::UnitZ(), 1.98, Vec3(0, 0, -0.02), Vec3(0, 0, 0),
+       {0.008093166666666665, 0, 0, 0.008093166666666665, 0, 0.005625}, -2 * kPi, 2 * kPi, kPi, 54.0},
+      {"ur3e", Vec3(0, 0, 0), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 3.4445, Vec3(-0.11355, 0, 0.1157),
+       Vec3(0, kHalfPi, 0), {0.021728491912499998, 0, 0, 0.021728491912499998, 0, 0.00961875}, -2 * kPi, 2 * kPi, kPi,
+       54.0},
+      {"ur3e", Vec3(-0.24355, 0, 0), Vec3(0, 0, 0), Vec3::UnitZ(), 1.437, Vec3(-0.1632, 0, 0.0238), Vec3(0, kHalfPi, 0),
+       {0.006544570199999999, 0, 0, 0.006544570199999999, 0, 0.00354375}, -kPi, kPi, kPi, 28.0},
+      {"ur3e", Vec3(-0.2132, 0, 0.13105), Vec3(0, 0, 0), Vec3::UnitZ(), 0.871, Vec3(0, -0.01, 0), Vec3(0, 0, 0),
+       {0.0020849999999999996, 0, 0, 0.0020849999999999996, 0, 0.00225}, -2 * kPi, 2 * kPi, 2 * kPi, 9.0},
+      {"ur3e", Vec3(0, -0.08535, -1.750557762378351e-11), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 0.805, Vec3(0, 0.01, 0),
+       Vec3(0, 0, 0), {0.0020849999999999996, 0, 0, 0.0020849999999999996, 0, 0.00225}, -2 * kPi, 2 * kPi, 2 * kPi,
+       9.0},
+      {"ur3e", Vec3(0, 0.0921, -1.8890025766262e-11), Vec3(kUrWrist3Roll, kPi, kPi), Vec3::UnitZ(), 0.261,
+       Vec3(0, 0, -0.02), Vec3(0, 0, 0), {0.00013626666666666665, 0, 0, 0.00013626666666666665, 0, 0.0001792}, -kInf,
+       kInf, 2 * kPi, 9.0},
+      // ur10e
+      {"ur10e", Vec3(0, 0, 0.1807), Vec3(0, 0, 0), Vec3::UnitZ(), 7.369, Vec3(0.021, -0.027, 0), Vec3(kHalfPi, 0, 0),
+       {0.03408, 0.00002, -0.00425, 0.03529, 0.00008, 0.02156}, -2 * kPi, 2 * kPi, 2 * kPi / 3, 330.0},
+      {"ur10e", Vec3(0, 0, 0), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 13.051, Vec3(-0.2327, 0, 0.158), Vec3(0, 0, 0),
+       {0.02814, 0.00005, -0.01561, 0.77068, 0.00002, 0.76943}, -2 * kPi, 2 * kPi, 2 * kPi / 3, 330.0},
+      {"ur10e", Vec3(-0.6127, 0, 0), Vec3(0, 0, 0), Vec3::UnitZ(), 3.989, Vec3(-0.33155, 0, 0.068), Vec3(0, 0, 0),
+       {0.01014, 0.00008, 0.00916, 0.30928, 0.0, 0.30646}, -kPi, kPi, kPi, 150.0},
+      {"ur10e", Vec3(-0.57155, 0, 0.17415), Vec3(0, 0, 0), Vec3::UnitZ(), 2.1, Vec3(0, -0.018, 0.007),
+       Vec3(kHalfPi, 0, 0), {0.00296, -0.00001, 0.0, 0.00222, -0.00024, 0.00258}, -2 * kPi, 2 * kPi, kPi, 54.0},
+      {"ur10e", Vec3(0, -0.11985, -2.458164590756244e-11), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 1.98,
+       Vec3(0, 0.018, -0.007), Vec3(-kHalfPi, 0, 0), {0.00296, -0.00001, 0.0, 0.00222, -0.00024, 0.00258}, -2 * kPi,
+       2 * kPi, kPi, 54.0},
+      {"ur10e", Vec3(0, 0.11655, -2.390480459346185e-11), Vec3(kUrWrist3Roll, kPi, kPi), Vec3::UnitZ(), 0.615,
+       Vec3(0, 0, -0.026), Vec3(0, 0, 0), {0.00040, 0.0, 0.0, 0.00041, 0.0, 0.00034}, -2 * kPi, 2 * kPi, kPi, 54.0},
+      // ur16e
+      {"ur16e", Vec3(0, 0, 0.1807), Vec3(0, 0, 0), Vec3::UnitZ(), 7.369, Vec3(0, -0.030, -0.016), Vec3(kHalfPi, 0, 0),
+       {0.03351, 0.00002, -0.00001, 0.03374, 0.00374, 0.02100}, -2 * kPi, 2 * kPi, 2 * kPi / 3, 330.0},
+      {"ur16e", Vec3(0, 0, 0), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 10.450, Vec3(-0.1764, 0, 0.16), Vec3(0, 0, 0),
+       {0.02796, -0.00010, -0.00720, 0.47558, 0.00003, 0.47635}, -2 * kPi, 2 * kPi, 2 * kPi / 3, 330.0},
+      {"ur16e", Vec3(-0.4784, 0, 0), Vec3(0, 0, 0), Vec3::UnitZ(), 4.321, Vec3(-0.166, 0, 0.065), Vec3(0, 0, 0),
+       {0.01091, 0.00006, 0.01012, 0.12060, 0.00001, 0.11714}, -kPi, kPi, kPi, 150.0},
+      {"ur16e", Vec3(-0.36, 0, 0.17415), Vec3(0, 0, 0), Vec3::UnitZ(), 2.180, Vec3(0, -0.011, -0.009),
+       Vec3(kHalfPi, 0, 0), {0.00609, -0.00001, 0.0, 0.00245, 0.00083, 0.00579}, -2 * kPi, 2 * kPi, kPi, 54.0},
+      {"ur16e", Vec3(0, -0.11985, -2.458164590756244e-11), Vec3(kUrRoll, 0, 0), Vec3::UnitZ(), 2.033,
+       Vec3(0, 0.012, -0.018), Vec3(-kHalfPi, 0, 0), {0.00389, -0.00001, 0.0, 0.00219, -0.00045, 0.00363}, -2 * kPi,
+       2 * kPi, kPi, 54.0},
+      {"ur16e", Vec3(0, 0.11655, -2.390480459346185e-11), Vec3(kUrWrist3Roll, kPi, kPi), Vec3::UnitZ(), 0.907,
+       Vec3(0, 0, -0.044), Vec3(0, 0, 0), {0.00117, 0.0, 0.0, 0.00118, 0.0, 0.00084}, -2 * kPi, 2 * kPi, kPi, 54.0},
+      // fr3
+      {"fr3", Vec3(0, 0, 0.333), Vec3(0, 0, 0), Vec3(0, 0, 1), 2.9274653454,
+       Vec3(0.0000004128, -0.0181251324, -0.0386035970), Vec3(0, 0, 0),
+       {0.023927316485107913, 1.3317903455714081e-05, -0.00011404774918616684,
+        0.0224821613275756, -0.0019950320628240115, 0.006350098258530016},
+       -2.7437, 2.7437, 2.62, 87.0},
+      {"fr3", Vec3(0, 0, 0), Vec3(-1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.9355370338,
+       Vec3(0.0031828864, -0.0743221644, 0.0088146084), Vec3(0, 0, 0),
+       {0.041938946257609425, 0.00020257331521090626, 0.004077784227179924,
+        0.02514514885014724, -0.0042252158006570156, 0.06170214472888839},
+       -1.7837, 1.7837, 2.62, 87.0},
+      {"fr3", Vec3(0, -0.316, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.2449013699,
+       Vec3(0.0407015686, -0.0048200565, -0.0289730823), Vec3(0, 0, 0),
+       {0.02410142547240885, 0.002404694559042109, -0.002856269270114313,
+        0.01974053266708178, -0.002104212683891874, 0.019044494482244823},
+       -2.9007, 2.9007, 2.62, 87.0},
+      {"fr3", Vec3(0.0825, 0, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.6155955791,
+       Vec3(-0.0459100965, 0.0630492960, -0.0085187868), Vec3(0, 0, 0),
+       {0.03452998321913202, 0.01322552265982813, 0.01015142998484113,
+        0.028881621933049058, -0.0009762833870704552, 0.04125471171146641},
+       -3.0421, -0.1518, 2.62, 87.0},
+      {"fr3", Vec3(-0.0825, 0.384, 0), Vec3(-1.570796326794897, 0, 0), Vec3(0, 0, 1), 2.3271207594,
+       Vec3(-0.0016039605, 0.0292536262, -0.0972965990), Vec3(0, 0, 0),
+       {0.051610278463662895, -0.005715173387783472, -0.0035673167625872135,
+        0.04787729713371481, 0.010673985108535986, 0.016423625579357254},
+       -2.8065, 2.8065, 5.26, 12.0},
+      {"fr3", Vec3(0, 0, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 1.8170376524,
+       Vec3(0.0597131221, -0.0410294666, -0.0101692726), Vec3(0, 0, 0),
+       {0.005412333594383447, 0.006193456360285834, 0.0014219289306117652,
+        0.014058329545509979, -0.0013140753741120031, 0.016080817924212554},
+       0.5445, 4.5169, 4.18, 12.0},
+      {"fr3", Vec3(0.088, 0, 0), Vec3(1.570796326794897, 0, 0), Vec3(0, 0, 1), 0.6271432862,
+       Vec3(0.0045225817, 0.0086261921, -0.0161633251), Vec3(0, 0, 0),
+       {0.00021092389150104718, -2.433299114461931e-05, 4.564480393778983e-05,
+        0.00017718568002411474, 8.744070223226438e-05, 5.993190599659971e-05},
+       -3.0159, 3.0159, 5.26, 12.0},
+      // iiwa7
+      {"iiwa7", Vec3(0.0, 0.0, 0.1475), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 3.394011,
+       Vec3(0.0, -0.034819, 0.123299), Vec3(0, 0, 0),
+       {0.021383, 0.0, 0.0, 0.020403, 0.003797, 0.007563},
+       -2.9670597283903604, 2.9670597283903604, 1.710422666954443, kInf},
+      {"iiwa7", Vec3(0.0, -0.0105, 0.1925), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 4.031991,
+       Vec3(0.0, 0.039793, 0.086944), Vec3(0, 0, 0),
+       {0.031697, 0.0, 0.0, 0.03008, 0.005889, 0.009666},
+       -2.0943951023931953, 2.0943951023931953, 1.710422666954443, kInf},
+      {"iiwa7", Vec3(0.0, 0.0105, 0.2075), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 3.394011,
+       Vec3(0.0, 0.034819, 0.123299), Vec3(0, 0, 0),
+       {0.021383, 0.0, 0.0, 0.020403, -0.003797, 0.007563},
+       -2.9670597283903604, 2.9670597283903604, 1.7453292519943295, kInf},
+      {"iiwa7", Vec3(0.0, 0.0105, 0.1925), Vec3(0, 0, 0), Vec3(0.0, -1.0, 0.0), 4.031989,
+       Vec3(0.0, -0.039793, 0.086944), Vec3(0, 0, 0),
+       {0.031695, 0.0, 0.0, 0.030079, -0.005889, 0.009665},
+       -2.0943951023931953, 2.0943951023931953, 2.2689280275926285, kInf},
+      {"iiwa7", Vec3(0.0, -0.0105, 0.2075), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 1.529239,
+       Vec3(0.0, -0.029824, 0.076267), Vec3(0, 0, 0),
+       {0.008485, 0.0, 0.0, 0.007136, 0.002806, 0.003848},
+       -2.9670597283903604, 2.9670597283903604, 2.443460952792061, kInf},
+      {"iiwa7", Vec3(0.0, -0.0707, 0.1925), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 2.403626,
+       Vec3(0.0, 0.07102, 0.00495), Vec3(0, 0, 0),
+       {0.007067, 0.0, 0.0, 0.006804, 0.000311, 0.004629},
+       -2.0943951023931953, 2.0943951023931953, 3.141592653589793, kInf},
+      {"iiwa7", Vec3(0.0, 0.0707, 0.091), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 0.259474,
+       Vec3(3.0000e-06, -2.0000e-06, 1.3782e-02), Vec3(0, 0, 0),
+       {0.000171, 0.0, 0.0, 0.000171, 0.0, 0.000299},
+       -3.0543261909900763, 3.0543261909900763, 3.141592653589793, kInf},
+      // iiwa14
+      {"iiwa14", Vec3(0.0, 0.0, 0.1475), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 5.289529,
+       Vec3(0.0, -0.033795, 0.132404), Vec3(0, 0, 0),
+       {0.042462, 0.0, 0.0, 0.042838, 0.006341, 0.01587},
+       -2.9670597283903604, 2.9670597283903604, 1.4835298641951802, kInf},
+      {"iiwa14", Vec3(0.0, -0.01, 0.2125), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 5.688888,
+       Vec3(0.000136, 0.047548, 0.076322), Vec3(0, 0, 0),
+       {0.055182, -3.3e-05, 5.6e-05, 0.053983, 0.010034, 0.016523},
+       -2.0943951023931953, 2.0943951023931953, 1.4835298641951802, kInf},
+      {"iiwa14", Vec3(0.0, 0.01, 0.228), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 3.461245,
+       Vec3(0.0, 0.034913, 0.123108), Vec3(0, 0, 0),
+       {0.02172, 0.0, 0.0, 0.02073, -0.003845, 0.007701},
+       -2.9670597283903604, 2.9670597283903604, 1.7453292519943295, kInf},
+      {"iiwa14", Vec3(0.0, 0.0105, 0.192), Vec3(0, 0, 0), Vec3(0.0, -1.0, 0.0), 4.122995,
+       Vec3(0.0, -0.039793, 0.086944), Vec3(0, 0, 0),
+       {0.03241, 0.0, 0.0, 0.030758, -0.006022, 0.009883},
+       -2.0943951023931953, 2.0943951023931953, 1.3089969389957472, kInf},
+      {"iiwa14", Vec3(0.0, -0.0105, 0.2075), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 1.563756,
+       Vec3(0.0, -0.029824, 0.076267), Vec3(0, 0, 0),
+       {0.008677, 0.0, 0.0, 0.007297, 0.002869, 0.003935},
+       -2.9670597283903604, 2.9670597283903604, 2.2689280275926285, kInf},
+      {"iiwa14", Vec3(0.0, -0.0707, 0.1925), Vec3(0, 0, 0), Vec3(0.0, 1.0, 0.0), 2.457878,
+       Vec3(0.0, 0.07102, 0.00495), Vec3(0, 0, 0),
+       {0.007227, 0.0, 0.0, 0.006958, 0.000318, 0.004734},
+       -2.0943951023931953, 2.0943951023931953, 2.356194490192345, kInf},
+      {"iiwa14", Vec3(0.0, 0.0707, 0.091), Vec3(0, 0, 0), Vec3(0.0, 0.0, 1.0), 0.265331,
+       Vec3(3.0000e-06, -2.0000e-06, 1.3782e-02), Vec3(0, 0, 0),
+       {0.000175, 0.0, 0.0, 0.000175, 0.0, 0.000306},
+       -3.0543261909900763, 3.0543261909900763, 2.356194490192345, kInf},
+      // gen3
+      {"gen3", Vec3(0, 0, 0.15643), Vec3(3.1416, 2.7629E-18, -4.9305E-36), Vec3(0, 0, 1), 1.3773,
+       Vec3(-2.3E-05, -0.010364, -0.07336), Vec3(0, 0, 0),
+       {0.00457, 1E-06, 2E-06, 0.004831, 0.000448, 0.001409},
+       -kInf, kInf, 1.3963, 39},
+      {"gen3", Vec3(0, 0.005375, -0.12838), Vec3(1.5708, 2.1343E-17, -1.1102E-16), Vec3(0, 0, 1), 1.1636,
+       Vec3(-4.4E-05, -0.09958, -0.013278), Vec3(0, 0, 0),
+       {0.011088, 5E-06, 0, 0.001072, -0.000691, 0.011255},
+       -2.24, 2.24, 1.3963, 39},
+      {"gen3", Vec3(0, -0.21038, -0.006375), Vec3(-1.5708, 1.2326E-32, -2.9122E-16), Vec3(0, 0, 1), 1.1636,
+       Vec3(-4.4E-05, -0.006641, -0.117892), Vec3(0, 0, 0),
+       {0.010932, 0, -7E-06, 0.011127, 0.000606, 0.001043},
+       -kInf, kInf, 1.3963, 39},
+      {"gen3", Vec3(0, 0.006375, -0.21038), Vec3(1.5708, -6.6954E-17, -1.6653E-16), Vec3(0, 0, 1), 0.9302,
+       Vec3(-1.8E-05, -0.075478, -0.015006), Vec3(0, 0, 0),
+       {0.008147, -1E-06, 0, 0.000631, -0.0005, 0.008316},
+       -2.57, 2.57, 1.3963, 39},
+      {"gen3", Vec3(0, -0.20843, -0.006375), Vec3(-1.5708, 2.2204E-16, -6.373E-17), Vec3(0, 0, 1), 0.6781,
+       Vec3(1E-06, -0.009432, -0.063883), Vec3(0, 0, 0),
+       {0.001596, 0, 0, 0.001607, 0.000256, 0.000399},
+       -kInf, kInf, 1.2218, 9},
+      {"gen3", Vec3(0, 0.00017505, -0.10593), Vec3(1.5708, 9.2076E-28, -8.2157E-15), Vec3(0, 0, 1), 0.6781,
+       Vec3(1E-06, -0.045483, -0.00965), Vec3(0, 0, 0),
+       {0.001641, 0, 0, 0.00041, -0.000278, 0.001641},
+       -2.09, 2.09, 1.2218, 9},
+      {"gen3", Vec3(0, -0.10593, -0.00017505), Vec3(-1.5708, -5.5511E-17, 9.6396E-17), Vec3(0, 0, 1), 0.364,
+       Vec3(-9.3E-05, 0.000132, -0.022905), Vec3(0, 0, 0),
+       {0.000214, 0, 1E-06, 0.000223, -2E-06, 0.00024},
+       -kInf, kInf, 1.2218, 9},
+      // xarm6
+      {"xarm6", Vec3(0.0, 0.0, 0.267), Vec3(0.0, 0.0, 0.0), Vec3(0, 0, 1), 2.3814,
+       Vec3(0.00022, 0.02951, -0.0124), Vec3(0, 0, 0),
+       {0.0058562, -1.79e-05, 3.55e-06, 0.0050316, -0.000888336, 0.003536652},
        -6.283185307179586, 6.283185307179586, 3.14, 50.0},
-      {Vec3(0.0, 0.0, 0.0), Vec3(-1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.869,
-       Vec3(0.00022, -0.12856, 0.01735), Vec3(0, 0, 0),
-       {0.0095989, 1.541e-06, 5.56e-06, 0.00382472, -0.00317156, 0.007565669},
+      {"xarm6", Vec3(0.0, 0.0, 0.0), Vec3(-1.5708, 0.0, 0.0), Vec3(0, 0, 1), 2.2675,
+       Vec3(0.03881, -0.22783, 0.03496), Vec3(0, 0, 0),
+       {0.028315776, 0.005, 0.00066546, 0.0058, -0.0045741, 0.0273447},
        -2.059, 2.0944, 3.14, 50.0},
-      {Vec3(0.0, -0.293, 0.0), Vec3(1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.6383,
-       Vec3(0.0466, -0.02463, -0.00768), Vec3(0, 0, 0),
-       {0.00310955, 0.00030837, -0.00058453, 0.00264483, 0.000338893, 0.0026624},
-       -6.283185307179586, 6.283185307179586, 3.14, 30.0},
-      {Vec3(0.0525, 0.0, 0.0), Vec3(1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.7269,
-       Vec3(0.07047, -0.11575, 0.012), Vec3(0, 0, 0),
-       {0.005889, 0.00137112, 0.00088143, 0.00359703, -0.001762155, 0.00543244},
-       -0.19198, 3.927, 3.14, 30.0},
-      {Vec3(0.0775, -0.3425, 0.0), Vec3(1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.3203,
-       Vec3(-0.00032, 0.01604, -0.026), Vec3(0, 0, 0),
-       {0.00534665, 1.5117e-05, -3.69e-07, 0.0049779, -0.00022132, 0.0013624},
-       -6.283185307179586, 6.283185307179586, 3.14, 30.0},
-      {Vec3(0.0, 0.0, 0.0), Vec3(1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.325,
-       Vec3(0.06469, 0.03278, 0.02141), Vec3(0, 0, 0),
-       {0.0014745, -0.000488, 0.0002953, 0.0019037, 0.00014749, 0.0023652},
-       -1.69297, 3.141592653589793, 3.14, 20.0},
-      {Vec3(0.076, 0.097, 0.0), Vec3(-1.5708, 0.0, 0.0), Vec3(0, 0, 1), 0.17,
+      {"xarm6", Vec3(0.0535, -0.2845, 0.0), Vec3(0.0, 0.0, 0.0), Vec3(0, 0, 1), 1.875,
+       Vec3(0.07041, 0.11631, 0.0107), Vec3(0, 0, 0),
+       {0.0063483, -0.0015397, 0.00096858, 0.00379758, 0.00186567, 0.00595768},
+       -3.927, 0.19198, 3.14, 32.0},
+      {"xarm6", Vec3(0.0775, 0.3425, 0.0), Vec3(-1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.3192,
+       Vec3(-0.00018, 0.01798, -0.02291), Vec3(0, 0, 0),
+       {0.004896, -6.925e-06, -1.418e-05, 0.00445694, -0.00023186, 0.00134332},
+       -6.283185307179586, 6.283185307179586, 3.14, 32.0},
+      {"xarm6", Vec3(0.0, 0.0, 0.0), Vec3(1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.33854,
+       Vec3(0.0651, 0.03096, 0.00315), Vec3(0, 0, 0),
+       {0.00146378, -0.000450624, 0.000284306, 0.00184192, 0.000130866, 0.002333524},
+       -1.69297, 3.141592653589793, 3.14, 32.0},
+      {"xarm6", Vec3(0.076, 0.097, 0.0), Vec3(-1.5708, 0.0, 0.0), Vec3(0, 0, 1), 0.17,
        Vec3(0.0, -0.00677, -0.01098), Vec3(0, 0, 0),
        {9.3e-05, -0.0, -0.0, 5.87e-05, -3.6e-06, 0.000132},
        -6.283185307179586, 6.283185307179586, 3.14, 20.0},
-  }};
-  return JointOriginModel("xarm7", rows, {"joint1", "joint2", "joint3", "joint4", "joint5", "joint6", "joint7"},
-                          Pose::Identity(), XarmSource("xarm7"));
+      // xarm7
+      {"xarm7", Vec3(0.0, 0.0, 0.267), Vec3(0.0, 0.0, 0.0), Vec3(0, 0, 1), 2.382,
+       Vec3(-0.0002, 0.02905, -0.01233), Vec3(0, 0, 0),
+       {0.0056905, -1.579e-05, 5.125e-06, 0.0049566, -0.000873378, 0.003316654},
+       -6.283185307179586, 6.283185307179586, 3.14, 50.0},
+      {"xarm7", Vec3(0.0, 0.0, 0.0), Vec3(-1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.869,
+       Vec3(0.00022, -0.12856, 0.01735), Vec3(0, 0, 0),
+       {0.0095989, 1.541e-06, 5.56e-06, 0.00382472, -0.00317156, 0.007565669},
+       -2.059, 2.0944, 3.14, 50.0},
+      {"xarm7", Vec3(0.0, -0.293, 0.0), Vec3(1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.6383,
+       Vec3(0.0466, -0.02463, -0.00768), Vec3(0, 0, 0),
+       {0.00310955, 0.00030837, -0.00058453, 0.00264483, 0.000338893, 0.0026624},
+       -6.283185307179586, 6.283185307179586, 3.14, 30.0},
+      {"xarm7", Vec3(0.0525, 0.0, 0.0), Vec3(1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.7269,
+       Vec3(0.07047, -0.11575, 0.012), Vec3(0, 0, 0),
+       {0.005889, 0.00137112, 0.00088143, 0.00359703, -0.001762155, 0.00543244},
+       -0.19198, 3.927, 3.14, 30.0},
+      {"xarm7", Vec3(0.0775, -0.3425, 0.0), Vec3(1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.3203,
+       Vec3(-0.00032, 0.01604, -0.026), Vec3(0, 0, 0),
+       {0.00534665, 1.5117e-05, -3.69e-07, 0.0049779, -0.00022132, 0.0013624},
+       -6.283185307179586, 6.283185307179586, 3.14, 30.0},
+      {"xarm7", Vec3(0.0, 0.0, 0.0), Vec3(1.5708, 0.0, 0.0), Vec3(0, 0, 1), 1.325,
+       Vec3(0.06469, 0.03278, 0.02141), Vec3(0, 0, 0),
+       {0.0014745, -0.000488, 0.0002953, 0.0019037, 0.00014749, 0.0023652},
+       -1.69297, 3.141592653589793, 3.14, 20.0},
+      {"xarm7", Vec3(0.076, 0.097, 0.0), Vec3(-1.5708, 0.0, 0.0), Vec3(0, 0, 1), 0.17,
+       Vec3(0.0, -0.00677, -0.01098), Vec3(0, 0, 0),
+       {9.3e-05, -0.0, -0.0, 5.87e-05, -3.6e-06, 0.000132},
+       -6.283185307179586, 6.283185307179586, 3.14, 20.0},
+  };
+  return rows;
 }
 
 std::string Lower(std::string s) {
