@@ -18,6 +18,7 @@ namespace heft {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
+constexpr double kInf = JointLimits::kInf;
 
 /// Inertia about the COM of a uniform solid cylinder of mass m, radius r and length L whose axis is
 /// link-frame axis `axis` (0 = x, 1 = y, 2 = z): m·r²/2 about the axis, m·(3r² + L²)/12 across it.
@@ -32,29 +33,16 @@ Mat3 SolidCylinderInertia(double m, double r, double L, int axis) {
 /// them), the sensor at `X_NS` in the last link's frame; `source` says where the numbers come from.
 RobotModel PresetModel(const std::string& name, DhConvention convention, std::vector<std::string> joint_names,
                        std::vector<LinkParameters> links, const Pose& X_NS, const std::string& source) {
-  RobotModel m;
-  m.name = name;
-  m.joint_names = std::move(joint_names);
-  m.convention = convention;
-  m.links = std::move(links);
-  m.X_NS = X_NS;
-  m.source = source;
-  return m;
+  return RobotModel{.name = name, .convention = convention, .links = std::move(links), .X_NS = X_NS, .source = source,
+                    .joint_names = std::move(joint_names)};
 }
 
 /// A link in DH form: its row (a, α, d) of the maker's DH table, its mass, COM and inertia about the COM in the
 /// link's DH frame, and its joint's limits.
 LinkParameters DhLink(double a, double alpha, double d, double mass, const Vec3& com, const Mat3& inertia_com,
                       const JointLimits& limits) {
-  LinkParameters l;
-  l.a = a;
-  l.alpha = alpha;
-  l.d = d;
-  l.mass = mass;
-  l.com = com;
-  l.inertia_com = inertia_com;
-  l.limits = limits;
-  return l;
+  return LinkParameters{
+      .a = a, .alpha = alpha, .d = d, .mass = mass, .com = com, .inertia_com = inertia_com, .limits = limits};
 }
 
 // ---------------------------------------------------------------------------------------------------------------------
@@ -89,13 +77,8 @@ RobotModel Ur5e() {
   }};
   std::vector<LinkParameters> links;
   for (const UrLink& r : rows) {
-    JointLimits limits;
-    limits.q_min = -2.0 * kPi;
-    limits.q_max = 2.0 * kPi;
-    limits.dq_max = kPi;
-    limits.tau_max = r.tau_max;
     links.push_back(DhLink(r.a, r.alpha, r.d, r.mass, r.com, SolidCylinderInertia(r.mass, r.radius, r.length, r.axis),
-                           limits));
+                           {-2.0 * kPi, 2.0 * kPi, kPi, kInf, r.tau_max}));
   }
   // The joint names as Universal Robots' ROS 2 driver (Universal_Robots_ROS2_Driver, ur_description) publishes them;
   // the sensor at the tool flange (DH frame 6).
@@ -206,23 +189,17 @@ RobotModel JointOriginModel(const std::string& name, std::vector<std::string> jo
   std::vector<LinkParameters> links;
   for (const UrdfJointRow& r : UrdfJointRows()) {
     if (name != r.preset) continue;
-    LinkParameters l;
-    l.origin = RpyPose(r.xyz, r.rpy);
-    l.axis = r.axis;
-    l.mass = r.mass;
-    l.com = r.com;
     const Mat3 R = RpyRotation(r.inertia_rpy);
-    l.inertia_com = R * InertiaFromElements(Eigen::Matrix<double, 6, 1>(r.inertia.data())) * R.transpose();
-    l.limits.q_min = r.q_min;
-    l.limits.q_max = r.q_max;
-    l.limits.dq_max = r.dq_max;
-    l.limits.tau_max = r.tau_max;
-    links.push_back(l);
+    const Mat3 inertia = InertiaFromElements(Eigen::Matrix<double, 6, 1>(r.inertia.data()));
+    links.push_back(LinkParameters{.origin = RpyPose(r.xyz, r.rpy),
+                                   .axis = r.axis,
+                                   .mass = r.mass,
+                                   .com = r.com,
+                                   .inertia_com = R * inertia * R.transpose(),
+                                   .limits = {r.q_min, r.q_max, r.dq_max, kInf, r.tau_max}});
   }
   return PresetModel(name, DhConvention::kJointOrigins, std::move(joint_names), std::move(links), X_NS, source);
 }
-
-constexpr double kInf = JointLimits::kInf;
 
 // ---------------------------------------------------------------------------------------------------------------------
 // Universal Robots UR3e, UR10e, UR16e.
