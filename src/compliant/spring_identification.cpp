@@ -176,18 +176,7 @@ Mat3 SpringMatrixFrom(const Eigen::VectorXd& p, int at, bool diagonal) {
 
 }  // namespace spring_detail
 
-using spring_detail::CheckSamples;
-using spring_detail::Cplx;
-using spring_detail::FitHarmonics;
-using spring_detail::HarmonicFit;
-using spring_detail::kNaN;
-using spring_detail::kTwoPi;
-using spring_detail::Num;
-using spring_detail::PivotChannels;
-using spring_detail::SineInputs;
-using spring_detail::SineOutputs;
-using spring_detail::SolveSine;
-using spring_detail::SpectralPeaks;
+using namespace spring_detail;  // the helpers the spring methods share (spring_identification_detail.hpp)
 
 SpringEstimate IdentifySpringSine(const std::vector<SpringSample>& samples, const SpringOptions& options) {
   CheckSamples(samples, options);

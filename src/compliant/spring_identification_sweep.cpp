@@ -15,27 +15,10 @@
 
 namespace heft {
 
-using spring_detail::CheckSamples;
-using spring_detail::Cplx;
-using spring_detail::kNaN;
-using spring_detail::kTwoPi;
-using spring_detail::Num;
-using spring_detail::PivotChannels;
-using spring_detail::SineInputs;
-using spring_detail::SineOutputs;
-using spring_detail::SolveSine;
-using spring_detail::SpringMatrixFrom;
+using namespace spring_detail;  // the helpers the spring methods share (spring_identification_detail.hpp)
 
 // ---------------------------------------------------------------------------------------------
 // The stepped-sine (sweep) method.
-
-using spring_detail::SweepFitCovariance;
-using spring_detail::SweepInertia;
-using spring_detail::SweepLm;
-using spring_detail::SweepPredict;
-using spring_detail::SweepProblem;
-using spring_detail::SweepResiduals;
-using spring_detail::SweepStep;
 
 SpringEstimate IdentifySpringSweep(const std::vector<SpringSample>& samples, const SpringOptions& options) {
   CheckSamples(samples, options);
