@@ -29,26 +29,34 @@
 
 namespace {
 
-constexpr int kBenchRows = 200000;
-
-/// The log the benchmark reads: written on first use, removed at exit.
-class BenchLog {
+/// A log a benchmark reads, /tmp/heft_bench_<name>_<pid>.csv: written by `write(path)` when made (a
+/// function-local static: on first use), removed at exit.
+class TempLog {
  public:
-  static const BenchLog& Get() {
-    static const BenchLog log;
-    return log;
+  template <class Write>
+  TempLog(const std::string& name, Write write)
+      : path_("/tmp/heft_bench_" + name + "_" + std::to_string(::getpid()) + ".csv") {
+    write(path_);
+    bytes_ = std::filesystem::file_size(path_);
   }
+  ~TempLog() { std::remove(path_.c_str()); }
+  TempLog(const TempLog&) = delete;
+  TempLog& operator=(const TempLog&) = delete;
 
   const std::string& path() const { return path_; }
   std::uintmax_t bytes() const { return bytes_; }
 
-  ~BenchLog() { std::remove(path_.c_str()); }
-  BenchLog(const BenchLog&) = delete;
-  BenchLog& operator=(const BenchLog&) = delete;
-
  private:
-  BenchLog() : path_("/tmp/heft_bench_csv_" + std::to_string(::getpid()) + ".csv") {
-    heft::LogWriter writer(path_, {heft::MotionColumns::kAccelerationAndGravity, true});
+  std::string path_;
+  std::uintmax_t bytes_ = 0;
+};
+
+constexpr int kBenchRows = 200000;
+
+/// The log BM_CsvParse reads.
+const TempLog& BenchLog() {
+  static const TempLog log("csv", [](const std::string& path) {
+    heft::LogWriter writer(path, {heft::MotionColumns::kAccelerationAndGravity, true});
     constexpr double kDt = 1e-3;
     for (int i = 0; i < kBenchRows; ++i) {
       const double t = i * kDt;
@@ -62,15 +70,12 @@ class BenchLog {
       writer.Write(t, wrench, a, g, w, dw);
     }
     writer.Close();
-    bytes_ = std::filesystem::file_size(path_);
-  }
-
-  std::string path_;
-  std::uintmax_t bytes_ = 0;
-};
+  });
+  return log;
+}
 
 void BM_CsvParse(benchmark::State& state) {
-  const BenchLog& log = BenchLog::Get();
+  const TempLog& log = BenchLog();
   std::size_t rows = 0;
   for (auto _ : state) {
     heft::LogReader reader(log.path());
@@ -105,19 +110,9 @@ namespace {
 
 constexpr int kEstimateRows = 600000;
 
-class SimulatedLog {
- public:
-  static const SimulatedLog& Get() {
-    static const SimulatedLog log;
-    return log;
-  }
-  const std::string& path() const { return path_; }
-  ~SimulatedLog() { std::remove(path_.c_str()); }
-  SimulatedLog(const SimulatedLog&) = delete;
-  SimulatedLog& operator=(const SimulatedLog&) = delete;
-
- private:
-  SimulatedLog() : path_("/tmp/heft_bench_estimate_" + std::to_string(::getpid()) + ".csv") {
+/// The simulated log the end-to-end benchmark reads.
+const TempLog& SimulatedLog() {
+  static const TempLog log("estimate", [](const std::string& path) {
     const heft::RobotModel robot = heft::RobotPreset("ur5e");
     const int n = static_cast<int>(robot.links.size());
     heft::JointVector q0 = heft::JointVector::Zero(n);
@@ -135,13 +130,10 @@ class SimulatedLog {
     spec.periods = static_cast<int>(std::ceil(so.duration_s / spec.period - 1e-9));
     heft::FourierTrajectory trajectory = heft::FourierTrajectory::Random(spec, q0, 1);
     heft::ScaleToLimits(trajectory, robot, 0.9);
-    const heft::SimulationReport report =
-        heft::SimulateToLog(robot, heft::MountedPayload(heft::FindWorkshopTool("hammer")), trajectory, so, path_);
-    rows_ = report.rows;
-  }
-  std::string path_;
-  std::size_t rows_ = 0;
-};
+    heft::SimulateToLog(robot, heft::MountedPayload(heft::FindWorkshopTool("hammer")), trajectory, so, path);
+  });
+  return log;
+}
 
 double CpuSeconds() {
   timespec ts{};
@@ -206,7 +198,7 @@ double Median(std::vector<double> v) {
 }
 
 void BM_EstimateFilePath(benchmark::State& state) {
-  const std::string& path = SimulatedLog::Get().path();
+  const std::string& path = SimulatedLog().path();
   heft::LogEstimationOptions by_default;
   by_default.auto_cutoff_by_default = true;  // `heft estimate LOG`
   heft::LogEstimationOptions none;           // `heft estimate LOG --cutoff none`

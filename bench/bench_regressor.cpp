@@ -18,29 +18,29 @@ std::vector<heft::SensorMotion> Motions() {
   return m;
 }
 
-void BM_RigidRegressor(benchmark::State& state) {
+/// ns per call of `build(motion, Y)` into a regressor of type RegressorT, over 1024 motions in turn.
+template <class RegressorT, class Build>
+void RunRegressor(benchmark::State& state, Build build) {
   const auto motions = Motions();
-  heft::Regressor10 Y;
+  RegressorT Y;
   std::size_t k = 0;
   for (auto _ : state) {
-    heft::RigidRegressor(motions[k++ & 1023], Y);
+    build(motions[k++ & 1023], Y);
     benchmark::DoNotOptimize(Y.data());
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(state.iterations());
 }
+
+void BM_RigidRegressor(benchmark::State& state) {
+  const auto build = [](const heft::SensorMotion& m, heft::Regressor10& Y) { heft::RigidRegressor(m, Y); };
+  RunRegressor<heft::Regressor10>(state, build);
+}
 BENCHMARK(BM_RigidRegressor);
 
 void BM_BiasedRegressor(benchmark::State& state) {
-  const auto motions = Motions();
-  heft::Regressor16 Y;
-  std::size_t k = 0;
-  for (auto _ : state) {
-    heft::BiasedRegressor(motions[k++ & 1023], Y);
-    benchmark::DoNotOptimize(Y.data());
-    benchmark::ClobberMemory();
-  }
-  state.SetItemsProcessed(state.iterations());
+  const auto build = [](const heft::SensorMotion& m, heft::Regressor16& Y) { heft::BiasedRegressor(m, Y); };
+  RunRegressor<heft::Regressor16>(state, build);
 }
 BENCHMARK(BM_BiasedRegressor);
 
