@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <string_view>
 
 #include <Eigen/Eigenvalues>
 
@@ -202,6 +203,32 @@ LogHealthMonitor::Findings LogHealthMonitor::Find() const noexcept {
   return f;
 }
 
+namespace {
+
+/// A diagnostic on some wrench channels: "channel(s) <names>" + what + the channels' details +
+/// consequence, and its remedy.
+struct ChannelFinding {
+  std::string_view code;
+  const char* what;
+  const char* consequence;
+  const char* remedy;
+};
+
+constexpr ChannelFinding kSaturationFinding{
+    kDiagnosticSaturation,
+    " sit at their extreme value far more often than at the level next to it, as a clipped channel does: ",
+    "; the clipped samples bias the estimate",
+    "keep the wrench within the sensor's range (slower motion, a lighter payload or a sensor with a larger range), "
+    "or cut the saturated spans out of the log"};
+
+constexpr ChannelFinding kStuckFinding{
+    kDiagnosticStuck, " repeated one value exactly for far longer than their own noise and resolution explain: ",
+    "; a frozen or disconnected sensor biases the estimate",
+    "check the sensor, its cable and driver (a frozen driver repeats its last reading), and cut the stuck spans out "
+    "of the log"};
+
+}  // namespace
+
 void LogHealthMonitor::Report(EstimationResult& result, std::size_t rows_skipped_for_time) const {
   const Findings f = Find();
   if (f.any) {
@@ -242,21 +269,10 @@ void LogHealthMonitor::Report(EstimationResult& result, std::size_t rows_skipped
         detail += one;
       }
       if (d.channels.empty()) continue;
-      if (saturation) {
-        d.code = std::string(kDiagnosticSaturation);
-        d.message = "channel(s) " + JoinChannels(d.channels) + " sit at their extreme value far more often than at "
-                    "the level next to it, as a clipped channel does: " + detail +
-                    "; the clipped samples bias the estimate";
-        d.remedy = "keep the wrench within the sensor's range (slower motion, a lighter payload or a sensor with a "
-                   "larger range), or cut the saturated spans out of the log";
-      } else {
-        d.code = std::string(kDiagnosticStuck);
-        d.message = "channel(s) " + JoinChannels(d.channels) + " repeated one value exactly for far longer than "
-                    "their own noise and resolution explain: " + detail +
-                    "; a frozen or disconnected sensor biases the estimate";
-        d.remedy = "check the sensor, its cable and driver (a frozen driver repeats its last reading), and cut the "
-                   "stuck spans out of the log";
-      }
+      const ChannelFinding& finding = saturation ? kSaturationFinding : kStuckFinding;
+      d.code = std::string(finding.code);
+      d.message = "channel(s) " + JoinChannels(d.channels) + finding.what + detail + finding.consequence;
+      d.remedy = finding.remedy;
       d.severity = DiagnosticSeverity::kWarning;
       result.diagnostics.push_back(std::move(d));
     }
