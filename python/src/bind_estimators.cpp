@@ -20,17 +20,25 @@ namespace heft::python {
 namespace {
 
 /// The common options every estimator takes.
-struct CommonArgs {
-  Vec6 channel_sigma = DefaultChannelSigma();
-  SampleLimits limits;
-};
+/// An estimator's options with the keywords every estimator takes: channel_sigma (None: the default)
+/// and the sample limits.
+template <class Options>
+Options CommonOptions(const std::optional<Array>& channel_sigma, double max_abs_wrench, double max_abs_regressor) {
+  Options o;
+  o.channel_sigma = DefaultChannelSigma();
+  if (channel_sigma) o.channel_sigma = Vec6(VectorData(*channel_sigma, 6, "channel_sigma"));
+  o.limits.max_abs_wrench = max_abs_wrench;
+  o.limits.max_abs_regressor = max_abs_regressor;
+  return o;
+}
 
-CommonArgs ParseCommon(const std::optional<Array>& channel_sigma, double max_abs_wrench, double max_abs_regressor) {
-  CommonArgs c;
-  if (channel_sigma) c.channel_sigma = Vec6(VectorData(*channel_sigma, 6, "channel_sigma"));
-  c.limits.max_abs_wrench = max_abs_wrench;
-  c.limits.max_abs_regressor = max_abs_regressor;
-  return c;
+/// A recursive estimator's options: CommonOptions and its initial covariance.
+template <class Options>
+Options RecursiveOptions(double initial_covariance, const std::optional<Array>& channel_sigma, double max_abs_wrench,
+                         double max_abs_regressor) {
+  Options o = CommonOptions<Options>(channel_sigma, max_abs_wrench, max_abs_regressor);
+  o.initial_covariance = initial_covariance;
+  return o;
 }
 
 /// A Python estimator of either size: N = 10 or, with bias=True, 16. `Impl<N>` is the C++ estimator.
@@ -293,10 +301,7 @@ void InitEstimators(py::module_& m) {
                           "Batch weighted least squares with feasible re-weighting (batch_least_squares.hpp).");
   batch.def(py::init([](bool bias, std::optional<Array> channel_sigma, bool reweight, double rank_tolerance,
                         double max_abs_wrench, double max_abs_regressor) {
-              const CommonArgs c = ParseCommon(channel_sigma, max_abs_wrench, max_abs_regressor);
-              BatchLeastSquaresOptions o;
-              o.channel_sigma = c.channel_sigma;
-              o.limits = c.limits;
+              auto o = CommonOptions<BatchLeastSquaresOptions>(channel_sigma, max_abs_wrench, max_abs_regressor);
               o.reweight = reweight;
               o.rank_tolerance = rank_tolerance;
               return std::make_unique<Batch>(bias, o, std::nullopt);
@@ -317,13 +322,10 @@ void InitEstimators(py::module_& m) {
   rls.def(py::init([](bool bias, double forgetting, const std::string& forgetting_mode, double initial_covariance,
                       std::optional<Array> initial_theta, std::optional<Array> channel_sigma, double max_abs_wrench,
                       double max_abs_regressor) {
-            const CommonArgs c = ParseCommon(channel_sigma, max_abs_wrench, max_abs_regressor);
-            RecursiveLeastSquaresOptions o;
-            o.channel_sigma = c.channel_sigma;
-            o.limits = c.limits;
+            auto o = RecursiveOptions<RecursiveLeastSquaresOptions>(initial_covariance, channel_sigma, max_abs_wrench,
+                                                                    max_abs_regressor);
             o.forgetting = forgetting;
             o.forgetting_mode = ParseForgettingMode(forgetting_mode);
-            o.initial_covariance = initial_covariance;
             return std::make_unique<Rls>(bias, o, initial_theta);
           }),
           py::arg("bias") = false, py::kw_only(), py::arg("forgetting") = 1.0,
@@ -343,12 +345,9 @@ void InitEstimators(py::module_& m) {
                        double sigma_angular_velocity, double sigma_angular_acceleration, int iterations,
                        std::optional<Array> initial_theta, std::optional<Array> channel_sigma, double max_abs_wrench,
                        double max_abs_regressor) {
-             const CommonArgs c = ParseCommon(channel_sigma, max_abs_wrench, max_abs_regressor);
-             RecursiveTotalLeastSquaresOptions o;
-             o.channel_sigma = c.channel_sigma;
-             o.limits = c.limits;
+             auto o = RecursiveOptions<RecursiveTotalLeastSquaresOptions>(initial_covariance, channel_sigma,
+                                                                          max_abs_wrench, max_abs_regressor);
              o.forgetting = forgetting;
-             o.initial_covariance = initial_covariance;
              o.sigma_specific_force = sigma_specific_force;
              o.sigma_angular_velocity = sigma_angular_velocity;
              o.sigma_angular_acceleration = sigma_angular_acceleration;
@@ -372,11 +371,8 @@ void InitEstimators(py::module_& m) {
   kf.def(py::init([](bool bias, double q_mass, double q_first_moment, double q_inertia, double q_force_bias,
                      double q_torque_bias, double initial_covariance, std::optional<Array> initial_theta,
                      std::optional<Array> channel_sigma, double max_abs_wrench, double max_abs_regressor) {
-           const CommonArgs c = ParseCommon(channel_sigma, max_abs_wrench, max_abs_regressor);
-           ParameterKalmanFilterOptions o;
-           o.channel_sigma = c.channel_sigma;
-           o.limits = c.limits;
-           o.initial_covariance = initial_covariance;
+           auto o = RecursiveOptions<ParameterKalmanFilterOptions>(initial_covariance, channel_sigma, max_abs_wrench,
+                                                                   max_abs_regressor);
            o.process_noise = ParameterProcessNoise{q_mass, q_first_moment, q_inertia, q_force_bias, q_torque_bias};
            return std::make_unique<Kf>(bias, o, initial_theta);
          }),
