@@ -1,4 +1,5 @@
 #include "heft/signal/spectrum.hpp"
+#include "heft/signal/window.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +17,16 @@ bool IsPowerOfTwo(int n) { return n > 0 && (n & (n - 1)) == 0; }
 
 }  // namespace
 
+std::vector<double> BlackmanHarrisWindow(int length) {
+  constexpr double a0 = 0.35875, a1 = 0.48829, a2 = 0.14128, a3 = 0.01168;
+  std::vector<double> w(static_cast<std::size_t>(std::max(length, 0)));
+  for (int n = 0; n < length; ++n) {
+    const double x = 2.0 * kPi * n / length;
+    w[static_cast<std::size_t>(n)] = a0 - a1 * std::cos(x) + a2 * std::cos(2 * x) - a3 * std::cos(3 * x);
+  }
+  return w;
+}
+
 WelchSpectrum::WelchSpectrum(int channels, int segment_length, double rate_hz)
     : channels_(channels), segment_length_(segment_length), rate_hz_(rate_hz) {
   if (channels < 1) throw std::invalid_argument("WelchSpectrum: channels must be at least 1");
@@ -28,15 +39,8 @@ WelchSpectrum::WelchSpectrum(int channels, int segment_length, double rate_hz)
   }
   const std::size_t L = static_cast<std::size_t>(segment_length);
   const std::size_t C = static_cast<std::size_t>(channels);
-  // The 4-term Blackman–Harris window, periodic form (Harris 1978, "On the use of windows for
-  // harmonic analysis with the discrete Fourier transform", Proc. IEEE 66(1), table I).
-  constexpr double a0 = 0.35875, a1 = 0.48829, a2 = 0.14128, a3 = 0.01168;
-  window_.resize(L);
-  for (int n = 0; n < segment_length; ++n) {
-    const double x = 2.0 * kPi * n / segment_length;
-    window_[static_cast<std::size_t>(n)] = a0 - a1 * std::cos(x) + a2 * std::cos(2 * x) - a3 * std::cos(3 * x);
-    window_power_ += window_[static_cast<std::size_t>(n)] * window_[static_cast<std::size_t>(n)];
-  }
+  window_ = BlackmanHarrisWindow(segment_length);
+  for (const double w : window_) window_power_ += w * w;
   // The radix-2 FFT's twiddle factors, stage by stage (the stage of butterfly span `len` at offset
   // len/2 − 1): w_k = w^k for w = exp(−2πi/len), by the recurrence w_{k+1} = w_k·w from w_0 = 1.
   // The recurrence (not cos/sin of each angle) fixes the rounding the spectrum has always had.

@@ -1,4 +1,5 @@
 #include "heft/signal/spectrum.hpp"
+#include "heft/signal/window.hpp"
 
 #include <gtest/gtest.h>
 
@@ -129,13 +130,8 @@ class ReferenceWelch {
  public:
   ReferenceWelch(int channels, int segment_length, double rate_hz)
       : C_(static_cast<std::size_t>(channels)), L_(static_cast<std::size_t>(segment_length)), rate_(rate_hz) {
-    constexpr double a0 = 0.35875, a1 = 0.48829, a2 = 0.14128, a3 = 0.01168;
-    window_.resize(L_);
-    for (int n = 0; n < segment_length; ++n) {
-      const double x = 2.0 * kPi * n / segment_length;
-      window_[static_cast<std::size_t>(n)] = a0 - a1 * std::cos(x) + a2 * std::cos(2 * x) - a3 * std::cos(3 * x);
-      window_power_ += window_[static_cast<std::size_t>(n)] * window_[static_cast<std::size_t>(n)];
-    }
+    window_ = BlackmanHarrisWindow(segment_length);
+    for (const double w : window_) window_power_ += w * w;
     buffer_.assign(C_ * L_, 0.0);
     sums_.assign(C_ * (L_ / 2 + 1), 0.0);
     re_.resize(L_);
@@ -262,6 +258,17 @@ TEST(WelchSpectrum, PushAndPushRowsGiveTheReferenceSpectrumToTheLastBit) {
       }
     }
   }
+}
+
+TEST(BlackmanHarrisWindow, IsHarrisPeriodicFourTermWindow) {
+  // Harris 1978, table I: a0 − a1 + a2 − a3 = 6e-5 at n = 0, a0 + a1 + a2 + a3 = 1 at the centre,
+  // symmetric about it (periodic form: w_n = w_{L−n}).
+  const std::vector<double> w = BlackmanHarrisWindow(64);
+  ASSERT_EQ(w.size(), 64u);
+  EXPECT_NEAR(w[0], 6e-5, 1e-15);
+  EXPECT_NEAR(w[32], 1.0, 1e-15);
+  for (std::size_t n = 1; n < 64; ++n) EXPECT_NEAR(w[n], w[64 - n], 1e-15) << n;
+  EXPECT_TRUE(BlackmanHarrisWindow(0).empty());
 }
 
 }  // namespace
