@@ -21,6 +21,7 @@
 
 #include "heft/io/csv_log.hpp"
 #include "heft/io/output_file.hpp"
+#include "heft/pipeline/auto_cutoff.hpp"
 #include "heft/pipeline/estimation_session.hpp"
 #include "heft/signal/spectrum.hpp"
 #include "heft/signal/zero_phase_filter.hpp"
@@ -379,31 +380,7 @@ class CutoffSpectrumPass {
   }
 
   AutoCutoffChoice ChoiceFrom(const WelchSpectrum& spectrum, double rate) const {
-    const SignalBand band = FindSignalBand(spectrum, 10.0);
-    AutoCutoffChoice choice;
-    choice.band_hz = band.band_hz;
-    choice.channel = band.channel;
-    choice.resolution_hz = band.resolution_hz;
-    choice.segments = band.segments;
-    // The filter's edges (3·(L−1)/2 rows at each end) may cost at most a tenth of the log.
-    const int max_length = std::max(1, static_cast<int>(static_cast<double>(count_) / 30.0) + 1);
-    int edge_length = max_length % 2 == 1 ? max_length : max_length - 1;
-    const double edge_cutoff = edge_length > 1 ? MovingAverageCascadeCutoff(edge_length, rate) : 0.2 * rate;
-    const double nyquist_cutoff = 0.2 * rate;
-    if (band.band_hz <= 0.0) {
-      choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
-      choice.set_by = "no band";
-    } else if (band.band_hz < edge_cutoff) {
-      choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
-      choice.set_by = "edge";
-    } else if (band.band_hz > nyquist_cutoff) {
-      choice.cutoff_hz = nyquist_cutoff;
-      choice.set_by = "nyquist";
-    } else {
-      choice.cutoff_hz = band.band_hz;
-      choice.set_by = "band";
-    }
-    return choice;
+    return AutoCutoffFromBand(FindSignalBand(spectrum, 10.0), count_, rate);
   }
 
   std::size_t stride_;
@@ -503,6 +480,33 @@ EstimationResult EstimateWithPassesImpl(const LogEstimationOptions& given, const
                                         const EstimationPass& pass, const SinglePass& single);
 
 }  // namespace
+
+AutoCutoffChoice AutoCutoffFromBand(const SignalBand& band, std::size_t rows, double rate_hz) {
+  AutoCutoffChoice choice;
+  choice.band_hz = band.band_hz;
+  choice.channel = band.channel;
+  choice.resolution_hz = band.resolution_hz;
+  choice.segments = band.segments;
+  // The filter's edges (3·(L−1)/2 rows at each end) may cost at most a tenth of the log.
+  const int max_length = std::max(1, static_cast<int>(static_cast<double>(rows) / 30.0) + 1);
+  int edge_length = max_length % 2 == 1 ? max_length : max_length - 1;
+  const double edge_cutoff = edge_length > 1 ? MovingAverageCascadeCutoff(edge_length, rate_hz) : 0.2 * rate_hz;
+  const double nyquist_cutoff = 0.2 * rate_hz;
+  if (band.band_hz <= 0.0) {
+    choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
+    choice.set_by = "no band";
+  } else if (band.band_hz < edge_cutoff) {
+    choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
+    choice.set_by = "edge";
+  } else if (band.band_hz > nyquist_cutoff) {
+    choice.cutoff_hz = nyquist_cutoff;
+    choice.set_by = "nyquist";
+  } else {
+    choice.cutoff_hz = band.band_hz;
+    choice.set_by = "band";
+  }
+  return choice;
+}
 
 AutoCutoffChoice AutoCutoffFromLog(const std::string& path, const LogEstimationOptions& options) {
   const ReopenableLog log(path, kDefaultMaxLineBytes);

@@ -15,6 +15,7 @@
 #include "heft/io/result_json.hpp"
 #include "heft/model/regressor.hpp"
 #include "heft/sim/synthetic_log.hpp"
+#include "heft/pipeline/auto_cutoff.hpp"
 #include "heft/pipeline/estimation_session.hpp"
 #include "heft/pipeline/sample_conditioner.hpp"
 #include "heft/signal/spectrum.hpp"
@@ -858,7 +859,8 @@ TEST(LogEstimation, AutoCutoffSitsAtTheWrenchBandAndBeatsTheFixedFiveHertzAlongS
 
 // The automatic cutoff as it was chosen before the log was read once for it: every segment length's
 // spectrum streamed (WelchSpectrum::Push, which spectrum_test.cpp holds to the former arithmetic to
-// the last bit), the longest with three segments read, else the longest with one.
+// the last bit), the longest with three segments read, else the longest with one; its band turned
+// into the cutoff by AutoCutoffFromBand, the rule the read-once choice applies.
 AutoCutoffChoice CutoffFromEveryLength(const std::string& log) {
   LogReader reader(log);
   std::vector<LogSample> samples;
@@ -885,27 +887,7 @@ AutoCutoffChoice CutoffFromEveryLength(const std::string& log) {
   }
   EXPECT_NE(chosen, nullptr) << log;
   if (chosen == nullptr) return {};
-  const SignalBand band = FindSignalBand(*chosen, 10.0);
-  AutoCutoffChoice c;
-  c.band_hz = band.band_hz;
-  c.channel = band.channel;
-  c.resolution_hz = band.resolution_hz;
-  c.segments = band.segments;
-  const int max_length = std::max(1, static_cast<int>(static_cast<double>(samples.size()) / 30.0) + 1);
-  const int edge_length = max_length % 2 == 1 ? max_length : max_length - 1;
-  const double edge_cutoff = edge_length > 1 ? MovingAverageCascadeCutoff(edge_length, rate) : 0.2 * rate;
-  const double nyquist_cutoff = 0.2 * rate;
-  if (band.band_hz <= 0.0 || band.band_hz < edge_cutoff) {
-    c.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
-    c.set_by = band.band_hz <= 0.0 ? "no band" : "edge";
-  } else if (band.band_hz > nyquist_cutoff) {
-    c.cutoff_hz = nyquist_cutoff;
-    c.set_by = "nyquist";
-  } else {
-    c.cutoff_hz = band.band_hz;
-    c.set_by = "band";
-  }
-  return c;
+  return AutoCutoffFromBand(FindSignalBand(*chosen, 10.0), samples.size(), rate);
 }
 
 TEST(LogEstimation, AutoCutoffReadOnceChoosesAsEverySpectrumLengthDidAndEstimatesAsTwoPasses) {
