@@ -464,26 +464,20 @@ class CoreImpl final : public EstimationSession::Core {
       detector_ = std::make_unique<ChangeDetector<N>>(o);
     }
     if (options.method == EstimationMethod::kRls) {
-      RecursiveLeastSquaresOptions o;
+      auto o = SampleModelOptions<RecursiveLeastSquaresOptions>(options);
       o.forgetting = options.forgetting;
       o.forgetting_mode = options.forgetting_mode;
-      o.channel_sigma = options.channel_sigma;
-      o.limits = options.limits;
       rls_ = std::make_unique<RecursiveLeastSquares<N>>(o);
     } else if (options.method == EstimationMethod::kRtls) {
-      RecursiveTotalLeastSquaresOptions o;
+      auto o = SampleModelOptions<RecursiveTotalLeastSquaresOptions>(options);
       o.forgetting = options.forgetting;
-      o.channel_sigma = options.channel_sigma;
       o.sigma_specific_force = options.sigma_specific_force;
       o.sigma_angular_velocity = options.sigma_angular_velocity;
       o.sigma_angular_acceleration = options.sigma_angular_acceleration;
-      o.limits = options.limits;
       rtls_ = std::make_unique<RecursiveTotalLeastSquares<N>>(o);
     } else if (options.method == EstimationMethod::kKf) {
-      ParameterKalmanFilterOptions o;
+      auto o = SampleModelOptions<ParameterKalmanFilterOptions>(options);
       o.process_noise = options.process_noise;
-      o.channel_sigma = options.channel_sigma;
-      o.limits = options.limits;
       kf_ = std::make_unique<ParameterKalmanFilter<N>>(o);
     }
     if (trace && !options.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(options.trace_path, N);
@@ -703,11 +697,16 @@ class CoreImpl final : public EstimationSession::Core {
   }
 
  private:
-  static BatchLeastSquaresOptions BatchOptions(const LogEstimationOptions& options) {
-    BatchLeastSquaresOptions o;
+  /// An estimator's options `O` with the session's channel sigmas and sample limits.
+  template <class O>
+  static O SampleModelOptions(const LogEstimationOptions& options) {
+    O o;
     o.channel_sigma = options.channel_sigma;
     o.limits = options.limits;
     return o;
+  }
+  static BatchLeastSquaresOptions BatchOptions(const LogEstimationOptions& options) {
+    return SampleModelOptions<BatchLeastSquaresOptions>(options);
   }
   bool recursive() const noexcept { return rls_ || rtls_ || kf_; }
   const ParamVector<N>& recursive_theta() const noexcept {
