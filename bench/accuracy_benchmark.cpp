@@ -24,6 +24,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include <Eigen/Eigenvalues>
@@ -122,7 +123,10 @@ struct Args {
   bool quick = false;
   std::string out;
   std::string csv;
-  std::string work = "/tmp/heft_accuracy";
+  /// --work DIR: where the simulated logs are written (kept). Default: a new directory per run
+  /// (mkdtemp under the temporary directory), removed at the end, so that two runs at once never
+  /// read each other's logs.
+  std::string work;
   double duration = 20.0;
   std::vector<LogFrame> frames{LogFrame::kSensor, LogFrame::kJoint};
   std::vector<std::string> methods;  // config names; empty: all
@@ -410,8 +414,22 @@ std::string MedWorst(const std::vector<double>& v, double scale, int digits = 3)
 
 int main(int argc, char** argv) try {
   const Args args = ParseArgs(argc, argv);
-  std::filesystem::create_directories(args.work);
-  const auto path = [&](const std::string& n) { return (std::filesystem::path(args.work) / n).string(); };
+  std::string work = args.work;
+  if (work.empty()) {
+    work = (std::filesystem::temp_directory_path() / "heft_accuracy.XXXXXX").string();
+    if (::mkdtemp(work.data()) == nullptr) throw std::runtime_error("cannot create a directory " + work);
+  } else {
+    std::filesystem::create_directories(work);
+  }
+  // Removes the run's own directory at the end (also after an exception); a given --work is kept.
+  struct OwnWork {
+    std::string dir;
+    ~OwnWork() {
+      std::error_code ignored;
+      if (!dir.empty()) std::filesystem::remove_all(dir, ignored);
+    }
+  } own_work{args.work.empty() ? work : std::string()};
+  const auto path = [&](const std::string& n) { return (std::filesystem::path(work) / n).string(); };
   const auto t_start = std::chrono::steady_clock::now();
 
   const RobotModel model = RobotPreset("ur5e");
