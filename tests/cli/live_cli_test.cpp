@@ -752,16 +752,8 @@ TEST(LiveCli, NetFtWrenchJoinedWithJointStatesFromStdin) {
 // ends; the end then names the Net F/T as the reason nothing was estimated. A box that streams raises
 // no such message (NetFtWrenchJoinedWithJointStatesFromStdin).
 TEST(LiveCli, NetFtWithNoBoxAnsweringSaysSoWhileWaitingAndAtTheEnd) {
-  const int silent = ::socket(AF_INET, SOCK_DGRAM, 0);
-  ASSERT_GE(silent, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  addr.sin_port = 0;
-  ASSERT_EQ(::bind(silent, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0);
-  socklen_t len = sizeof addr;
-  ASSERT_EQ(::getsockname(silent, reinterpret_cast<sockaddr*>(&addr), &len), 0);
-  const int port = ntohs(addr.sin_port);
+  const heft::test::SilentUdpPort silent;
+  const int port = silent.port();
   const std::string out = Tmp("live_netft_silent.jsonl"), err = Tmp("live_netft_silent.err");
   LiveProcess live({"--netft", "127.0.0.1", "--netft-port", std::to_string(port), "--robot", "ur5e", "-o", out},
                    out + ".stdout", err);
@@ -789,7 +781,6 @@ TEST(LiveCli, NetFtWithNoBoxAnsweringSaysSoWhileWaitingAndAtTheEnd) {
   EXPECT_NE(e.find("the input ended before any sample: no record came from the Net F/T at 127.0.0.1"), std::string::npos)
       << e;
   EXPECT_NE(e.find("RDT output is enabled"), std::string::npos) << e;  // what to check
-  ::close(silent);
 }
 
 // Must-hold 5 through heft live: the box numbers packets (4 records each), reboots after 1500

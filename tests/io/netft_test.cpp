@@ -351,15 +351,8 @@ TEST(NetFtClient, SampleCountLimitsTheStream) {
 
 TEST(NetFtClient, TimesOutWithNoDevice) {
   // A bound socket that never answers: the request goes nowhere, nothing comes back.
-  const int silent = ::socket(AF_INET, SOCK_DGRAM, 0);
-  ASSERT_GE(silent, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof addr;
-  ASSERT_EQ(::bind(silent, reinterpret_cast<const sockaddr*>(&addr), sizeof addr), 0);
-  ASSERT_EQ(::getsockname(silent, reinterpret_cast<sockaddr*>(&addr), &len), 0);
-  const int silent_port = ntohs(addr.sin_port);
+  test::SilentUdpPort silent;
+  const int silent_port = silent.port();
   {
     NetFtClient client(LoopbackOptions(silent_port));
     ASSERT_TRUE(client.Start());
@@ -372,7 +365,7 @@ TEST(NetFtClient, TimesOutWithNoDevice) {
     EXPECT_EQ(client.statistics().received, 0u);
     EXPECT_EQ(client.statistics().datagrams, 0u);
   }
-  ::close(silent);
+  silent.Close();
   // The same port, now closed: the kernel answers "port unreachable"; still a timeout, counted.
   NetFtClient client(LoopbackOptions(silent_port));
   ASSERT_TRUE(client.Start());

@@ -3,7 +3,10 @@
 // by a thread. It waits for an RDT start request, then streams one record per given wrench at a
 // given rate, with chosen records dropped, reordered or duplicated, optionally several records per
 // datagram; it stops on a stop request and starts over on the next start request.
+#include <arpa/inet.h>
 #include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <condition_variable>
 #include <cstddef>
@@ -11,6 +14,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -18,6 +22,37 @@
 #include "heft/io/netft.hpp"
 
 namespace heft::test {
+
+/// A bound loopback UDP socket that never answers: a device that is not there, or whose RDT output
+/// is off. Close() frees the port (the kernel then answers datagrams to it with "port unreachable").
+class SilentUdpPort {
+ public:
+  SilentUdpPort() {
+    fd_ = ::socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    socklen_t len = sizeof addr;
+    if (fd_ < 0 || ::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0 ||
+        ::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len) != 0) {
+      Close();
+      throw std::runtime_error("SilentUdpPort: cannot bind a loopback UDP socket");
+    }
+    port_ = ntohs(addr.sin_port);
+  }
+  SilentUdpPort(const SilentUdpPort&) = delete;
+  SilentUdpPort& operator=(const SilentUdpPort&) = delete;
+  ~SilentUdpPort() { Close(); }
+  int port() const noexcept { return port_; }
+  void Close() noexcept {
+    if (fd_ >= 0) ::close(fd_);
+    fd_ = -1;
+  }
+
+ private:
+  int fd_ = -1;
+  int port_ = 0;
+};
 
 struct FakeNetFtOptions {
   /// Record k carries wrenches[k] (SI, the sensor's own sign), rounded to the nearest count.
