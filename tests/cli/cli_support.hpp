@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <string>
 
+#include "support/test_tmp.hpp"
+
 struct CliRun {
   int code;
   std::string out;  // stdout and stderr together
@@ -47,8 +49,8 @@ inline CliRun Heft(const std::string& args) {
   return r;
 }
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 inline std::string Tmp(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/cli_" + name;
+  return heft::test::TestTmpPath(name);
 }
 

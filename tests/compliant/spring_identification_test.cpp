@@ -18,6 +18,7 @@
 
 #include "heft/compliant/spring_model.hpp"
 #include "heft/spatial/so3.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
@@ -326,9 +327,7 @@ TEST(SpringTime, RecoversTheItemOnAMultiSineMotionWithExactMotionAndNoisyWrench)
   EXPECT_LT(std::abs(e.damping(0, 0) - 0.02), 5.0 * e.std_damping[0]);
 
   // The result file is an item file.
-  const std::filesystem::path dir = std::filesystem::path(HEFT_TEST_TMPDIR) / "spring_identification";
-  std::filesystem::create_directories(dir);
-  const std::string path = (dir / "spring.json").string();
+  const std::string path = heft::test::TestTmpPath("spring.json");
   std::ofstream(path) << SpringEstimateJson(e, p.pivot_S);
   const CompliantPayload back = LoadCompliantPayloadJson(path, p.tool);
   EXPECT_NEAR(back.mass, e.mass, 1e-12);

@@ -22,6 +22,7 @@
 #include "heft/sim/compliant_payload.hpp"
 #include "heft/sim/simulation.hpp"
 #include "heft/sim/trajectory.hpp"
+#include "support/test_tmp.hpp"
 
 namespace {
 
@@ -115,8 +116,7 @@ TEST(SpringMatrix, EveryRobotMotionIsIdentifiedOrRefusedWithAReason) {
       {"ur5e", "stop-and-go", 0, 0.0, 0.0, Placement::kBelow, true},
       {"panda", "stop-and-go", 0, 0.0, 0.0, Placement::kAbove, false},
   };
-  const std::filesystem::path dir = std::filesystem::path(HEFT_TEST_TMPDIR) / "spring_matrix";
-  std::filesystem::create_directories(dir);
+  const std::filesystem::path dir = heft::test::TestTmpDir();
   int counted = 0, answered = 0, refused = 0;
   for (std::size_t c = 0; c < cases.size(); ++c) {
     const Case& k = cases[c];

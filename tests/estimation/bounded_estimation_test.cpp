@@ -507,6 +507,7 @@ TEST(BoundedEstimation, EvidenceWeighsATrueShapeAboveAWrongOne) {
 #include "heft/estimation/parameter_uncertainty.hpp"
 #include "heft/model/synthetic_log.hpp"
 #include "heft/pipeline/log_estimation.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
@@ -539,8 +540,7 @@ struct Coverage {
 /// its constrained runs are counted and printed (their std is the unconstrained one propagated at
 /// the moved estimate, documented in docs/accuracy.md, and the result's std.source says so).
 TEST(BoundedEstimation, MonteCarloCoverageWhereNoConstraintIsActive) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  const std::string log = std::string(HEFT_TEST_TMPDIR) + "/bounded_coverage.csv";
+  const std::string log = heft::test::TestTmpPath("coverage.csv");
   struct Case {
     const char* name;
     RigidPayload payload;

@@ -35,6 +35,7 @@
 #include "heft/sim/simulation.hpp"
 #include "support/joint_log.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
@@ -525,9 +526,9 @@ TEST(ChangeDetection, SixteenParametersWithASensorOffsetClassifyTheGraspByMass) 
   EXPECT_LT((theta.tail<6>() - spec.bias).cwiseAbs().maxCoeff(), 0.02);
 }
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string Tmp(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/change_detection_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 /// Runs a joint-space log through LogReader → JointSampleConditioner → ChangeDetector, as

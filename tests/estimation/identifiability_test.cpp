@@ -21,6 +21,7 @@
 #include "heft/pipeline/estimation_session.hpp"
 #include "heft/pipeline/log_estimation.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
@@ -265,9 +266,9 @@ TEST(Identifiability, UnavailableAndBadTolerancesAreExplained) {
   }
 }
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TempPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/identifiability_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 TEST(Identifiability, EveryMethodsResultAndItsJsonCarryIt) {

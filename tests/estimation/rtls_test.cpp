@@ -16,6 +16,7 @@
 #include "heft/sim/synthetic_log.hpp"
 #include "heft/pipeline/log_estimation.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
@@ -349,8 +350,7 @@ TEST(RecursiveTotalLeastSquares, LogCoverageOf95PercentIntervalsWhateverThePrior
   Vector10d truth;
   truth << payload.mass, payload.p_SoCm_S, ElementsFromInertia(payload.I_Cm_S);
   const char* names[10] = {"m", "cx", "cy", "cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz", "Izz"};
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  const std::string log = std::string(HEFT_TEST_TMPDIR) + "/rtls_log_coverage.csv";
+  const std::string log = heft::test::TestTmpPath("log_coverage.csv");
   struct Case {
     const char* what;
     double level;

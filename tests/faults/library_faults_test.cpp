@@ -28,15 +28,14 @@
 #include "heft/robot/robot_loader.hpp"
 #include "heft/sim/payload_source.hpp"
 #include "support/joint_log.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
-/// A file of this test's own (ctest runs the tests of one binary in parallel processes).
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TempPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/faults_" + ::testing::UnitTest::GetInstance()->current_test_info()->name() +
-         "_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 RigidPayload Hammer() { return MountedPayload(FindWorkshopTool("hammer")); }

@@ -16,6 +16,8 @@
 #include <system_error>
 #include <vector>
 
+#include "support/test_tmp.hpp"
+
 using heft::LogFormatError;
 using heft::LogReader;
 using heft::LogReaderOptions;
@@ -29,13 +31,9 @@ using heft::Vec6;
 
 namespace {
 
-/// A file path unique to the running test, under HEFT_TEST_TMPDIR.
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TmpPath(const std::string& name = "log.csv") {
-  const std::filesystem::path dir(HEFT_TEST_TMPDIR);
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  return (dir / (std::string(info->test_suite_name()) + "." + info->name() + "." + name)).string();
+  return heft::test::TestTmpPath(name);
 }
 
 std::string WriteFile(const std::string& content, const std::string& name = "log.csv") {

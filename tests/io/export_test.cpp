@@ -29,13 +29,14 @@
 #include "heft/estimation/estimation_result.hpp"
 #include "heft/io/result_json.hpp"
 #include "heft/spatial/so3.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string Tmp(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/export_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 void Write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }

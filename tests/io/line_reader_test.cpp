@@ -29,6 +29,7 @@
 #include "heft/robot/robot_loader.hpp"
 #include "heft/sim/payload_source.hpp"
 #include "heft/sim/trajectory.hpp"
+#include "support/test_tmp.hpp"
 
 using heft::LineReader;
 using heft::LineTooLongError;
@@ -40,11 +41,9 @@ using heft::TextLine;
 
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TmpPath(const std::string& name) {
-  const std::filesystem::path dir(HEFT_TEST_TMPDIR);
-  std::filesystem::create_directories(dir);
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  return (dir / (std::string(info->test_suite_name()) + "." + info->name() + "." + name)).string();
+  return heft::test::TestTmpPath(name);
 }
 
 std::string WriteFile(const std::string& content, const std::string& name = "log.csv") {

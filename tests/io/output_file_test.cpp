@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "heft/io/result_json.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
@@ -37,8 +38,7 @@ namespace fs = std::filesystem;
 
 /// A fresh directory of this test's own.
 std::string Dir() {
-  const std::string d = std::string(HEFT_TEST_TMPDIR) + "/output_" +
-                        ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  const std::string d = (heft::test::TestTmpDir() / "fresh").string();
   fs::remove_all(d);
   fs::create_directories(d);
   return d;

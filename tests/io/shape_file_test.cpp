@@ -13,12 +13,14 @@
 #include <string>
 #include <vector>
 
+#include "support/test_tmp.hpp"
+
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TempPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/shape_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 std::string Write(const std::string& name, const std::string& bytes) {

@@ -38,6 +38,7 @@
 #include "heft/signal/zero_phase_filter.hpp"
 #include "support/joint_log.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
@@ -50,9 +51,9 @@ void Put(StateWriter& out, const T& value) {
   out.Value(value);
 }
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string Tmp(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/state_archive_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -14,6 +14,7 @@
 #include "heft/pipeline/log_estimation.hpp"
 #include "support/mujoco_payload_sim.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
@@ -32,9 +33,9 @@ test::MujocoLogConfig NoisyConfig(const RigidPayload& payload, std::uint64_t see
   return c;
 }
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TempPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/mujoco_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 struct Errors {

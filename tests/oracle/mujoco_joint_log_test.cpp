@@ -14,13 +14,14 @@
 #include "support/joint_log.hpp"
 #include "support/mujoco_robot.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TempPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/mujoco_joint_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 /// Writes t, fx..tz (MuJoCo's site sensors + noise), q1..q6 (+ noise) [, dq, ddq exact].

@@ -23,6 +23,7 @@
 #include "heft/model/sensor_motion.hpp"
 #include "support/mujoco_payload_sim.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft::test {
 namespace {
@@ -33,15 +34,8 @@ namespace {
 constexpr double kRelTol = 1e-9;
 constexpr int kNumPayloads = 6;
 
-std::filesystem::path TempDir() {
-#ifdef HEFT_TEST_TMPDIR
-  std::filesystem::path dir(HEFT_TEST_TMPDIR);
-#else
-  std::filesystem::path dir = std::filesystem::temp_directory_path() / "heft_oracle";
-#endif
-  std::filesystem::create_directories(dir);
-  return dir;
-}
+/// A directory of this test's own (tests/support/test_tmp.hpp).
+std::filesystem::path TempDir() { return heft::test::TestTmpDir(); }
 
 SensorMotion MotionOf(const MujocoSample& s) {
   return SensorMotion::FromAccelerationAndGravity(s.a_WSo_S, s.g_S, s.w_WS_S, s.alpha_WS_S);

@@ -24,13 +24,14 @@
 #include "support/joint_log.hpp"
 #include "support/test_payloads.hpp"
 #include "support/test_robots.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TempPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/compensation_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 /// A known contact wrench in the reading's convention: smooth sines plus a step at t_step.

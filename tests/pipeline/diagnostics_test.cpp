@@ -21,14 +21,14 @@
 #include "heft/sim/payload_source.hpp"
 #include "heft/sim/simulation.hpp"
 #include "heft/sim/trajectory.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string PerTestPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/diagnostics_" +
-         ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 std::string Describe(const EstimationResult& r) {

@@ -19,13 +19,14 @@
 #include "heft/robot/robot_model.hpp"
 #include "support/joint_log.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TmpPath(const std::string& name) {
-  const ::testing::TestInfo* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  return std::string(HEFT_TEST_TMPDIR) + "/session_" + info->test_suite_name() + "_" + info->name() + "_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 struct Log {

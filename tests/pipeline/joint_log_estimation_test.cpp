@@ -11,13 +11,14 @@
 #include "heft/pipeline/log_estimation.hpp"
 #include "support/joint_log.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TempPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/joint_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 /// A UR5e-like 6-joint arm in standard DH with rough link masses (the presets are tested elsewhere).

@@ -26,13 +26,14 @@
 #include "heft/sim/trajectory.hpp"
 #include "support/joint_log.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TempPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/pipeline_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 SyntheticLogOptions NoiseFree() {

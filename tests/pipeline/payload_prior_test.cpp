@@ -12,13 +12,14 @@
 
 #include "heft/estimation/consistent_estimation.hpp"
 #include "heft/inertia/inertial_parameters.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TempPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/prior_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 std::string Write(const std::string& name, const std::string& text) {

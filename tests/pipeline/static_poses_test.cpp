@@ -24,13 +24,14 @@
 #include "heft/sim/simulation.hpp"
 #include "heft/sim/static_pose_design.hpp"
 #include "support/joint_log.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TempPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/static_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 RigidPayload Payload() {

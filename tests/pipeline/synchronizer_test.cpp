@@ -16,13 +16,14 @@
 #include "heft/robot/robot_loader.hpp"
 #include "support/joint_log.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TempPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/sync_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 JointVector Vec(std::initializer_list<double> v) {

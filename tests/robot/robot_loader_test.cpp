@@ -19,6 +19,7 @@
 
 #include "heft/robot/robot.hpp"
 #include "heft/spatial/so3.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
@@ -27,9 +28,7 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = std::numbers::pi;
 
 std::string WriteFile(const std::string& name, const std::string& text) {
-  const std::filesystem::path dir = std::filesystem::path(HEFT_TEST_TMPDIR) / "robot_loader";
-  std::filesystem::create_directories(dir);
-  const std::string path = (dir / name).string();
+  const std::string path = heft::test::TestTmpPath(name);
   std::ofstream(path) << text;
   return path;
 }
@@ -308,7 +307,7 @@ TEST(RobotModelValidate, RefusesNonPhysicalLinkInertia) {
 }
 
 TEST(RobotLoaderYaml, UnreadableFileNamesIt) {
-  const std::string path = std::string(HEFT_TEST_TMPDIR) + "/robot_loader/does_not_exist.yaml";
+  const std::string path = heft::test::TestTmpPath("does_not_exist.yaml");
   try {
     LoadRobotYaml(path);
     FAIL() << "no error";
@@ -695,7 +694,7 @@ TEST(RobotLoaderUrdf, ErrorsNameTheFileAndTheElement) {
 
   const std::string broken = WriteFile("broken.urdf", "<robot name=\"b\"><link name=\"a\"></robot>");
   ExpectUrdfError(broken, {}, "", "could not parse");
-  ExpectUrdfError(std::string(HEFT_TEST_TMPDIR) + "/robot_loader/missing.urdf", {}, "", "cannot open the file");
+  ExpectUrdfError(heft::test::TestTmpPath("missing.urdf"), {}, "", "cannot open the file");
 }
 
 // ---------------------------------------------------------------------------------------------------------------------

@@ -17,6 +17,7 @@
 
 #include "heft/spatial/so3.hpp"
 #include "support/test_payloads.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
@@ -344,8 +345,7 @@ TEST(CompliantPayload, ValidateNamesTheField) {
 }
 
 std::string WriteFile(const std::string& name, const std::string& text) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  const std::string path = std::string(HEFT_TEST_TMPDIR) + "/" + name;
+  const std::string path = heft::test::TestTmpPath(name);
   std::ofstream(path) << text;
   return path;
 }

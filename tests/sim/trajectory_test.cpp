@@ -15,13 +15,14 @@
 
 #include "heft/io/csv_log.hpp"
 #include "heft/robot/robot_loader.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string TmpPath(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/traj_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 void Write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }

@@ -54,13 +54,14 @@
 #include "heft/sim/excitation_design.hpp"
 #include "heft/sim/payload_source.hpp"
 #include "heft/sim/simulation.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
+/// A file of this test's own (tests/support/test_tmp.hpp).
 std::string Tmp(const std::string& name) {
-  std::filesystem::create_directories(HEFT_TEST_TMPDIR);
-  return std::string(HEFT_TEST_TMPDIR) + "/workshop_" + name;
+  return heft::test::TestTmpPath(name);
 }
 
 struct Errors {
