@@ -88,30 +88,10 @@ UpdateStatus ParameterKalmanFilter<N>::Update(const RegressorMatrix<N>& Y, const
     eta.noalias() = info * state_.theta();
     info.noalias() += YtW * Y;
     eta.noalias() += YtW * F;
-    if (!info.allFinite() || !eta.allFinite()) {
-      state_.CountRejected();
-      return UpdateStatus::kNumericalFailure;
-    }
-    state_.next_info() = info;
-    state_.next_eta() = eta;
-    return state_.Commit();
+    return state_.CommitIfFinite(info, eta);
   }
-  // No prediction: Λ ← Λ + YᵀWY, η ← η + YᵀWF, the solve waits for a reader. The products into
-  // temporaries first (summed over the six rows in order, as the per-sample form did), so that an
-  // overflowing sample is rejected before the state changes.
-  ParamMatrix<N> gram;
-  gram.noalias() = YtW.lazyProduct(Y);
-  ParamVector<N> rhs;
-  rhs.noalias() = YtW * F;
-  const ParamMatrix<N>& info = state_.current_info();
-  const ParamVector<N>& eta = state_.current_eta();
-  if (!rhs.allFinite() || !(info.diagonal() + gram.diagonal()).allFinite() || !(eta + rhs).allFinite()) {
-    state_.CountRejected();
-    return UpdateStatus::kNumericalFailure;
-  }
-  state_.next_info() = info + gram;  // elementwise: next_info() may be `info` itself
-  state_.next_eta() = eta + rhs;
-  return state_.Commit();
+  // No prediction: Λ ← Λ + YᵀWY, η ← η + YᵀWF, the solve waits for a reader.
+  return state_.Accumulate(YtW, Y, F, 1.0, 0.0, theta0_);
 }
 
 template class ParameterKalmanFilter<kNumInertialParams>;

@@ -108,42 +108,11 @@ UpdateStatus RecursiveLeastSquares<N>::UpdateWithWeights(const RegressorMatrix<N
     ParamVector<N> eta = state_.current_eta() - (1.0 - lambda) * (seen * theta);
     info.noalias() += YtW * Y;
     eta.noalias() += YtW * F;
-    if (!info.allFinite() || !eta.allFinite()) {
-      state_.CountRejected();
-      return UpdateStatus::kNumericalFailure;
-    }
-    state_.next_info() = info;
-    state_.next_eta() = eta;
-    return state_.Commit();
+    return state_.CommitIfFinite(info, eta);
   }
   // Exponential forgetting (or none): Λ ← λ·Λ + (1 − λ)·P₀⁻¹ + YᵀWY, η likewise; the solve waits
-  // for a reader. The product into a temporary first (coefficient-wise, summed over the six rows
-  // in order, as the previous per-sample form did), so that a sample that would overflow Λ or η is
-  // rejected before the state changes.
-  ParamMatrix<N> gram;
-  gram.noalias() = YtW.lazyProduct(Y);
-  ParamVector<N> rhs;
-  rhs.noalias() = YtW * F;
-  const ParamMatrix<N>& info = state_.current_info();
-  const ParamVector<N>& eta = state_.current_eta();
-  if (!rhs.allFinite() || !(lambda * info.diagonal() + gram.diagonal()).allFinite() ||
-      !(lambda * eta + rhs).allFinite()) {
-    state_.CountRejected();
-    return UpdateStatus::kNumericalFailure;
-  }
-  ParamMatrix<N>& next_info = state_.next_info();  // may be `info` itself: written elementwise
-  ParamVector<N>& next_eta = state_.next_eta();
-  if (lambda < 1.0) {
-    next_info = lambda * info;
-    next_info.diagonal().array() += (1.0 - lambda) * prior_info_;
-    next_info += gram;
-    next_eta = lambda * eta + (1.0 - lambda) * prior_info_ * theta0_;
-    next_eta += rhs;
-  } else {
-    next_info = info + gram;
-    next_eta = eta + rhs;
-  }
-  return state_.Commit();
+  // for a reader.
+  return state_.Accumulate(YtW, Y, F, lambda, prior_info_, theta0_);
 }
 
 }  // namespace heft

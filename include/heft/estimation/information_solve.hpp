@@ -90,6 +90,51 @@ class InformationSolve {
   /// Counts a sample rejected before it reached the state.
   void CountRejected() noexcept { ++samples_rejected_; }
 
+  /// One sample with exponential forgetting λ ∈ (0, 1] towards the prior (P₀⁻¹ = prior_info·1, θ₀):
+  ///   Λ ← λ·Λ + (1 − λ)·prior_info·1 + YᵀWY,   η ← λ·η + (1 − λ)·prior_info·θ₀ + YᵀWF
+  /// (λ = 1: Λ + YᵀWY, η + YᵀWF), with YtW = Yᵀ·W. YᵀWY is summed over the six rows in order
+  /// (coefficient-wise) into a temporary first, so that a sample that would make Λ or η not finite
+  /// is rejected (counted, kNumericalFailure) before the state changes. Returns what Commit() does.
+  UpdateStatus Accumulate(const Eigen::Matrix<double, N, 6>& YtW, const RegressorMatrix<N>& Y, const Vec6& F,
+                          double lambda, double prior_info, const ParamVector<N>& theta0) noexcept {
+    ParamMatrix<N> gram;
+    gram.noalias() = YtW.lazyProduct(Y);
+    ParamVector<N> rhs;
+    rhs.noalias() = YtW * F;
+    const ParamMatrix<N>& info = current_info();
+    const ParamVector<N>& eta = current_eta();
+    if (!rhs.allFinite() || !(lambda * info.diagonal() + gram.diagonal()).allFinite() ||
+        !(lambda * eta + rhs).allFinite()) {
+      CountRejected();
+      return UpdateStatus::kNumericalFailure;
+    }
+    ParamMatrix<N>& next = next_info();  // may be `info` itself: written elementwise
+    ParamVector<N>& next_e = next_eta();
+    if (lambda < 1.0) {
+      next = lambda * info;
+      next.diagonal().array() += (1.0 - lambda) * prior_info;
+      next += gram;
+      next_e = lambda * eta + (1.0 - lambda) * prior_info * theta0;
+      next_e += rhs;
+    } else {
+      next = info + gram;
+      next_e = eta + rhs;
+    }
+    return Commit();
+  }
+
+  /// A new state the caller computed into temporaries (Λ, η): committed if both are finite, else
+  /// the sample is rejected (counted, kNumericalFailure) and the state is unchanged.
+  UpdateStatus CommitIfFinite(const ParamMatrix<N>& info, const ParamVector<N>& eta) noexcept {
+    if (!info.allFinite() || !eta.allFinite()) {
+      CountRejected();
+      return UpdateStatus::kNumericalFailure;
+    }
+    next_info() = info;
+    next_eta() = eta;
+    return Commit();
+  }
+
   /// Solves the pending state (see the file comment). kOk if nothing was pending.
   UpdateStatus Solve() const noexcept {
     if (pending_ == 0) return UpdateStatus::kOk;
