@@ -6,6 +6,7 @@
 #include <string>
 
 #include "heft/inertia/inertial_parameters.hpp"
+#include "option_checks.hpp"
 
 namespace heft {
 
@@ -28,16 +29,7 @@ ParameterKalmanFilter<N>::ParameterKalmanFilter(const ParameterKalmanFilterOptio
       throw std::invalid_argument(who + n.name + " must be non-negative and finite, got " + std::to_string(n.value));
     }
   }
-  if (!(options.initial_covariance > 0.0) || !std::isfinite(options.initial_covariance)) {
-    throw std::invalid_argument(who + "initial_covariance must be positive, got " +
-                                std::to_string(options.initial_covariance));
-  }
-  for (int c = 0; c < 6; ++c) {
-    if (!(options.channel_sigma[c] > 0.0) || !std::isfinite(options.channel_sigma[c])) {
-      throw std::invalid_argument(who + "channel_sigma[" + std::to_string(c) + "] must be positive, got " +
-                                  std::to_string(options.channel_sigma[c]));
-    }
-  }
+  detail::CheckPriorAndChannelSigma(who.c_str(), options.initial_covariance, options.channel_sigma);
   if (!initial_theta.allFinite()) throw std::invalid_argument(who + "initial theta is not finite");
   q2_[kMass] = q.mass * q.mass;
   for (int i = kMcx; i <= kMcz; ++i) q2_[i] = q.first_moment * q.first_moment;

@@ -11,26 +11,17 @@
 #include <stdexcept>
 #include <string>
 
+#include "option_checks.hpp"
+
 namespace heft {
 
 template <int N>
 RecursiveLeastSquares<N>::RecursiveLeastSquares(const RecursiveLeastSquaresOptions& options,
                                                 const ParamVector<N>& initial_theta)
     : options_(options), theta0_(initial_theta) {
-  if (!(options.forgetting > 0.0 && options.forgetting <= 1.0)) {
-    throw std::invalid_argument("RecursiveLeastSquares: forgetting factor must be in (0, 1], got " +
-                                std::to_string(options.forgetting));
-  }
-  if (!(options.initial_covariance > 0.0) || !std::isfinite(options.initial_covariance)) {
-    throw std::invalid_argument("RecursiveLeastSquares: initial_covariance must be positive, got " +
-                                std::to_string(options.initial_covariance));
-  }
-  for (int c = 0; c < 6; ++c) {
-    if (!(options.channel_sigma[c] > 0.0) || !std::isfinite(options.channel_sigma[c])) {
-      throw std::invalid_argument("RecursiveLeastSquares: channel_sigma[" + std::to_string(c) +
-                                  "] must be positive, got " + std::to_string(options.channel_sigma[c]));
-    }
-  }
+  const char* who = "RecursiveLeastSquares: ";
+  detail::CheckForgetting(who, options.forgetting);
+  detail::CheckPriorAndChannelSigma(who, options.initial_covariance, options.channel_sigma);
   if (!initial_theta.allFinite()) throw std::invalid_argument("RecursiveLeastSquares: initial theta is not finite");
   prior_info_ = 1.0 / options.initial_covariance;
   weight_ = options.channel_sigma.cwiseAbs2().cwiseInverse();

@@ -14,6 +14,7 @@
 
 #include "heft/inertia/inertial_parameters.hpp"
 #include "heft/model/regressor.hpp"
+#include "option_checks.hpp"
 
 // The noise model, derived (recursive_total_least_squares.hpp states the result).
 //
@@ -93,19 +94,8 @@ RecursiveTotalLeastSquares<N>::RecursiveTotalLeastSquares(const RecursiveTotalLe
                                                           const ParamVector<N>& initial_theta)
     : options_(options), theta0_(initial_theta) {
   const std::string who = "RecursiveTotalLeastSquares: ";
-  if (!(options.forgetting > 0.0 && options.forgetting <= 1.0)) {
-    throw std::invalid_argument(who + "forgetting factor must be in (0, 1], got " + std::to_string(options.forgetting));
-  }
-  if (!(options.initial_covariance > 0.0) || !std::isfinite(options.initial_covariance)) {
-    throw std::invalid_argument(who + "initial_covariance must be positive, got " +
-                                std::to_string(options.initial_covariance));
-  }
-  for (int c = 0; c < 6; ++c) {
-    if (!(options.channel_sigma[c] > 0.0) || !std::isfinite(options.channel_sigma[c])) {
-      throw std::invalid_argument(who + "channel_sigma[" + std::to_string(c) + "] must be positive, got " +
-                                  std::to_string(options.channel_sigma[c]));
-    }
-  }
+  detail::CheckForgetting(who.c_str(), options.forgetting);
+  detail::CheckPriorAndChannelSigma(who.c_str(), options.initial_covariance, options.channel_sigma);
   const struct {
     const char* name;
     double value;
