@@ -10,12 +10,13 @@
 
 #include "heft/io/csv_log.hpp"
 #include "heft/pipeline/synchronizer.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
 std::string WriteFile(const std::string& name, const std::string& text) {
-  const std::string path = (std::filesystem::temp_directory_path() / ("heft_colmap_" + name)).string();
+  const std::string path = heft::test::TestTmpPath(name);
   std::ofstream(path) << text;
   return path;
 }

@@ -14,17 +14,15 @@
 #include "heft/io/rosbag1_reader.hpp"
 #include "heft/pipeline/bag_log.hpp"
 #include "support/mcap_builder.hpp"
+#include "support/test_tmp.hpp"
 
 namespace heft {
 namespace {
 
 using namespace heft_test;
 
-std::string TmpPath(const std::string& name) {
-  const auto dir = std::filesystem::temp_directory_path() / "heft_mcap_test";
-  std::filesystem::create_directories(dir);
-  return (dir / name).string();
-}
+/// A file of this test's own (tests/support/test_tmp.hpp).
+std::string TmpPath(const std::string& name) { return heft::test::TestTmpPath(name); }
 
 const double kW[6] = {1.5, -2.25, 9.81, 0.125, -0.0625, 3e-3};
 
