@@ -697,6 +697,28 @@ TEST(Checkpoint, MissingForeignOtherVersionAndOtherOptionsAreRefusedByReason) {
   EXPECT_NE(message.find("not a heft checkpoint"), std::string::npos) << message;
 }
 
+/// `--resume` from a huge file (issue 19, item 3): a 2 GB file is refused from its size before a
+/// byte is read, and an endless stream (/dev/zero) after the 64 MiB a checkpoint may take, not after
+/// the memory is full.
+TEST(Checkpoint, AHugeFileOrAnEndlessStreamIsRefusedWithoutReadingItAll) {
+  const std::string huge = Tmp("huge.ckpt");
+  {
+    std::ofstream(huge).put('x');
+    std::filesystem::resize_file(huge, std::uintmax_t{2} << 30);  // sparse: no disk used
+  }
+  std::string message;
+  EXPECT_EQ(FailureOf([&] { (void)ReadCheckpointFile(huge, "fp"); }, &message), CheckpointFailure::kNotACheckpoint);
+  EXPECT_NE(message.find(huge), std::string::npos) << message;
+  EXPECT_NE(message.find("larger than 67108864 bytes"), std::string::npos) << message;
+  std::filesystem::remove(huge);
+
+  message.clear();
+  EXPECT_EQ(FailureOf([&] { (void)ReadCheckpointFile("/dev/zero", "fp"); }, &message),
+            CheckpointFailure::kNotACheckpoint);
+  EXPECT_NE(message.find("/dev/zero"), std::string::npos) << message;
+  EXPECT_NE(message.find("larger than 67108864 bytes"), std::string::npos) << message;
+}
+
 TEST(Checkpoint, AFailedWriteLeavesTheOldCheckpoint) {
   const std::string path = Tmp("atomic.ckpt");
   std::filesystem::remove_all(path + ".tmp");
