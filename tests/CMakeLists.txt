@@ -59,12 +59,14 @@ add_executable(heft_unit_tests
   pipeline/offset_drift_test.cpp
   pipeline/static_poses_test.cpp
   pipeline/diagnostics_test.cpp
+  pipeline/log_health_test.cpp
   pipeline/estimation_settings_test.cpp
   faults/library_faults_test.cpp
   estimation/identifiability_test.cpp
   compliant/spring_a19_test.cpp
 )
-target_include_directories(heft_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# ${PROJECT_SOURCE_DIR}/src: white-box tests of the pipeline's internal headers (log_health_test.cpp).
+target_include_directories(heft_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(heft_unit_tests PRIVATE heft heft_test_support GTest::gtest_main
   ${HEFT_ZSTD_LINK_LIBRARIES} ${HEFT_LZ4_LINK_LIBRARIES})  # io/mcap_reader_test.cpp compresses chunks
 target_compile_definitions(heft_unit_tests PRIVATE HEFT_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}/tmp"

@@ -1,5 +1,7 @@
 #include "heft/estimation/batch_least_squares.hpp"
 
+#include "row_products.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -44,12 +46,8 @@ UpdateStatus BatchLeastSquares<N>::Update(const RegressorMatrix<N>& Y, const Vec
     ++samples_rejected_;
     return status;
   }
-  for (int c = 0; c < 6; ++c) {
-    const ParamVector<N> y = Y.row(c).transpose();  // contiguous copy of the strided row
-    info_[c].noalias() += y * y.transpose();
-    rhs_[c].noalias() += y * F[c];
-    sum_sq_[c] += F[c] * F[c];
-  }
+  detail::AddRowProducts<N>(Y, F, info_, rhs_);
+  for (int c = 0; c < 6; ++c) sum_sq_[c] += F[c] * F[c];
   ++samples_used_;
   return UpdateStatus::kOk;
 }

@@ -1,5 +1,7 @@
 #include "heft/estimation/parameter_uncertainty.hpp"
 
+#include "row_products.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -150,11 +152,7 @@ void BlockCovariance<N>::Update(const RegressorMatrix<N>& Y, const Vec6& F) noex
     }
   }
   Block& blk = blocks_[static_cast<std::size_t>(current_)];
-  for (int c = 0; c < 6; ++c) {
-    const ParamVector<N> y = Y.row(c).transpose();
-    blk.info[c].noalias() += y * y.transpose();
-    blk.rhs[c].noalias() += y * F[c];
-  }
+  detail::AddRowProducts<N>(Y, F, blk.info, blk.rhs);
   ++blk.count;
   ++samples_;
 }

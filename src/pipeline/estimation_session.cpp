@@ -989,7 +989,7 @@ FitCheckInput CoreImpl<N, Conditioner>::FitCheck(const BatchSolution<N>& solutio
   constexpr std::size_t kNoiseTerms = 100;
   const int L = conditioner_.filter_length();
   if (L <= 1 && health_.estimator_noise.terms >= kNoiseTerms) {
-    in.noise = PredictedResidualNoise(health_.estimator_noise.covariance, in.phi);
+    in.noise = PredictedResidualNoise(health_.estimator_noise.covariance(), in.phi);
     in.have_noise = true;
   } else if (L > 1 && health_.raw_noise.terms >= kNoiseTerms && health_.estimator_noise.terms >= kNoiseTerms) {
     // Behind the zero-phase filter white noise keeps Σh² of its variance, and its second
@@ -998,8 +998,8 @@ FitCheckInput CoreImpl<N, Conditioner>::FitCheck(const BatchSolution<N>& solutio
     // removes) and the filtered samples' (where the filter is so narrow that their second
     // differences are signal). The lower one is taken.
     const double gain = MovingAverageCascadeNoiseGain(L);
-    const Vec6 raw = PredictedResidualNoise(health_.raw_noise.covariance, in.phi) * std::sqrt(gain);
-    const Vec6 filtered = PredictedResidualNoise(health_.estimator_noise.covariance, in.phi) *
+    const Vec6 raw = PredictedResidualNoise(health_.raw_noise.covariance(), in.phi) * std::sqrt(gain);
+    const Vec6 filtered = PredictedResidualNoise(health_.estimator_noise.covariance(), in.phi) *
                           std::sqrt(6.0 * gain / MovingAverageCascadeSecondDifferenceGain(L));
     in.noise = raw.cwiseMin(filtered);
     in.have_noise = true;

@@ -92,13 +92,21 @@ void SecondDifferenceNoise::Push(const NoiseSignal& u) noexcept {
   if (seen == 2) {
     NoiseSignal d = u - 2.0 * prev[0] + prev[1];
     if (terms >= kWarmup) {
+      // |d_c| ≤ kClip·√(6·Σ_cc) with Σ = sum/(6·terms), i.e. terms·d_c² ≤ kClip²·sum_cc.
+      const double n = static_cast<double>(terms);
       for (int c = 0; c < 12; ++c) {
-        const double limit = kClip * std::sqrt(6.0 * covariance(c, c));
-        d[c] = std::clamp(d[c], -limit, limit);
+        if (n * d[c] * d[c] > kClip * kClip * sum(c, c)) {
+          const double limit = kClip * std::sqrt(sum(c, c) / n);
+          d[c] = std::clamp(d[c], -limit, limit);
+        }
       }
     }
     ++terms;
-    covariance += (d * d.transpose() / 6.0 - covariance) / static_cast<double>(terms);
+    // sum += d·dᵀ on the lower triangle, mirrored (the matrix is symmetric).
+    for (int j = 0; j < 12; ++j) sum.col(j).tail(12 - j) += d.tail(12 - j) * d[j];
+    for (int j = 0; j < 12; ++j) {
+      for (int i = j + 1; i < 12; ++i) sum(j, i) = sum(i, j);
+    }
   }
   prev[1] = prev[0];
   prev[0] = u;
@@ -387,17 +395,68 @@ void ResidualSpectrum::Push(double t, const Regressor10& Y, const Vec6& F) noexc
   ++block_n;
 }
 
+namespace {
+
+/// Whether Y has the rigid regressor's zeros: the force rows do not depend on the inertia
+/// (columns 4–9) and the torque rows not on the mass (column 0), for every motion.
+bool HasRigidZeros(const Regressor10& Y) noexcept {
+  bool zero = true;
+  for (int r = 0; r < 3; ++r) {
+    zero = zero && Y(r + 3, 0) == 0.0;
+    for (int c = 4; c < 10; ++c) zero = zero && Y(r, c) == 0.0;
+  }
+  return zero;
+}
+
+/// acc += c·y over the entries [begin, end) of column-major storage.
+inline void AddScaled(double* acc, const double* y, double c, int begin, int end) noexcept {
+  for (int i = begin; i < end; ++i) acc[i] += c * y[i];
+}
+
+}  // namespace
+
 void ResidualSpectrum::CloseBlock() noexcept {
   const double inv = 1.0 / static_cast<double>(block_n);
   const Regressor10 Y = block_Y * inv;
   const Vec6 F = block_F * inv;
   const double tb = block_t * inv;
+  // Where Y has the rigid regressor's zeros, their accumulators stay exactly zero: only the other
+  // 39 entries are added (column-major runs: rows 0–2 of column 0, columns 1–3, rows 3–5 of columns
+  // 4–9). Otherwise every entry.
+  const bool rigid = HasRigidZeros(Y);
+  // e^{−iω_k·tb} from sincos at every kAnchor-th bin and, between them, rotations by
+  // e^{−i·2π·kStepHz·tb} (bins equally spaced): a few ulp from sincos at each bin.
+  constexpr int kAnchor = 8;
+  const double step_angle = 6.283185307179586 * kStepHz * tb;
+  const double step_c = std::cos(step_angle), step_s = -std::sin(step_angle);
+  double c = 1.0, s = 0.0;
   for (int k = 0; k < kBins; ++k) {
-    const double w = 6.283185307179586 * (kFirstHz + kStepHz * k);
-    const double c = std::cos(w * tb), s = -std::sin(w * tb);
+    if (k % kAnchor == 0) {
+      const double w = 6.283185307179586 * (kFirstHz + kStepHz * k);
+      c = std::cos(w * tb);
+      s = -std::sin(w * tb);
+    } else {
+      const double next_c = c * step_c - s * step_s;
+      s = c * step_s + s * step_c;
+      c = next_c;
+    }
     const auto u = static_cast<std::size_t>(k);
-    dY_re[u] += c * Y;
-    dY_im[u] += s * Y;
+    double* re = dY_re[u].data();
+    double* im = dY_im[u].data();
+    const double* y = Y.data();
+    if (rigid) {
+      AddScaled(re, y, c, 0, 3);
+      AddScaled(im, y, s, 0, 3);
+      AddScaled(re, y, c, 6, 24);
+      AddScaled(im, y, s, 6, 24);
+      for (int col = 4; col < 10; ++col) {
+        AddScaled(re, y, c, 6 * col + 3, 6 * col + 6);
+        AddScaled(im, y, s, 6 * col + 3, 6 * col + 6);
+      }
+    } else {
+      AddScaled(re, y, c, 0, 60);
+      AddScaled(im, y, s, 0, 60);
+    }
     dF_re[u] += c * F;
     dF_im[u] += s * F;
     dE_re[u] += c;

@@ -28,24 +28,30 @@ using NoiseCovariance = Eigen::Matrix<double, 12, 12>;
 
 /// The noise of a signal from its second differences: E[Δ²u·Δ²uᵀ]/6 (white noise gives 6·Σ_u; a
 /// signal sampled fast against its band adds next to nothing), each channel clipped at kClip std
-/// after kWarmup terms so that jumps (an impact, a step between poses) do not count.
+/// after kWarmup terms so that jumps (an impact, a step between poses) do not count. Push keeps the
+/// sum Σ Δ²u·Δ²uᵀ (no division per sample); covariance() divides once. Feeds diagnostics only.
 struct SecondDifferenceNoise {
   static constexpr std::size_t kWarmup = 50;
   static constexpr double kClip = 4.0;
   NoiseSignal prev[2] = {NoiseSignal::Zero(), NoiseSignal::Zero()};
   int seen = 0;
   std::size_t terms = 0;
-  NoiseCovariance covariance = NoiseCovariance::Zero();  ///< E[Δ²u·Δ²uᵀ]/6
+  NoiseCovariance sum = NoiseCovariance::Zero();  ///< Σ Δ²u·Δ²uᵀ over the terms
 
   void Push(const NoiseSignal& u) noexcept;
+  /// E[Δ²u·Δ²uᵀ]/6; zero before the first term.
+  NoiseCovariance covariance() const noexcept {
+    return terms == 0 ? NoiseCovariance::Zero() : NoiseCovariance(sum / (6.0 * static_cast<double>(terms)));
+  }
 
   template <class Archive>
   void VisitState(Archive& ar) {
+    ar.Tag("SecondDifferenceNoise(sum)");
     ar.Value(prev[0]);
     ar.Value(prev[1]);
     ar.Value(seen);
     ar.Value(terms);
-    ar.Value(covariance);
+    ar.Value(sum);
   }
 };
 

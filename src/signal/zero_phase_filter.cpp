@@ -74,6 +74,21 @@ void MovingAverageCascade<Dim>::Reset() noexcept {
 
 template <int Dim>
 bool MovingAverageCascade<Dim>::Push(const Vector& input, Vector& output) noexcept {
+  // Full rings and no re-summation due: each stage in one expression, with the general path's
+  // operations (below) in the same order.
+  if (count_[0] == length_ && count_[1] == length_ && count_[2] == length_ && head_[0] + 1 < length_ &&
+      head_[1] + 1 < length_ && head_[2] + 1 < length_) {
+    const double L = static_cast<double>(length_);
+    Vector x = input;  // a copy: output may be input
+    for (int s = 0; s < kStages; ++s) {
+      Vector& slot = ring_[s][static_cast<std::size_t>(head_[s]++)];
+      sum_[s] = (sum_[s] - slot) + x;  // coefficient-wise: sum − slot, then + x
+      slot = x;
+      x = sum_[s] / L;
+    }
+    output = x;
+    return true;
+  }
   Vector x = input;
   for (int s = 0; s < kStages; ++s) {
     std::vector<Vector>& ring = ring_[s];

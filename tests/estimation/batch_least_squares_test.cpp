@@ -3,14 +3,58 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <random>
 
+#include "estimation/row_products.hpp"
 #include "heft/model/regressor.hpp"
 #include "support/test_payloads.hpp"
 
 namespace heft {
 namespace {
+
+/// detail::AddRowProducts against the whole outer products, for rows of any support.
+template <int N>
+void CheckRowProducts(const RegressorMatrix<N>& Y, const Vec6& F, ParamMatrix<N> (&info)[6], ParamVector<N> (&rhs)[6],
+                      ParamMatrix<N> (&full_info)[6], ParamVector<N> (&full_rhs)[6]) {
+  detail::AddRowProducts<N>(Y, F, info, rhs);
+  for (int c = 0; c < 6; ++c) {
+    const ParamVector<N> y = Y.row(c).transpose();
+    full_info[c].noalias() += y * y.transpose();
+    full_rhs[c].noalias() += y * F[c];
+    ASSERT_EQ(0, std::memcmp(info[c].data(), full_info[c].data(), sizeof(ParamMatrix<N>))) << "row " << c;
+    ASSERT_EQ(0, std::memcmp(rhs[c].data(), full_rhs[c].data(), sizeof(ParamVector<N>))) << "row " << c;
+  }
+}
+
+TEST(RowProducts, EqualTheWholeOuterProductsBitForBitWhateverTheRowsSupport) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  ParamMatrix<10> info10[6], full10[6];
+  ParamVector<10> rhs10[6], frhs10[6];
+  ParamMatrix<16> info16[6], full16[6];
+  ParamVector<16> rhs16[6], frhs16[6];
+  for (int c = 0; c < 6; ++c) {
+    info10[c].setZero(); full10[c].setZero(); rhs10[c].setZero(); frhs10[c].setZero();
+    info16[c].setZero(); full16[c].setZero(); rhs16[c].setZero(); frhs16[c].setZero();
+  }
+  for (int k = 0; k < 2000; ++k) {
+    SensorMotion m;
+    m.specific_force_S = Vec3(noise(rng), noise(rng), 9.81 + noise(rng));
+    m.w_WS_S = Vec3(noise(rng), noise(rng), noise(rng));
+    m.alpha_WS_S = Vec3(noise(rng), noise(rng), noise(rng));
+    if (k % 7 == 0) m.w_WS_S.setZero();  // more zeros inside the supports
+    Regressor10 Y = RigidRegressor(m);
+    if (k % 5 == 0) Y(1, 6) = noise(rng);            // a force row beyond the rigid support
+    if (k % 11 == 0) Y.row(4).setZero();             // a zero row
+    if (k % 13 == 0) Y(2, 0) = 0.0;                  // a support that starts later
+    Vec6 F;
+    for (int c = 0; c < 6; ++c) F[c] = noise(rng);
+    CheckRowProducts<10>(Y, F, info10, rhs10, full10, frhs10);
+    CheckRowProducts<16>(BiasedRegressor(m), F, info16, rhs16, full16, frhs16);
+  }
+}
 
 template <int N>
 RegressorMatrix<N> Y(const SensorMotion& m) {

@@ -3,12 +3,71 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <numbers>
 #include <random>
 #include <vector>
 
 namespace heft {
 namespace {
+
+/// The cascade written stage by stage as one vector operation after another, with the exact
+/// re-summation when a ring wraps: what MovingAverageCascade::Push computes, spelled out.
+template <int Dim>
+struct ReferenceCascade {
+  using Vector = Eigen::Matrix<double, Dim, 1>;
+  int L;
+  std::vector<Vector> ring[3];
+  Vector sum[3];
+  int count[3] = {0, 0, 0}, head[3] = {0, 0, 0};
+  explicit ReferenceCascade(int length) : L(length) {
+    for (int s = 0; s < 3; ++s) {
+      ring[s].assign(static_cast<std::size_t>(L), Vector::Zero());
+      sum[s].setZero();
+    }
+  }
+  bool Push(const Vector& input, Vector& output) {
+    Vector x = input;
+    for (int s = 0; s < 3; ++s) {
+      Vector& slot = ring[s][static_cast<std::size_t>(head[s])];
+      if (count[s] == L) sum[s] -= slot;
+      slot = x;
+      sum[s] += x;
+      if (++head[s] == L) {
+        head[s] = 0;
+        if (count[s] == L) {
+          sum[s].setZero();
+          for (const Vector& v : ring[s]) sum[s] += v;
+        }
+      }
+      if (count[s] < L && ++count[s] < L) return false;
+      x = sum[s] / static_cast<double>(L);
+    }
+    output = x;
+    return true;
+  }
+};
+
+TEST(MovingAverageCascade, EqualsTheStageByStageCascadeBitForBit) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (int L : {1, 3, 7, 71}) {
+    MovingAverageCascade<70> filter(L);
+    ReferenceCascade<70> reference(L);
+    for (int k = 0; k < 3000; ++k) {
+      Eigen::Matrix<double, 70, 1> in;
+      for (int c = 0; c < 70; ++c) in[c] = std::sin(0.003 * k * (c + 1)) * (1.0 + c) + 1e-3 * noise(rng);
+      Eigen::Matrix<double, 70, 1> a = Eigen::Matrix<double, 70, 1>::Zero(), b = a;
+      const bool ready = filter.Push(in, a);
+      ASSERT_EQ(ready, reference.Push(in, b)) << L << " " << k;
+      if (ready) ASSERT_EQ(0, std::memcmp(a.data(), b.data(), sizeof a)) << "length " << L << ", sample " << k;
+      if (k == 1500) {  // after a reset, from empty rings again
+        filter.Reset();
+        reference = ReferenceCascade<70>(L);
+      }
+    }
+  }
+}
 
 TEST(MovingAverageCascade, PassesStraightLinesExactlyWithZeroPhase) {
   // A symmetric FIR with unit DC gain reproduces any first-degree polynomial at the centred time.
