@@ -1,5 +1,7 @@
 #include "heft/estimation/change_detection.hpp"
 
+#include "small_products.hpp"
+
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
@@ -161,10 +163,7 @@ void ChangeDetector<N>::FilterStep(const EstimateFilter& now, const RegressorMat
 template <int N>
 Mat6 ChangeDetector<N>::ModelCovariance(const ParamVector<N>& theta) const noexcept {
   // r = n_F − G·n_m (the regressor's noise enters as −δY·θ = −G·n_m): A = [1, −G].
-  Eigen::Matrix<double, 6, 12> A;
-  A.leftCols<6>().setIdentity();
-  A.rightCols<6>() = -WrenchMotionJacobian<N>(theta);
-  return A * signal_noise_ * A.transpose();
+  return detail::IdentityMinusGSandwich(signal_noise_, WrenchMotionJacobian<N>(theta));
 }
 
 template <int N>
@@ -191,9 +190,7 @@ bool ChangeDetector<N>::PredictionCovariance(const RegressorMatrix<N>& Y, Mat6& 
   const detail::EquilibratedFactor<N>* factor = rls_.factor();
   if (factor == nullptr) return false;
   // Y·P·Yᵀ = (D·Yᵀ)ᵀ·(D·Λ·D)⁻¹·(D·Yᵀ) = XᵀX with X = L⁻¹·D·Yᵀ.
-  Eigen::Matrix<double, N, 6> X = factor->d.asDiagonal() * Y.transpose();
-  factor->llt.matrixL().solveInPlace(X);
-  YPYt.noalias() = X.transpose() * X;
+  YPYt = detail::WhitenedGram<N>(Y, factor->d, factor->llt.matrixLLT());
   return YPYt.allFinite();
 }
 
@@ -361,7 +358,15 @@ ChangeDetectorStep ChangeDetector<N>::Update(double t, const RegressorMatrix<N>&
       if (!frozen) {
         ++signal_noise_terms_;
         const double beta = 1.0 / static_cast<double>(std::min(signal_noise_terms_, signal_memory_));
-        signal_noise_ += beta * (d * d.transpose() / 6.0 - signal_noise_);
+        // signal_noise_ += β·(d·dᵀ/6 − signal_noise_) on the lower triangle, mirrored: the matrix is
+        // symmetric and d_i·d_j = d_j·d_i, so this is the whole update's arithmetic to the last bit.
+        for (int j = 0; j < 12; ++j) {
+          auto lower = signal_noise_.col(j).tail(12 - j);
+          lower += beta * (d.tail(12 - j) * d[j] / 6.0 - lower);
+        }
+        for (int j = 0; j < 12; ++j) {
+          for (int i = j + 1; i < 12; ++i) signal_noise_(j, i) = signal_noise_(i, j);
+        }
       }
     }
     signal_prev_[1] = signal_prev_[0];

@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "estimation/small_products.hpp"
 #include "heft/inertia/inertial_parameters.hpp"
 #include "heft/io/csv_log.hpp"
 #include "heft/pipeline/joint_conditioner.hpp"
@@ -682,6 +683,43 @@ TEST(ChangeDetection, BadOptionsAreRefusedByName) {
   o.estimate_cutoff_hz = 0.0;  // no filter is allowed
   EXPECT_EQ(message(o), "no exception");
   EXPECT_EQ(message(ChangeDetectorOptions{}), "no exception");
+}
+
+// The detector's two per-sample products against Eigen's general products: equal to rounding (the
+// sums run in another order), relative to the products' scale.
+TEST(ChangeDetectorProducts, EqualTheGeneralProductsTo1e12) {
+  std::mt19937 rng(17);
+  std::normal_distribution<double> n(0.0, 1.0);
+  double worst_sandwich = 0.0, worst_gram = 0.0;
+  for (int it = 0; it < 2000; ++it) {
+    Eigen::Matrix<double, 12, 12> B;
+    for (int i = 0; i < 144; ++i) B.data()[i] = n(rng) * std::pow(10.0, 2.0 * n(rng));
+    const Eigen::Matrix<double, 12, 12> S = B * B.transpose();
+    Mat6 G;
+    for (int i = 0; i < 36; ++i) G.data()[i] = n(rng) * std::pow(10.0, n(rng));
+    Eigen::Matrix<double, 6, 12> A;
+    A << Mat6::Identity(), -G;
+    const Mat6 general = A * S * A.transpose();
+    const double scale = (A.cwiseAbs() * S.cwiseAbs() * A.cwiseAbs().transpose()).maxCoeff();
+    worst_sandwich = std::max(worst_sandwich, (detail::IdentityMinusGSandwich(S, G) - general).cwiseAbs().maxCoeff() / scale);
+
+    Eigen::Matrix<double, 10, 10> C;
+    for (int i = 0; i < 100; ++i) C.data()[i] = n(rng);
+    const Eigen::Matrix<double, 10, 10> info = C * C.transpose() + 0.1 * Eigen::Matrix<double, 10, 10>::Identity();
+    detail::EquilibratedFactor<10> factor;
+    ASSERT_TRUE(factor.Compute(info));
+    Regressor10 Y;
+    for (int i = 0; i < 60; ++i) Y.data()[i] = n(rng) * std::pow(10.0, n(rng));
+    Eigen::Matrix<double, 10, 6> X = factor.d.asDiagonal() * Y.transpose();
+    factor.llt.matrixL().solveInPlace(X);
+    const Mat6 gram = X.transpose() * X;
+    const double gscale = gram.diagonal().maxCoeff();
+    worst_gram = std::max(worst_gram,
+                          (detail::WhitenedGram<10>(Y, factor.d, factor.llt.matrixLLT()) - gram).cwiseAbs().maxCoeff() / gscale);
+  }
+  EXPECT_LT(worst_sandwich, 1e-12);
+  EXPECT_LT(worst_gram, 1e-12);
+  EXPECT_GT(worst_sandwich + worst_gram, 0.0);  // the order does differ: not the same code twice
 }
 
 }  // namespace
