@@ -67,7 +67,8 @@ UpdateStatus ParameterKalmanFilter<N>::Update(const RegressorMatrix<N>& Y, const
     const ParamMatrix<N> GL = g.asDiagonal() * info_now;
     ParamMatrix<N> M = GL * g.asDiagonal();
     M.diagonal().array() += 1.0;
-    const Eigen::LLT<ParamMatrix<N>> mllt(0.5 * (M + M.transpose()));
+    detail::LltFactor<N> mllt;  // Eigen::LLT's factor without its L1 norm (information_solve.hpp)
+    mllt.compute(0.5 * (M + M.transpose()));
     if (mllt.info() != Eigen::Success) {
       state_.CountRejected();
       return UpdateStatus::kNumericalFailure;

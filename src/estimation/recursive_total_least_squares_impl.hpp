@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "heft/estimation/information_solve.hpp"
 #include "heft/inertia/inertial_parameters.hpp"
 #include "heft/model/regressor.hpp"
 #include "option_checks.hpp"
@@ -322,7 +323,8 @@ UpdateStatus RecursiveTotalLeastSquares<N>::Update(const RegressorMatrix<N>& Y, 
     ++samples_rejected_;
     return UpdateStatus::kNumericalFailure;
   }
-  const Eigen::LLT<Aug> llt(d.asDiagonal() * A * d.asDiagonal());
+  detail::LltFactor<N + 1> llt;  // Eigen::LLT's factor without its L1 norm (information_solve.hpp)
+  llt.compute(d.asDiagonal() * A * d.asDiagonal());
   if (llt.info() != Eigen::Success) {
     ++samples_rejected_;
     return UpdateStatus::kNumericalFailure;

@@ -5,6 +5,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <cstring>
 #include <cstdio>
 #include <limits>
 #include <random>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "heft/estimation/batch_least_squares.hpp"
+#include "heft/estimation/information_solve.hpp"
 #include "heft/io/state_archive.hpp"
 #include "heft/model/regressor.hpp"
 #include "support/test_payloads.hpp"
@@ -574,6 +576,43 @@ TEST(RecursiveLeastSquaresSolveWhenRead, SaveAndRestoreSolvesFirstAndKeepsTheFor
   }
   EXPECT_TRUE(Same(a.theta(), b.theta()));
   EXPECT_TRUE(Same(a.covariance(), b.covariance()));
+}
+
+// detail::LltFactor is Eigen::LLT without its L1 norm: the same factor and solutions, bit for bit,
+// and the same verdict on a matrix that is not positive definite.
+template <int N>
+void CompareLltFactor(std::mt19937& rng) {
+  std::normal_distribution<double> n(0.0, 1.0);
+  for (int it = 0; it < 500; ++it) {
+    ParamMatrix<N> B;
+    for (int i = 0; i < N * N; ++i) B.data()[i] = n(rng) * std::pow(10.0, n(rng));
+    ParamMatrix<N> A = B * B.transpose();
+    if (it % 10 == 0) A(N / 2, N / 2) = -1.0;  // not positive definite
+    ParamVector<N> b;
+    for (int i = 0; i < N; ++i) b[i] = n(rng);
+    const Eigen::LLT<ParamMatrix<N>> eigen(A);
+    detail::LltFactor<N> ours;
+    ours.compute(A);
+    ASSERT_EQ(ours.info(), eigen.info()) << it;
+    if (eigen.info() != Eigen::Success) continue;
+    const ParamMatrix<N> L0 = eigen.matrixL(), L1 = ours.matrixL();
+    ASSERT_EQ(0, std::memcmp(L0.data(), L1.data(), sizeof L0)) << it;
+    const ParamVector<N> x0 = eigen.solve(b), x1 = ours.solve(b);
+    ASSERT_EQ(0, std::memcmp(x0.data(), x1.data(), sizeof x0)) << it;
+    const ParamMatrix<N> P0 = eigen.solve(ParamMatrix<N>::Identity()), P1 = ours.solve(ParamMatrix<N>::Identity());
+    ASSERT_EQ(0, std::memcmp(P0.data(), P1.data(), sizeof P0)) << it;
+    ParamVector<N> y0 = b, y1 = b;
+    eigen.matrixL().solveInPlace(y0);
+    ours.matrixL().solveInPlace(y1);
+    ASSERT_EQ(0, std::memcmp(y0.data(), y1.data(), sizeof y0)) << it;
+  }
+}
+
+TEST(InformationSolve, LltFactorEqualsEigensLltBitForBit) {
+  std::mt19937 rng(23);
+  CompareLltFactor<10>(rng);
+  CompareLltFactor<16>(rng);
+  CompareLltFactor<22>(rng);
 }
 
 }  // namespace

@@ -28,6 +28,39 @@
 
 namespace heft::detail {
 
+/// Eigen::LLT's factor and solves without its condition estimate: compute() runs the same in-place
+/// factorisation Eigen::LLT::compute runs (llt_inplace::blocked, Eigen 3.4) and solve() the same two
+/// triangular solves as Eigen::LLT::solve, so factor and solutions are Eigen::LLT's to the last bit
+/// (test InformationSolve.LltFactorEqualsEigensLltBitForBit); what it leaves out is LLT::compute's
+/// L1 norm of the matrix (for rcond(), which nothing here reads), a tenth of a 10×10 solve.
+template <int N>
+class LltFactor {
+ public:
+  template <class Expr>
+  void compute(const Expr& a) noexcept {
+    m_ = a;
+    ok_ = Eigen::internal::llt_inplace<double, Eigen::Lower>::blocked(m_) == -1;
+  }
+  Eigen::ComputationInfo info() const noexcept { return ok_ ? Eigen::Success : Eigen::NumericalIssue; }
+  /// L (the lower triangle of matrixLLT()).
+  Eigen::TriangularView<const ParamMatrix<N>, Eigen::Lower> matrixL() const noexcept {
+    return Eigen::TriangularView<const ParamMatrix<N>, Eigen::Lower>(m_);
+  }
+  const ParamMatrix<N>& matrixLLT() const noexcept { return m_; }
+  /// (L·Lᵀ)⁻¹·b.
+  template <class Rhs>
+  typename Rhs::PlainObject solve(const Eigen::MatrixBase<Rhs>& b) const noexcept {
+    typename Rhs::PlainObject x = b;
+    matrixL().solveInPlace(x);
+    Eigen::TriangularView<const typename ParamMatrix<N>::AdjointReturnType, Eigen::Upper>(m_.adjoint()).solveInPlace(x);
+    return x;
+  }
+
+ private:
+  ParamMatrix<N> m_ = ParamMatrix<N>::Identity();
+  bool ok_ = true;
+};
+
 /// Λ = D⁻¹·L·Lᵀ·D⁻¹, the Cholesky factor L of the Jacobi-equilibrated D·Λ·D with D = diag(Λ)^(−1/2).
 template <int N>
 struct EquilibratedFactor {
@@ -36,7 +69,7 @@ struct EquilibratedFactor {
   /// factors: an estimator assigned before its first solve copied that status, UBSan's finding).
   EquilibratedFactor() noexcept : d(ParamVector<N>::Ones()) { llt.compute(ParamMatrix<N>::Identity()); }
   ParamVector<N> d;
-  Eigen::LLT<ParamMatrix<N>> llt;
+  LltFactor<N> llt;
   /// Factors Λ; false if Λ is not numerically positive definite (or d is not finite).
   bool Compute(const ParamMatrix<N>& info) noexcept {
     d = info.diagonal().cwiseSqrt().cwiseInverse();
