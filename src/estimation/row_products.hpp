@@ -30,10 +30,11 @@ void AddRowProducts(const RegressorMatrix<N>& Y, const Vec6& F, ParamMatrix<N> (
     } else if (lo == 0 && hi == N - 1) {
       info[c].noalias() += y * y.transpose();
       rhs[c].noalias() += y * F[c];
-    } else {
-      const int n = hi - lo + 1;
-      info[c].block(lo, lo, n, n).noalias() += y.segment(lo, n) * y.segment(lo, n).transpose();
-      rhs[c].segment(lo, n).noalias() += y.segment(lo, n) * F[c];
+    } else {  // entry by entry: each the one product the outer product adds there
+      for (int j = lo; j <= hi; ++j) {
+        for (int i = lo; i <= hi; ++i) info[c](i, j) += y[i] * y[j];
+        rhs[c][j] += y[j] * F[c];
+      }
     }
   }
 }
