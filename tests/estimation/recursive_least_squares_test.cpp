@@ -332,7 +332,7 @@ class EagerRls {
     }
     const double lambda = o_.forgetting;
     const bool directional = lambda < 1.0 && o_.forgetting_mode == ForgettingMode::kDirectional;
-    if (huber > 0.0 || directional) Solve();  // these need θ and P of the state before the sample
+    if (huber > 0.0 || directional) (void)Solve();  // these need θ and P of the state before the sample
     Vec6 weight = w_;
     if (huber > 0.0) {
       const ParamMatrix<N> P = Covariance(good_info_);
@@ -390,12 +390,12 @@ class EagerRls {
     pending_ = 0;
     return UpdateStatus::kOk;
   }
-  const ParamVector<N>& theta() { Solve(); return theta_; }
-  ParamMatrix<N> covariance() { Solve(); return Covariance(info_); }
-  const ParamMatrix<N>& information() { Solve(); return info_; }
-  const ParamVector<N>& eta() { Solve(); return eta_; }
-  std::size_t used() { Solve(); return used_; }
-  std::size_t rejected() { Solve(); return rejected_; }
+  const ParamVector<N>& theta() { (void)Solve(); return theta_; }
+  ParamMatrix<N> covariance() { (void)Solve(); return Covariance(info_); }
+  const ParamMatrix<N>& information() { (void)Solve(); return info_; }
+  const ParamVector<N>& eta() { (void)Solve(); return eta_; }
+  std::size_t used() { (void)Solve(); return used_; }
+  std::size_t rejected() { (void)Solve(); return rejected_; }
 
  private:
   RecursiveLeastSquaresOptions o_;
