@@ -21,6 +21,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(yaml-cpp REQUIRED)   # Debian 12: 0.7, imported target `yaml-cpp`
 find_package(urdfdom REQUIRED)    # imported target urdfdom::urdfdom_model
 find_package(NLopt REQUIRED)      # excitation design; imported target NLopt::nlopt
+find_package(Threads REQUIRED)    # the thread beside the parse in heft estimate (log_estimation.cpp), heft live
 # Compressed chunks of MCAP bags (src/io/mcap_reader.cpp): libzstd-dev, liblz4-dev, through pkg-config.
 # Linked by their full paths, so the exported static libheft needs no pkg-config in its consumers.
 find_package(PkgConfig REQUIRED)
@@ -163,7 +164,7 @@ set_source_files_properties(src/compliant/spring_identification_time.cpp
   PROPERTIES COMPILE_OPTIONS -O2)
 
 # pipeline: samples conditioned and estimated (the session, heft estimate), compensation, the join.
-heft_layer(pipeline DEPENDS core io robot compliant LIBRARIES nlohmann_json::nlohmann_json SOURCES
+heft_layer(pipeline DEPENDS core io robot compliant LIBRARIES nlohmann_json::nlohmann_json Threads::Threads SOURCES
   src/pipeline/sample_conditioner.cpp
   src/pipeline/joint_conditioner.cpp
   src/pipeline/estimation_options.cpp
@@ -192,7 +193,7 @@ target_include_directories(heft PUBLIC
 # nlohmann_json is header-only and used only inside src/: keep it out of the installed link interface.
 # yaml-cpp and urdfdom appear in no public header, but a static heft still needs them at link time.
 target_link_libraries(heft PUBLIC Eigen3::Eigen
-  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> yaml-cpp urdfdom::urdfdom_model NLopt::nlopt
+  PRIVATE $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> yaml-cpp urdfdom::urdfdom_model NLopt::nlopt Threads::Threads
   ${HEFT_ZSTD_LINK_LIBRARIES} ${HEFT_LZ4_LINK_LIBRARIES} ${BZIP2_LIBRARIES})
 
 # The include check, run before heft links: a build with an upward include fails here, naming it.
@@ -222,7 +223,6 @@ endforeach()
 add_custom_target(heft_layer_links DEPENDS ${HEFT_LINK_CHECKS})
 
 if(HEFT_BUILD_CLI)
-  find_package(Threads REQUIRED)
   # heft live's I/O threads and the progress indicator: compiled once, for the CLI and its tests.
   add_library(heft_cli_support STATIC cli/live_io.cpp cli/progress.cpp)
   target_include_directories(heft_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/cli)
@@ -263,17 +263,17 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/heftConfig.cmake ${CMAKE_CURRENT_BINAR
 # on every link line, so they are public requirements then, private ones for a shared libheft.
 get_target_property(HEFT_LIBRARY_TYPE heft TYPE)
 set(HEFT_PC_DEPENDENCIES "yaml-cpp, urdfdom, nlopt, libzstd, liblz4")
-# libbz2 has no .pc file on Debian: -lbz2 by hand.
+# libbz2 has no .pc file on Debian: -lbz2 by hand; threads (log_estimation.cpp) as -pthread.
 if(HEFT_LIBRARY_TYPE STREQUAL "STATIC_LIBRARY")
   set(HEFT_PC_REQUIRES ", ${HEFT_PC_DEPENDENCIES}")
   set(HEFT_PC_REQUIRES_PRIVATE "")
-  set(HEFT_PC_LIBS " -lbz2")
+  set(HEFT_PC_LIBS " -lbz2 -pthread")
   set(HEFT_PC_LIBS_PRIVATE "")
 else()
   set(HEFT_PC_REQUIRES "")
   set(HEFT_PC_REQUIRES_PRIVATE "${HEFT_PC_DEPENDENCIES}")
   set(HEFT_PC_LIBS "")
-  set(HEFT_PC_LIBS_PRIVATE "-lbz2")
+  set(HEFT_PC_LIBS_PRIVATE "-lbz2 -pthread")
 endif()
 if(IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}" OR IS_ABSOLUTE "${CMAKE_INSTALL_INCLUDEDIR}")
   set(HEFT_PC_PREFIX "${CMAKE_INSTALL_PREFIX}")

@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cerrno>
 #include <cstdint>
 #include <cstdlib>
@@ -17,6 +19,8 @@
 #include <optional>
 #include <string>
 #include <stdexcept>
+#include <system_error>
+#include <thread>
 #include <vector>
 
 #include "heft/io/csv_log.hpp"
@@ -240,9 +244,22 @@ static_assert(kMaxRowsInMemory >= 2 * static_cast<std::size_t>(kMaxSegmentLength
 /// streams the 8 s spectrum (which then has at least three segments) and keeps nothing. With
 /// keep_samples the rows keep the whole sensor-frame sample too (t, wrench, specific force, ω, α),
 /// for an estimate from them without reading the log again (Sample).
+///
+/// Beside the parse (Reserve, on a machine with two or more hardware threads): a second thread
+/// faults the reserved rows' pages in (MADV_POPULATE_WRITE, which leaves what is in them alone) ahead
+/// of the parser, then pushes the rows, as they are kept, into the Welch spectrum of the longest
+/// segment length, the one Choose takes for any log of three such segments. Choose uses that
+/// spectrum only where it would take the same length of the same rows at the same rate (Push and
+/// PushRows give the same spectrum to the last bit), so the cutoff is the same with or without the
+/// thread; it only takes the page zeroing and the spectrum off the parse's path. The thread is
+/// stopped before the rows would move (a log longer than reserved) and joined by EndOfInput or
+/// the destructor.
 class CutoffSpectrumPass {
  public:
   explicit CutoffSpectrumPass(bool keep_samples) : stride_(keep_samples ? kSampleStride : kWrenchStride) {}
+  ~CutoffSpectrumPass() { StopAhead(); }
+  CutoffSpectrumPass(const CutoffSpectrumPass&) = delete;
+  CutoffSpectrumPass& operator=(const CutoffSpectrumPass&) = delete;
 
   /// Room for `rows` rows (at most kMaxRowsInMemory), to spare the kept rows' reallocations.
   void Reserve(std::size_t rows) {
@@ -257,6 +274,15 @@ class CutoffSpectrumPass {
     const std::uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1), last = end & ~(kHuge - 1);
     if (last > first) ::madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
 #endif
+    StartAhead();
+  }
+
+  /// The input ended: the thread beside the parse (if any) finishes the spectrum of the rows kept
+  /// and is joined. Choose afterwards.
+  void EndOfInput() {
+    if (!ahead_thread_.joinable()) return;
+    parse_done_.store(true, std::memory_order_release);
+    ahead_thread_.join();
   }
 
   void Add(const LogSample& s) {
@@ -266,9 +292,12 @@ class CutoffSpectrumPass {
       streaming_->Push(s.wrench.data());
       return;
     }
-    if (count_ > kMaxRowsInMemory && StartStreaming()) {
-      streaming_->Push(s.wrench.data());
-      return;
+    if (count_ > kMaxRowsInMemory) {
+      StopAhead();
+      if (StartStreaming()) {
+        streaming_->Push(s.wrench.data());
+        return;
+      }
     }
     double row[kSampleStride];
     if (stride_ == kSampleStride) {
@@ -280,7 +309,9 @@ class CutoffSpectrumPass {
     } else {
       std::copy_n(s.wrench.data(), 6, row);
     }
+    if (ahead_thread_.joinable() && rows_.size() + stride_ > rows_.capacity()) StopAhead();  // the rows would move
     rows_.insert(rows_.end(), row, row + stride_);
+    if (ahead_thread_.joinable()) kept_.store(count_, std::memory_order_release);
   }
 
   /// Whether every row is kept (false once the log outgrew kMaxRowsInMemory or no rate could be measured).
@@ -316,7 +347,10 @@ class CutoffSpectrumPass {
       if (streaming_->segments() >= 1) chosen = &*streaming_;
     } else if (!overflowed_) {
       const int length = ChosenLength(*rate);
-      if (length > 0) {
+      if (length > 0 && ahead_complete_ && ahead_rows_ == count_ && ahead_->segment_length() == length &&
+          ahead_->rate_hz() == *rate) {
+        chosen = &*ahead_;
+      } else if (length > 0) {
         in_memory.emplace(6, length, *rate);
         in_memory->PushRows(rows_.data() + (stride_ == kSampleStride ? 1 : 0), count_, stride_);
         chosen = &*in_memory;
@@ -379,6 +413,73 @@ class CutoffSpectrumPass {
     return streaming_.has_value();
   }
 
+  /// Reserve's thread (see the class comment), where there is a second hardware thread, the rate is
+  /// known and nothing streams.
+  void StartAhead() {
+    if (ahead_thread_.joinable() || overflowed_ || streaming_ || head_t_.size() < kRateRows ||
+        std::thread::hardware_concurrency() < 2) {
+      return;
+    }
+    const std::optional<double> rate = Rate();
+    if (!rate) return;
+    try {
+      ahead_.emplace(6, LongestLength(*rate), *rate);
+    } catch (const std::exception&) {
+      return;
+    }
+    kept_.store(count_, std::memory_order_release);
+    constexpr std::uintptr_t kPage = 4096;
+    const auto begin = reinterpret_cast<std::uintptr_t>(rows_.data());
+    const std::uintptr_t first = (begin + rows_.size() * sizeof(double)) & ~(kPage - 1);
+    const std::uintptr_t last = (begin + rows_.capacity() * sizeof(double)) & ~(kPage - 1);
+    const double* rows = rows_.data() + (stride_ == kSampleStride ? 1 : 0);
+    try {
+      ahead_thread_ = std::thread([this, first, last, rows] { Ahead(first, last, rows); });
+    } catch (const std::system_error&) {
+      ahead_.reset();  // no thread: Choose computes the spectrum itself
+    }
+  }
+
+  /// The thread: the pages in [first, last), then the wrench rows (at `rows`, stride_ apart) as
+  /// kept_ grows, until the input ends or StopAhead.
+  void Ahead(std::uintptr_t first, std::uintptr_t last, const double* rows) noexcept {
+#ifdef MADV_POPULATE_WRITE
+    constexpr std::uintptr_t kChunk = std::uintptr_t{8} << 20;
+    for (std::uintptr_t p = first; p < last && !stop_.load(std::memory_order_relaxed); p += kChunk) {
+      if (::madvise(reinterpret_cast<void*>(p), std::min(kChunk, last - p), MADV_POPULATE_WRITE) != 0) break;
+    }
+#else
+    (void)first;
+    (void)last;
+#endif
+    std::size_t done = 0;
+    try {
+      for (;;) {
+        const bool ended = parse_done_.load(std::memory_order_acquire);  // before kept_: then kept_ is final
+        const std::size_t kept = kept_.load(std::memory_order_acquire);
+        if (kept > done) {
+          ahead_->PushRows(rows + done * stride_, kept - done, stride_);
+          done = kept;
+          continue;
+        }
+        if (ended || stop_.load(std::memory_order_relaxed)) break;
+        std::this_thread::sleep_for(std::chrono::microseconds(200));
+      }
+    } catch (...) {
+      return;  // ahead_complete_ stays false: Choose computes the spectrum itself
+    }
+    ahead_rows_ = done;
+    ahead_complete_ = !stop_.load(std::memory_order_relaxed);
+  }
+
+  /// Stops and joins the thread; its spectrum is then not used.
+  void StopAhead() noexcept {
+    if (!ahead_thread_.joinable()) return;
+    stop_.store(true, std::memory_order_relaxed);
+    ahead_thread_.join();
+    ahead_complete_ = false;
+  }
+
   AutoCutoffChoice ChoiceFrom(const WelchSpectrum& spectrum, double rate) const {
     return AutoCutoffFromBand(FindSignalBand(spectrum, 10.0), count_, rate);
   }
@@ -389,6 +490,13 @@ class CutoffSpectrumPass {
   std::vector<double> rows_;               // count_ rows of stride_ doubles while kept
   bool overflowed_ = false;
   std::optional<WelchSpectrum> streaming_;  // past kMaxRowsInMemory
+  // Beside the parse (StartAhead): the thread's spectrum, its rows and whether it saw them all.
+  std::optional<WelchSpectrum> ahead_;
+  std::size_t ahead_rows_ = 0;
+  bool ahead_complete_ = false;
+  std::atomic<std::size_t> kept_{0};  // rows the thread may read
+  std::atomic<bool> parse_done_{false}, stop_{false};
+  std::thread ahead_thread_;
 };
 
 /// The automatic cutoff over any source of samples, in one read; none for a log too short for a
@@ -459,6 +567,7 @@ SinglePassOutcome ReadOnceAndEstimate(const ReopenableLog& log, const LogEstimat
       spectrum.Reserve(static_cast<std::size_t>(1.05 * static_cast<double>(file_bytes) / per_row) + kSizingRows);
     }
   });
+  spectrum.EndOfInput();
   std::string why;
   SinglePassOutcome outcome;
   outcome.resolved = ResolvedFrom(given, mode, spectrum.Choose(path, why), why);

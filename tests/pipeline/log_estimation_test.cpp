@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -930,6 +931,9 @@ TEST(LogEstimation, AutoCutoffReadOnceChoosesAsEverySpectrumLengthDidAndEstimate
     EstimationResult once = EstimateFromLog(log, by_default);
     ASSERT_TRUE(once.auto_cutoff.has_value()) << log;
     EXPECT_EQ(once.auto_cutoff->cutoff_hz, before.cutoff_hz) << log;
+    EXPECT_EQ(once.auto_cutoff->band_hz, before.band_hz) << log;
+    EXPECT_EQ(once.auto_cutoff->channel, before.channel) << log;
+    EXPECT_EQ(once.auto_cutoff->segments, before.segments) << log;
     LogEstimationOptions fixed;
     fixed.cutoff_hz = once.auto_cutoff->cutoff_hz;
     EstimationResult passes = EstimateFromLog(log, fixed);
@@ -939,6 +943,61 @@ TEST(LogEstimation, AutoCutoffReadOnceChoosesAsEverySpectrumLengthDidAndEstimate
     EXPECT_EQ(ResultToJson(once), ResultToJson(passes)) << log;
   }
   EXPECT_GE(resolutions.size(), 6u);  // many segment lengths and rates were the one read
+}
+
+TEST(LogEstimation, ReadOnceEstimatesAlikeWithTheSpectrumBesideTheParseOrAfterIt) {
+  // EstimateFromLog's single read takes the spectrum on a second thread from the rows as they are
+  // kept, and gives that up (the spectrum is then taken after the parse) when the rows outgrow the
+  // room the first 1024 rows' bytes suggested. The same samples written three ways (plain; the first
+  // rows' fields padded with blanks, so the room is far too small and the thread stops; the last
+  // rows padded, so the room is far too large) give the same result, to the last bit.
+  std::mt19937_64 rng(83);
+  SyntheticLogOptions so;
+  so.rate_hz = 1000.0;
+  so.duration_s = 20.0;  // 20 000 rows: three segments of the longest length (8192 rows), the thread's
+  so.noise_seed = 5;
+  const std::string plain = PerTestPath("beside_plain.csv");
+  WriteSyntheticLog(plain, test::RandomPayload(rng), so);
+  std::vector<std::string> lines;
+  {
+    std::ifstream in(plain);
+    for (std::string line; std::getline(in, line);) lines.push_back(line);
+  }
+  std::size_t first_row = 0;
+  while (first_row < lines.size() && !(lines[first_row].size() > 0 && (std::isdigit(static_cast<unsigned char>(lines[first_row][0])) || lines[first_row][0] == '-'))) {
+    ++first_row;
+  }
+  ASSERT_GT(lines.size(), first_row + 19000);
+  const auto padded = [&](const std::string& name, std::size_t from, std::size_t to) {
+    const std::string path = PerTestPath(name);
+    std::ofstream out(path);
+    const std::string blanks(200, ' ');
+    for (std::size_t i = 0; i < lines.size(); ++i) {
+      std::string line = lines[i];
+      if (i >= first_row + from && i < first_row + to) {
+        std::string wide;
+        for (const char c : line) wide += c == ',' ? "," + blanks : std::string(1, c);
+        line = wide;
+      }
+      out << line << '\n';
+    }
+    return path;
+  };
+  const std::string head_wide = padded("beside_head_wide.csv", 0, 1100);
+  const std::string tail_wide = padded("beside_tail_wide.csv", 1100, lines.size());
+  LogEstimationOptions by_default;
+  by_default.auto_cutoff_by_default = true;
+  const auto json = [&](const std::string& path) {
+    const EstimationResult r = EstimateFromLog(path, by_default);
+    EXPECT_TRUE(r.auto_cutoff.has_value()) << path;
+    if (r.auto_cutoff) EXPECT_GE(r.auto_cutoff->segments, 3) << path;
+    std::string text = ResultToJson(r);
+    for (std::size_t at; (at = text.find(path)) != std::string::npos;) text.replace(at, path.size(), "LOG");
+    return text;
+  };
+  const std::string expected = json(plain);
+  EXPECT_EQ(json(head_wide), expected);
+  EXPECT_EQ(json(tail_wide), expected);
 }
 
 TEST(LogEstimation, AutoCutoffRefusesWhatItCannotDo) {
