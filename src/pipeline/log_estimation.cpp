@@ -245,7 +245,8 @@ static_assert(kMaxRowsInMemory >= 2 * static_cast<std::size_t>(kMaxSegmentLength
 /// keep_samples the rows keep the whole sensor-frame sample too (t, wrench, specific force, ω, α),
 /// for an estimate from them without reading the log again (Sample).
 ///
-/// Beside the parse (Reserve, on a machine with two or more hardware threads): a second thread
+/// Beside the parse (Reserve, for a log of kAheadRows or more, on a machine with two or more
+/// hardware threads): a second thread
 /// faults the reserved rows' pages in (MADV_POPULATE_WRITE, which leaves what is in them alone) ahead
 /// of the parser, then pushes the rows, as they are kept, into the Welch spectrum of the longest
 /// segment length, the one Choose takes for any log of three such segments. Choose uses that
@@ -413,11 +414,16 @@ class CutoffSpectrumPass {
     return streaming_.has_value();
   }
 
-  /// Reserve's thread (see the class comment), where there is a second hardware thread, the rate is
-  /// known and nothing streams.
+  /// Fewest rows reserved for which Reserve starts the thread: below, the page faults and the
+  /// spectrum take a few milliseconds, and a thread per estimate would only add to the load of a
+  /// machine that runs many small ones at once.
+  static constexpr std::size_t kAheadRows = std::size_t{1} << 16;
+
+  /// Reserve's thread (see the class comment), where there is a second hardware thread, the room
+  /// reserved is kAheadRows or more, the rate is known and nothing streams.
   void StartAhead() {
     if (ahead_thread_.joinable() || overflowed_ || streaming_ || head_t_.size() < kRateRows ||
-        std::thread::hardware_concurrency() < 2) {
+        rows_.capacity() < kAheadRows * stride_ || std::thread::hardware_concurrency() < 2) {
       return;
     }
     const std::optional<double> rate = Rate();

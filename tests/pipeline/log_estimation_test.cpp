@@ -946,15 +946,16 @@ TEST(LogEstimation, AutoCutoffReadOnceChoosesAsEverySpectrumLengthDidAndEstimate
 }
 
 TEST(LogEstimation, ReadOnceEstimatesAlikeWithTheSpectrumBesideTheParseOrAfterIt) {
-  // EstimateFromLog's single read takes the spectrum on a second thread from the rows as they are
-  // kept, and gives that up (the spectrum is then taken after the parse) when the rows outgrow the
-  // room the first 1024 rows' bytes suggested. The same samples written three ways (plain; the first
-  // rows' fields padded with blanks, so the room is far too small and the thread stops; the last
+  // EstimateFromLog's single read of a long log (room for 65 536 rows or more) takes the spectrum on
+  // a second thread from the rows as they are kept, and gives that up (the spectrum is then taken
+  // after the parse) when the rows outgrow the room the first 1024 rows' bytes suggested. The same
+  // samples written three ways (plain; the first rows' fields padded with blanks to about twice
+  // their length, so the room is about half the rows and the thread stops when it is full; the last
   // rows padded, so the room is far too large) give the same result, to the last bit.
   std::mt19937_64 rng(83);
   SyntheticLogOptions so;
   so.rate_hz = 1000.0;
-  so.duration_s = 20.0;  // 20 000 rows: three segments of the longest length (8192 rows), the thread's
+  so.duration_s = 140.0;  // 140 000 rows: the thread's length (8192 rows, the longest) has three segments
   so.noise_seed = 5;
   const std::string plain = PerTestPath("beside_plain.csv");
   WriteSyntheticLog(plain, test::RandomPayload(rng), so);
@@ -967,11 +968,11 @@ TEST(LogEstimation, ReadOnceEstimatesAlikeWithTheSpectrumBesideTheParseOrAfterIt
   while (first_row < lines.size() && !(lines[first_row].size() > 0 && (std::isdigit(static_cast<unsigned char>(lines[first_row][0])) || lines[first_row][0] == '-'))) {
     ++first_row;
   }
-  ASSERT_GT(lines.size(), first_row + 19000);
-  const auto padded = [&](const std::string& name, std::size_t from, std::size_t to) {
+  ASSERT_GT(lines.size(), first_row + 139000);
+  const auto padded = [&](const std::string& name, std::size_t from, std::size_t to, std::size_t width) {
     const std::string path = PerTestPath(name);
     std::ofstream out(path);
-    const std::string blanks(200, ' ');
+    const std::string blanks(width, ' ');
     for (std::size_t i = 0; i < lines.size(); ++i) {
       std::string line = lines[i];
       if (i >= first_row + from && i < first_row + to) {
@@ -983,8 +984,8 @@ TEST(LogEstimation, ReadOnceEstimatesAlikeWithTheSpectrumBesideTheParseOrAfterIt
     }
     return path;
   };
-  const std::string head_wide = padded("beside_head_wide.csv", 0, 1100);
-  const std::string tail_wide = padded("beside_tail_wide.csv", 1100, lines.size());
+  const std::string head_wide = padded("beside_head_wide.csv", 0, 1100, lines[first_row].size() / 15);
+  const std::string tail_wide = padded("beside_tail_wide.csv", 1100, lines.size(), 40);
   LogEstimationOptions by_default;
   by_default.auto_cutoff_by_default = true;
   const auto json = [&](const std::string& path) {
