@@ -2,6 +2,7 @@
 
 #include "row_products.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -253,6 +254,80 @@ ParamMatrix<N> BlockCovariance<N>::Information(const Vec6& channel_sigma) const 
     for (int c = 0; c < 6; ++c) A += blk.info[c] / (channel_sigma[c] * channel_sigma[c]);
   }
   return A;
+}
+
+template <int N>
+HalvesComparison<N> BlockCovariance<N>::CompareHalves(const Vec6& channel_sigma, const ParamMatrix<N>& covariance,
+                                                      double rank_tolerance) const {
+  HalvesComparison<N> out;
+  const int nb = blocks();
+  if (nb < 4 || !covariance.allFinite()) return out;
+  Vec6 w;
+  for (int c = 0; c < 6; ++c) w[c] = 1.0 / (channel_sigma[c] * channel_sigma[c]);
+  // The split: the first block whose end reaches half the samples closes the first half, kept to
+  // two or more blocks on each side.
+  int split = 0;
+  std::size_t count = 0;
+  while (split < nb && 2 * count < samples_) count += blocks_[static_cast<std::size_t>(split++)].count;
+  split = std::clamp(split, 2, nb - 2);
+  ParamMatrix<N> A[2] = {ParamMatrix<N>::Zero(), ParamMatrix<N>::Zero()};
+  ParamVector<N> r[2] = {ParamVector<N>::Zero(), ParamVector<N>::Zero()};
+  std::size_t n[2] = {0, 0};
+  for (int b = 0; b < nb; ++b) {
+    const Block& blk = blocks_[static_cast<std::size_t>(b)];
+    const int h = b < split ? 0 : 1;
+    for (int c = 0; c < 6; ++c) {
+      A[h] += w[c] * blk.info[c];
+      r[h] += w[c] * blk.rhs[c];
+    }
+    n[h] += blk.count;
+  }
+  out.first_samples = n[0];
+  out.second_samples = n[1];
+  out.first = SolveNormalEquations<N>(A[0], r[0], rank_tolerance).theta;
+  out.second = SolveNormalEquations<N>(A[1], r[1], rank_tolerance).theta;
+  // In Jacobi-equilibrated coordinates (D·A·D, D = diag(A)^(−1/2)), where χ² is the same and the
+  // ranks are read on one scale.
+  const ParamMatrix<N> A_all = A[0] + A[1];
+  ParamVector<N> d = ParamVector<N>::Ones();
+  for (int i = 0; i < N; ++i) d[i] = A_all(i, i) > 0.0 ? 1.0 / std::sqrt(A_all(i, i)) : 0.0;
+  const auto scaled = [&](const ParamMatrix<N>& X) { return ParamMatrix<N>(d.asDiagonal() * X * d.asDiagonal()); };
+  const ParamMatrix<N> S0 = scaled(A[0]), S1 = scaled(A[1]), S = S0 + S1;
+  const NormalEquationSolution<N> all = SolveNormalEquations<N>(S, ParamVector<N>::Zero(), rank_tolerance);
+  ParamMatrix<N> M = S0 * all.inverse * S1;
+  M = 0.5 * (M + M.transpose());
+  // κ: the covariance's scale on A⁻¹, tr(C·A)/rank over the determined directions.
+  const ParamMatrix<N> Cs = d.cwiseInverse().asDiagonal() * covariance * d.cwiseInverse().asDiagonal();
+  const double rank = static_cast<double>(all.rank);
+  const double kappa = rank > 0 ? (Cs * S).trace() / rank : 0.0;
+  if (!(kappa > 0.0) || !std::isfinite(kappa)) return out;
+  const Eigen::SelfAdjointEigenSolver<ParamMatrix<N>> eig(M);
+  if (eig.info() != Eigen::Success) return out;
+  const double top = eig.eigenvalues().maxCoeff();
+  if (!(top > 0.0)) return out;
+  // Directions both halves determine: M's eigenvalues above 1e-6 of its largest (a direction
+  // either half leaves unexcited has M ≈ 0 there, so its min-norm component does not count).
+  const ParamVector<N> diff = (out.first - out.second).cwiseQuotient(d.cwiseMax(1e-300));
+  double chi2 = 0.0;
+  int dof = 0;
+  ParamVector<N> determined = ParamVector<N>::Zero();  // diff in the directions both halves determine
+  for (int k = 0; k < N; ++k) {
+    const double lambda = eig.eigenvalues()[k];
+    if (!(lambda > 1e-6 * top)) continue;
+    const double proj = eig.eigenvectors().col(k).dot(diff);
+    chi2 += lambda * proj * proj;
+    determined += proj * eig.eigenvectors().col(k);
+    ++dof;
+  }
+  if (dof == 0) return out;
+  out.difference = d.asDiagonal() * determined;
+  out.chi2 = chi2 / kappa;
+  out.dof = dof;
+  // Wilson–Hilferty: χ²_p(k) ≈ k·(1 − 2/(9k) + z_p·√(2/(9k)))³, z at 1 − 10⁻⁴ = 3.7190.
+  const double k = static_cast<double>(dof), v = 2.0 / (9.0 * k);
+  out.threshold = k * std::pow(1.0 - v + 3.7190 * std::sqrt(v), 3);
+  out.available = std::isfinite(out.chi2);
+  return out;
 }
 
 template class BlockCovariance<kNumInertialParams>;

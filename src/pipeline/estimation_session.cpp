@@ -403,6 +403,36 @@ void ApplyBounds(const std::optional<BoundingVolume>& bounds_opt, const std::opt
   result.diagnostics.push_back(std::move(d));
 }
 
+/// halves_disagree: the halves' estimates differ beyond the covariance (HalvesComparison); the
+/// reported covariance (`widened`) already carries their spread.
+template <int N>
+Diagnostic HalvesDiagnostic(const HalvesComparison<N>& h, const ParamMatrix<N>& widened) {
+  Diagnostic d;
+  d.code = std::string(kDiagnosticHalvesDisagree);
+  d.severity = DiagnosticSeverity::kWarning;
+  d.channels = {"mass", "com", "inertia"};
+  const auto com = [](const ParamVector<N>& th) {
+    return th[kMass] > 0.0 ? Vec3(th.template segment<3>(kMcx) / th[kMass]) : Vec3::Constant(std::nan(""));
+  };
+  const Vec3 c1 = com(h.first), c2 = com(h.second);
+  char buf[1024];
+  std::snprintf(buf, sizeof buf,
+                "the log's first %zu and last %zu samples give different payloads: mass %.4g vs %.4g kg, COM "
+                "(%.1f, %.1f, %.1f) vs (%.1f, %.1f, %.1f) mm; their difference is chi2 = %.3g over the %d directions "
+                "both halves determine (p < 1e-4 above %.3g), so the model with the noise the std assume does not "
+                "explain the log alike along it (the payload moved or changed, a force or lever arm the model lacks "
+                "such as an accelerometer away from the sensor origin, a drifting offset, or wrench and motion out of "
+                "step, or motion derivatives the filter cannot follow); the covariance now adds the halves' spread "
+                "(first - second)^2/4: mass +/- %.3g kg",
+                h.first_samples, h.second_samples, h.first[kMass], h.second[kMass], 1e3 * c1.x(), 1e3 * c1.y(),
+                1e3 * c1.z(), 1e3 * c2.x(), 1e3 * c2.y(), 1e3 * c2.z(), h.chi2, h.dof, h.threshold,
+                std::sqrt(std::max(0.0, widened(kMass, kMass))));
+  d.message = buf;
+  d.remedy = "look for what changes along the log: --detect-changes for a payload change, --bias (or --bias-drift) "
+             "for offsets, the motion's source and timing (--robot, the IMU's position); or estimate each part of "
+             "the log on its own and compare";
+  return d;
+}
 
 }  // namespace
 
@@ -864,6 +894,20 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
     covariance /= MovingAverageCascadeNoiseGain(conditioner_.filter_length());
     covariance_source += ", / sum(h^2) of the low-pass for its correlated residuals";
   }
+  // The halves of the log against each other, for the estimators of one constant payload over the
+  // whole log (batch, RLS without forgetting): where they disagree beyond the covariance, the
+  // covariance is too small for this log, and is widened by χ²/dof (halves_disagree).
+  HalvesComparison<N> halves;
+  if (!drift_ && (!recursive() || (rls_ && options.forgetting == 1.0 && options.huber_threshold == 0.0))) {
+    const Vec6 sigma = recursive() ? options.channel_sigma : result.channel_sigma;
+    halves = blocks_.CompareHalves((sigma / sigma.maxCoeff()).cwiseMax(1e-150), covariance, batch_.options().rank_tolerance);
+    if (halves.Disagree()) {
+      // The spread of two batch means: (θ₁ − θ₂)(θ₁ − θ₂)ᵀ/4 is the variance of their mean that
+      // their difference measures (one degree of freedom), in the directions both determine.
+      covariance += 0.25 * halves.difference * halves.difference.transpose();
+      covariance_source += " + the spread of the log's halves ((first - second)(first - second)^T / 4)";
+    }
+  }
   result.covariance = covariance;
   result.excitation = solution.excitation;
   if (drift_) result.excitation = AnalyzeExcitation<N>(information / (information_unit * information_unit));
@@ -928,6 +972,7 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
                                               drift_ != nullptr, options.wrench_sign)) {
     result.diagnostics.push_back(std::move(d));
   }
+  if (halves.Disagree()) result.diagnostics.push_back(HalvesDiagnostic<N>(halves, covariance));
   return result;
 }
 

@@ -296,6 +296,17 @@ TEST(RealData, CleanLogsRaiseNoFalseAlarm) {
   }
 }
 
+// The turn's halves give 0.938 and 0.925 kg (its first and second 1080 samples), far beyond the
+// model covariance's 0.0014 kg: the accelerometer's unknown lever arm. heft says so and widens the
+// mass std by the halves' spread (to about 0.007 kg); the 24 static poses' 0.932 kg is inside.
+TEST(RealData, TheTurnsHalvesDisagreeAndSaySo) {
+  for (const char* log : {"baseline_imu.csv", "baseline.csv"}) {
+    const json j = Estimate(Kuka(log), kMoving, std::string("halves_") + log);
+    EXPECT_TRUE(Has(j, "halves_disagree")) << log;
+    EXPECT_GT(j["std"]["mass"].get<double>(), 0.004) << log;
+  }
+}
+
 TEST(RealData, DISABLED_MissingAccelerationIsAMisfit) {
   // baseline.csv has gravity but not the sensor origin's acceleration: fx's residual is 0.4 N
   // against a noise of 0.035 N at rest. Main's model_misfit does not fire on it (the turning

@@ -471,6 +471,52 @@ TEST(Diagnostics, TimeFiresOnLeapsRepeatsAndAWildTimestamp) {
 
 // The negated log's estimate (mass −m) is far from any consistent payload: projection_large fires
 // beside wrench_sign; on the clean log it does not (nor on the 240 above).
+// --- halves_disagree ------------------------------------------------------------------------------
+
+// A payload 2 % heavier from the middle of the log on, unnoticed (no --detect-changes), behind a
+// 2 Hz low-pass, whose long blocks are too few for the block sandwich (which, given enough blocks,
+// widens the std for such a step itself): the warning fires, and the reported mass std (the same
+// log of one payload: under 5 % of the 0.014 kg step) reaches 0.43 of the step (the halves split
+// where half the samples are, not at the change), so the 95 % interval holds both payloads. The
+// same 6 s of one payload raise nothing (nor do the 240 clean logs above).
+TEST(Diagnostics, HalvesDisagreeFiresWhenThePayloadChangesHalfwayAndWidensTheStd) {
+  const RigidPayload a = MountedPayload(FindWorkshopTool("hammer"), Grasp());
+  RigidPayload b = a;
+  b.mass *= 1.02;
+  const auto joined = [&](const RigidPayload& second, const std::string& name) {
+    SyntheticLogOptions so;
+    so.duration_s = 3.0;
+    so.noise_seed = 3;
+    const std::string pa = PerTestPath(name + "_a.csv"), pb = PerTestPath(name + "_b.csv");
+    WriteSyntheticLog(pa, a, so);
+    so.noise_seed = 4;
+    WriteSyntheticLog(pb, second, so);
+    Csv csv = ReadCsv(pa);
+    const Csv tail = ReadCsv(pb);
+    const double t_end = csv.rows.back()[0];
+    for (std::vector<double> row : tail.rows) {
+      row[0] += t_end + 1e-3;
+      csv.rows.push_back(std::move(row));
+    }
+    LogEstimationOptions o;
+    o.cutoff_hz = 2.0;  // blocks of four filter lengths: too few for the block sandwich (model covariance)
+    return EstimateFromLog(WriteCsv(csv, name + ".csv"), o);
+  };
+  const EstimationResult same = joined(a, "one_payload");
+  EXPECT_EQ(Find(same, kDiagnosticHalvesDisagree), nullptr) << Describe(same);
+  const EstimationResult r = joined(b, "two_payloads");
+  const Diagnostic* d = Find(r, kDiagnosticHalvesDisagree);
+  ASSERT_NE(d, nullptr) << Describe(r);
+  EXPECT_EQ(d->severity, DiagnosticSeverity::kWarning);
+  EXPECT_FALSE(d->remedy.empty());
+  const double step = b.mass - a.mass;
+  EXPECT_GE(r.uncertainty.mass, 0.35 * step) << d->message;
+  EXPECT_LE(r.uncertainty.mass, 0.75 * step) << d->message;
+  EXPECT_LT(std::abs(r.consistent_phi.mass() - 0.5 * (a.mass + b.mass)), 0.25 * step);
+  EXPECT_LT(same.uncertainty.mass, 0.05 * step) << Describe(same);
+  std::printf("  %s\n", d->message.c_str());
+}
+
 TEST(Diagnostics, ProjectionLargeFiresWhenTheProjectionMovesFar) {
   SyntheticLogOptions s;
   s.wrench_sign = -1.0;

@@ -52,6 +52,7 @@ inline constexpr std::string_view kDiagnosticTime = "time";                     
 inline constexpr std::string_view kDiagnosticProjectionLarge = "projection_large";  ///< consistency moved far
 inline constexpr std::string_view kDiagnosticBoundsExcludeCom = "bounds_exclude_com";  ///< --bounds vs the data's COM
 inline constexpr std::string_view kDiagnosticSwinging = "swinging";  ///< a resonance the rigid fit cannot follow
+inline constexpr std::string_view kDiagnosticHalvesDisagree = "halves_disagree";  ///< the log's halves give different payloads
 
 /// The highest severity among `diagnostics` at or above `at_least`, i.e. whether `--fail-on` fires.
 inline bool AnyAtLeast(const std::vector<Diagnostic>& diagnostics, DiagnosticSeverity at_least) noexcept {

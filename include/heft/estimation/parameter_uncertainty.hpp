@@ -86,6 +86,26 @@ struct SandwichReport {
 PayloadUncertainty PropagateUncertainty(const Eigen::VectorXd& theta, const Eigen::MatrixXd& covariance,
                                         const std::string& source = "");
 
+/// The log's first and second half weighed against each other (BlockCovariance::CompareHalves).
+template <int N>
+struct HalvesComparison {
+  bool available = false;  ///< two or more blocks in each half and a direction both determine
+  ParamVector<N> first = ParamVector<N>::Zero(), second = ParamVector<N>::Zero();  ///< each half's estimate
+  std::size_t first_samples = 0, second_samples = 0;
+  /// d = first − second against its covariance κ·(A₁⁻¹ + A₂⁻¹) over the directions both halves
+  /// determine: χ² = dᵀ·M·d / κ with M = A₁·(A₁ + A₂)⁺·A₂ (the halves' information A₁, A₂ in
+  /// series), κ the covariance's mean scale on A⁻¹ (tr(C·A)/rank A), dof the rank of M.
+  double chi2 = 0.0;
+  int dof = 0;
+  /// first − second in the directions both halves determine (zero in the others).
+  ParamVector<N> difference = ParamVector<N>::Zero();
+  /// The χ² quantile at 1 − 10⁻⁴ for dof (Wilson–Hilferty); chi2 above it: the halves disagree.
+  /// (On heft's 240 clean simulated logs chi2/dof has median 1.0, 99th percentile 2.5, largest 3.3
+  /// at dof 10, where this threshold is 3.56: Diagnostics.NoneFiresOnTwoHundredFortyCleanSimulatedLogs.)
+  double threshold = 0.0;
+  bool Disagree() const noexcept { return available && chi2 > threshold; }
+};
+
 /// Streaming block accumulators for the cluster-robust (sandwich) parameter covariance (file
 /// comment). Feed it the same samples the estimator took. N = 10 or 16.
 template <int N>
@@ -121,6 +141,15 @@ class BlockCovariance {
 
   /// The total information Σ YᵀWY with W = diag(1/channel_sigma²).
   ParamMatrix<N> Information(const Vec6& channel_sigma) const noexcept;
+
+  /// The samples up to the block in which half of them is reached, against the rest: each half's
+  /// weighted least-squares estimate (weights 1/channel_sigma², pseudo-inverse at rank_tolerance)
+  /// and the χ² of their difference under `covariance`, the whole log's covariance of the
+  /// estimate (HalvesComparison). A model that explains the log with the noise the covariance
+  /// assumes gives χ² ~ χ²(dof); a payload that changed, an unmodelled force or lever arm or a
+  /// drifting offset make the halves differ by more. Not available with fewer than four blocks.
+  HalvesComparison<N> CompareHalves(const Vec6& channel_sigma, const ParamMatrix<N>& covariance,
+                                    double rank_tolerance = kDefaultRankTolerance) const;
 
   /// Fewest blocks for which heft uses the sandwich estimate (50, or 3·N if more): with fewer, the
   /// estimate of the meat matrix is too noisy and its intervals too short even with CR1 and t(G−1).
