@@ -307,7 +307,10 @@ HalvesComparison<N> BlockCovariance<N>::CompareHalves(const Vec6& channel_sigma,
   if (!(top > 0.0)) return out;
   // Directions both halves determine: M's eigenvalues above 1e-6 of its largest (a direction
   // either half leaves unexcited has M ≈ 0 there, so its min-norm component does not count).
-  const ParamVector<N> diff = (out.first - out.second).cwiseQuotient(d.cwiseMax(1e-300));
+  // A parameter no sample informs (A_ii = 0: a column of zeros, e.g. the inertia of a log that never
+  // turns) has d_i = 0 and no place in the comparison.
+  ParamVector<N> diff = ParamVector<N>::Zero();
+  for (int i = 0; i < N; ++i) diff[i] = d[i] > 0.0 ? (out.first[i] - out.second[i]) / d[i] : 0.0;
   double chi2 = 0.0;
   int dof = 0;
   ParamVector<N> determined = ParamVector<N>::Zero();  // diff in the directions both halves determine

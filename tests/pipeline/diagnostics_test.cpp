@@ -515,6 +515,21 @@ TEST(Diagnostics, HalvesDisagreeFiresWhenThePayloadChangesHalfwayAndWidensTheStd
   EXPECT_LT(std::abs(r.consistent_phi.mass() - 0.5 * (a.mass + b.mass)), 0.25 * step);
   EXPECT_LT(same.uncertainty.mass, 0.05 * step) << Describe(same);
   std::printf("  %s\n", d->message.c_str());
+  // A log that never turns (its inertia columns all zero, so no half informs them) compares what it
+  // determines and raises nothing.
+  SyntheticLogOptions so;
+  so.duration_s = 6.0;
+  so.motion.angle_amplitude_rad = 0.0;
+  const std::string path = PerTestPath("no_turn.csv");
+  WriteSyntheticLog(path, a, so);
+  for (const double cutoff : {2.0, 0.0}) {
+    LogEstimationOptions o;
+    if (cutoff > 0.0) o.cutoff_hz = cutoff;
+    const EstimationResult t = EstimateFromLog(path, o);
+    EXPECT_EQ(Find(t, kDiagnosticHalvesDisagree), nullptr) << Describe(t);
+    EXPECT_TRUE(std::isfinite(t.uncertainty.mass)) << t.uncertainty.source;
+    EXPECT_NEAR(t.consistent_phi.mass(), a.mass, 0.01 * a.mass);
+  }
 }
 
 TEST(Diagnostics, ProjectionLargeFiresWhenTheProjectionMovesFar) {
