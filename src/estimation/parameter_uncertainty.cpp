@@ -288,9 +288,11 @@ HalvesComparison<N> BlockCovariance<N>::CompareHalves(const Vec6& channel_sigma,
   out.second = SolveNormalEquations<N>(A[1], r[1], rank_tolerance).theta;
   // In Jacobi-equilibrated coordinates (D·A·D, D = diag(A)^(−1/2)), where χ² is the same and the
   // ranks are read on one scale.
+  // A parameter no sample informs (A_ii = 0: a column of zeros, e.g. the inertia of a log that never
+  // turns) has no scale there: the comparison is then not available.
   const ParamMatrix<N> A_all = A[0] + A[1];
-  ParamVector<N> d = ParamVector<N>::Ones();
-  for (int i = 0; i < N; ++i) d[i] = A_all(i, i) > 0.0 ? 1.0 / std::sqrt(A_all(i, i)) : 0.0;
+  if (!(A_all.diagonal().array() > 0.0).all()) return out;
+  const ParamVector<N> d = A_all.diagonal().cwiseSqrt().cwiseInverse();
   const auto scaled = [&](const ParamMatrix<N>& X) { return ParamMatrix<N>(d.asDiagonal() * X * d.asDiagonal()); };
   const ParamMatrix<N> S0 = scaled(A[0]), S1 = scaled(A[1]), S = S0 + S1;
   const NormalEquationSolution<N> all = SolveNormalEquations<N>(S, ParamVector<N>::Zero(), rank_tolerance);
@@ -307,10 +309,7 @@ HalvesComparison<N> BlockCovariance<N>::CompareHalves(const Vec6& channel_sigma,
   if (!(top > 0.0)) return out;
   // Directions both halves determine: M's eigenvalues above 1e-6 of its largest (a direction
   // either half leaves unexcited has M ≈ 0 there, so its min-norm component does not count).
-  // A parameter no sample informs (A_ii = 0: a column of zeros, e.g. the inertia of a log that never
-  // turns) has d_i = 0 and no place in the comparison.
-  ParamVector<N> diff = ParamVector<N>::Zero();
-  for (int i = 0; i < N; ++i) diff[i] = d[i] > 0.0 ? (out.first[i] - out.second[i]) / d[i] : 0.0;
+  const ParamVector<N> diff = (out.first - out.second).cwiseQuotient(d);
   double chi2 = 0.0;
   int dof = 0;
   ParamVector<N> determined = ParamVector<N>::Zero();  // diff in the directions both halves determine

@@ -896,7 +896,7 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
   }
   // The halves of the log against each other, for the estimators of one constant payload over the
   // whole log (batch, RLS without forgetting): where they disagree beyond the covariance, the
-  // covariance is too small for this log, and is widened by χ²/dof (halves_disagree).
+  // covariance is too small for this log, and their spread is added to it (halves_disagree).
   HalvesComparison<N> halves;
   if (!drift_ && (!recursive() || (rls_ && options.forgetting == 1.0 && options.huber_threshold == 0.0))) {
     const Vec6 sigma = recursive() ? options.channel_sigma : result.channel_sigma;

@@ -246,9 +246,8 @@ static_assert(kMaxRowsInMemory >= 2 * static_cast<std::size_t>(kMaxSegmentLength
 /// for an estimate from them without reading the log again (Sample).
 ///
 /// Beside the parse (Reserve, for a log of kAheadRows or more, on a machine with two or more
-/// hardware threads): a second thread
-/// faults the reserved rows' pages in (MADV_POPULATE_WRITE, which leaves what is in them alone) ahead
-/// of the parser, then pushes the rows, as they are kept, into the Welch spectrum of the longest
+/// hardware threads): a second thread faults the reserved rows' pages in (MADV_POPULATE_WRITE,
+/// which leaves what is in them alone) ahead of the parser, then pushes the rows, as they are kept, into the Welch spectrum of the longest
 /// segment length, the one Choose takes for any log of three such segments. Choose uses that
 /// spectrum only where it would take the same length of the same rows at the same rate (Push and
 /// PushRows give the same spectrum to the last bit), so the cutoff is the same with or without the

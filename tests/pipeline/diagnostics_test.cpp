@@ -515,8 +515,8 @@ TEST(Diagnostics, HalvesDisagreeFiresWhenThePayloadChangesHalfwayAndWidensTheStd
   EXPECT_LT(std::abs(r.consistent_phi.mass() - 0.5 * (a.mass + b.mass)), 0.25 * step);
   EXPECT_LT(same.uncertainty.mass, 0.05 * step) << Describe(same);
   std::printf("  %s\n", d->message.c_str());
-  // A log that never turns (its inertia columns all zero, so no half informs them) compares what it
-  // determines and raises nothing.
+  // A log that never turns (its inertia columns all zero) raises nothing: the comparison is not
+  // available where a parameter has no information at all.
   SyntheticLogOptions so;
   so.duration_s = 6.0;
   so.motion.angle_amplitude_rad = 0.0;

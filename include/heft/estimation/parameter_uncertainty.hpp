@@ -147,7 +147,8 @@ class BlockCovariance {
   /// and the χ² of their difference under `covariance`, the whole log's covariance of the
   /// estimate (HalvesComparison). A model that explains the log with the noise the covariance
   /// assumes gives χ² ~ χ²(dof); a payload that changed, an unmodelled force or lever arm or a
-  /// drifting offset make the halves differ by more. Not available with fewer than four blocks.
+  /// drifting offset make the halves differ by more. Not available with fewer than four blocks, or
+  /// when a parameter has no information at all (a column of zeros).
   HalvesComparison<N> CompareHalves(const Vec6& channel_sigma, const ParamMatrix<N>& covariance,
                                     double rank_tolerance = kDefaultRankTolerance) const;
 
