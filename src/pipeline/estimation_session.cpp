@@ -1533,7 +1533,9 @@ std::string EstimationSession::Fingerprint() const {
   // /3: the state holds the log-health monitor (runs, extremes, time steps, noise) and the sums of
   // the offset check; a /2 checkpoint is refused.
   // /4: and the residual-trend bins of the offset_drift test; a /3 checkpoint is refused.
-  std::string f = "heft-estimation-session/4";
+  // /5: the sensor-frame conditioner's filter holds 22 channels (12 regressor signals), not 70; a
+  // /4 checkpoint is refused.
+  std::string f = "heft-estimation-session/5";
   char buf[64];
   const auto number = [&](const char* key, double v) {
     std::snprintf(buf, sizeof buf, " %s=%a", key, v);

@@ -14,10 +14,70 @@ namespace heft {
 
 namespace {
 
-constexpr int kT = 0;       // offsets into the filtered vector
+constexpr int kT = 0;  // offsets into the filtered vector
 constexpr int kF = 1;
-constexpr int kY = 7;
-constexpr int kW = 67;
+constexpr int kY = 7;  // the 12 signals of RegressorSignals
+constexpr int kW = 19;
+
+/// The distinct entries of RigidRegressor(s, ω, α = 0), each exactly as RigidRegressor computes it:
+/// sx, sy, sz, −(ωy²+ωz²), −(ωx²+ωz²), −(ωx²+ωy²), ωxωy, ωxωz, ωyωz, ωy²−ωz², ωz²−ωx², ωx²−ωy².
+void RegressorSignals(const Vec3& s, const Vec3& w, double* r) noexcept {
+  const double wxx = w.x() * w.x(), wyy = w.y() * w.y(), wzz = w.z() * w.z();
+  r[0] = s.x();
+  r[1] = s.y();
+  r[2] = s.z();
+  r[3] = -(wyy + wzz);
+  r[4] = -(wxx + wzz);
+  r[5] = -(wxx + wyy);
+  r[6] = w.x() * w.y();
+  r[7] = w.x() * w.z();
+  r[8] = w.y() * w.z();
+  r[9] = wyy - wzz;
+  r[10] = wzz - wxx;
+  r[11] = wxx - wyy;
+}
+
+/// RigidRegressor's Y₀ (α = 0) from the filtered signals f of RegressorSignals: where Y₀ holds −x
+/// (or 0 − x), the filter's output of that entry is 0.0 − G(x) bit for bit (round-to-nearest is
+/// symmetric, and the filter's sums, started at +0, never hold −0, so an all-zero input gives +0,
+/// as 0.0 − (+0) does); where it holds x + 0 or x − 0, G(x).
+void RegressorFromSignals(const double* f, Regressor10& Y) noexcept {
+  const auto neg = [](double v) { return 0.0 - v; };
+  Y.setZero();
+  Y(0, kMass) = f[0];
+  Y(1, kMass) = f[1];
+  Y(2, kMass) = f[2];
+  Y(0, kMcx) = f[3];
+  Y(0, kMcy) = f[6];
+  Y(0, kMcz) = f[7];
+  Y(1, kMcx) = f[6];
+  Y(1, kMcy) = f[4];
+  Y(1, kMcz) = f[8];
+  Y(2, kMcx) = f[7];
+  Y(2, kMcy) = f[8];
+  Y(2, kMcz) = f[5];
+  Y(3, kMcy) = f[2];
+  Y(3, kMcz) = neg(f[1]);
+  Y(4, kMcx) = neg(f[2]);
+  Y(4, kMcz) = f[0];
+  Y(5, kMcx) = f[1];
+  Y(5, kMcy) = neg(f[0]);
+  Y(3, kIxy) = neg(f[7]);
+  Y(3, kIxz) = f[6];
+  Y(3, kIyy) = neg(f[8]);
+  Y(3, kIyz) = f[9];
+  Y(3, kIzz) = f[8];
+  Y(4, kIxx) = f[7];
+  Y(4, kIxy) = f[8];
+  Y(4, kIxz) = f[10];
+  Y(4, kIyz) = neg(f[6]);
+  Y(4, kIzz) = neg(f[7]);
+  Y(5, kIxx) = neg(f[6]);
+  Y(5, kIxy) = f[11];
+  Y(5, kIxz) = neg(f[8]);
+  Y(5, kIyy) = f[6];
+  Y(5, kIyz) = f[7];
+}
 
 bool AllFinite(const LogSample& s) noexcept {
   return std::isfinite(s.t) && s.wrench.allFinite() && s.specific_force_S.allFinite() && s.w_WS_S.allFinite() &&
@@ -74,10 +134,8 @@ ConditionerStatus SampleConditioner::Push(const LogSample& in, ConditionedSample
   FilterVector x;
   x[kT] = in.t - clock_.origin();
   x.segment<6>(kF) = F;
-  Regressor10 Y0;
   // Everything but the α terms from the raw signals; α is added after filtering.
-  RigidRegressor(SensorMotion{in.specific_force_S, in.w_WS_S, Vec3::Zero()}, Y0);
-  x.segment<60>(kY) = Eigen::Map<const Eigen::Matrix<double, 60, 1>>(Y0.data());
+  RegressorSignals(in.specific_force_S, in.w_WS_S, x.data() + kY);
   x.segment<3>(kW) = options_.derive_angular_acceleration ? in.w_WS_S : in.alpha_WS_S;
   FilterVector y;
   ++pending_;
@@ -103,7 +161,7 @@ ConditionerStatus SampleConditioner::Push(const LogSample& in, ConditionedSample
   --pending_;
   out.t = center[kT] + clock_.origin();
   out.F = center.segment<6>(kF);
-  out.Y = Eigen::Map<const Regressor10>(center.segment<60>(kY).data());
+  RegressorFromSignals(center.data() + kY, out.Y);
   AddAngularAccelerationTerms(alpha, out.Y);
   return ConditionerStatus::kReady;
 }

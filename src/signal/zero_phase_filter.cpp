@@ -114,7 +114,7 @@ bool MovingAverageCascade<Dim>::Push(const Vector& input, Vector& output) noexce
 
 template class MovingAverageCascade<3>;
 template class MovingAverageCascade<6>;
-template class MovingAverageCascade<70>;
+template class MovingAverageCascade<22>;
 template class MovingAverageCascade<1 + 6 + 2 * kMaxJoints>;
 
 }  // namespace heft

@@ -6,6 +6,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -21,6 +22,7 @@
 #include "heft/pipeline/sample_conditioner.hpp"
 #include "heft/signal/spectrum.hpp"
 #include "heft/signal/zero_phase_filter.hpp"
+#include "heft/spatial/so3.hpp"
 #include "heft/robot/robot_loader.hpp"
 #include "heft/sim/payload_source.hpp"
 #include "heft/sim/simulation.hpp"
@@ -262,6 +264,120 @@ TEST(SampleConditioner, FilteredSamplesObeyTheLinearModelExactly) {
   EXPECT_LT(worst, 1e-12);
   EXPECT_LT(worst_derived, 1e-5);
   EXPECT_GT(worst_derived, 0.0);
+}
+
+/// The conditioner as it was before it filtered 12 signals: all 70 entries of [t − t0; F; vec(Y₀);
+/// ω or α] through the cascade, here as twelve cascades of 6 channels (the filter works channel by
+/// channel, so that is the same arithmetic), then α's terms added to the filtered Y₀.
+class FullVectorConditioner {
+ public:
+  explicit FullVectorConditioner(const SampleConditionerOptions& o)
+      : o_(o), clock_(o.gap_factor / o.rate_hz) {
+    const int length = MovingAverageLengthForCutoff(o.cutoff_hz, o.rate_hz);
+    for (int c = 0; c < 12; ++c) filters_.emplace_back(length);
+  }
+  bool Push(const LogSample& in, ConditionedSample& out) {
+    using V = Eigen::Matrix<double, 72, 1>;
+    if (clock_.Advance(in.t)) {
+      for (auto& f : filters_) f.Reset();
+      count_ = 0;
+    }
+    V x = V::Zero();
+    x[0] = in.t - clock_.origin();
+    x.segment<6>(1) = o_.wrench_sign * in.wrench;
+    const Regressor10 Y0 = RigidRegressor(SensorMotion{in.specific_force_S, in.w_WS_S, Vec3::Zero()});
+    x.segment<60>(7) = Eigen::Map<const Eigen::Matrix<double, 60, 1>>(Y0.data());
+    x.segment<3>(67) = o_.derive_angular_acceleration ? in.w_WS_S : in.alpha_WS_S;
+    V y;
+    bool ready = true;
+    for (int c = 0; c < 12; ++c) {
+      Eigen::Matrix<double, 6, 1> yc;
+      ready = filters_[static_cast<std::size_t>(c)].Push(x.segment<6>(6 * c), yc) && ready;
+      y.segment<6>(6 * c) = yc;
+    }
+    if (!ready) return false;
+    V center;
+    Vec3 alpha;
+    if (o_.derive_angular_acceleration) {
+      window_[0] = window_[1];
+      window_[1] = window_[2];
+      window_[2] = y;
+      if (count_ < 3) ++count_;
+      if (count_ < 3) return false;
+      const double dt = window_[2][0] - window_[0][0];
+      if (!(dt > 0.0)) return false;
+      alpha = (window_[2].segment<3>(67) - window_[0].segment<3>(67)) / dt;
+      center = window_[1];
+    } else {
+      center = y;
+      alpha = y.segment<3>(67);
+    }
+    out.t = center[0] + clock_.origin();
+    out.F = center.segment<6>(1);
+    out.Y = Eigen::Map<const Regressor10>(center.segment<60>(7).data());
+    out.Y.block<3, 3>(0, kMcx) += Skew(alpha);
+    out.Y.block<3, 6>(3, kIxx) += InertiaProductMatrix(alpha);
+    return true;
+  }
+
+ private:
+  SampleConditionerOptions o_;
+  SegmentClock clock_;
+  std::vector<MovingAverageCascade<6>> filters_;
+  Eigen::Matrix<double, 72, 1> window_[3];
+  int count_ = 0;
+};
+
+bool SameBits(const double* a, const double* b, std::size_t n) { return std::memcmp(a, b, n * sizeof(double)) == 0; }
+
+TEST(SampleConditioner, FilteringTwelveSignalsGivesTheFilteredRegressorBitForBit) {
+  // Noisy motion, a stretch at rest with ω exactly zero (signed zeros in the input), a gap that
+  // restarts the filter; measured and derived α, both wrench signs.
+  std::mt19937_64 rng(71);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const RigidPayload payload = test::RandomPayload(rng);
+  std::vector<LogSample> log;
+  for (const auto& s : test::TrajectorySamples(payload, 4000, 1000.0, 9)) {
+    LogSample in{s.t, s.wrench, s.motion.specific_force_S, s.motion.w_WS_S, s.motion.alpha_WS_S};
+    for (int c = 0; c < 6; ++c) in.wrench[c] += 0.05 * noise(rng);
+    for (int c = 0; c < 3; ++c) {
+      in.specific_force_S[c] += 0.02 * noise(rng);
+      in.w_WS_S[c] += 0.005 * noise(rng);
+      in.alpha_WS_S[c] += 0.5 * noise(rng);
+    }
+    const std::size_t k = log.size();
+    if (k >= 1000 && k < 1500) {
+      in.w_WS_S = Vec3(0.0, -0.0, k % 2 ? 0.0 : -0.0);
+      in.alpha_WS_S = Vec3(-0.0, 0.0, 0.0);
+      in.specific_force_S = Vec3(-0.0, 0.0, 9.81);
+    }
+    if (k >= 2500) in.t += 1.0;  // a gap
+    log.push_back(in);
+  }
+  for (const bool derive : {false, true}) {
+    for (const double sign : {1.0, -1.0}) {
+      SampleConditionerOptions o;
+      o.filter = true;
+      o.derive_angular_acceleration = derive;
+      o.wrench_sign = sign;
+      o.cutoff_hz = 7.0;
+      o.rate_hz = 1000.0;
+      SampleConditioner conditioner(o);
+      FullVectorConditioner reference(o);
+      std::size_t ready = 0, same = 0;
+      for (const LogSample& in : log) {
+        ConditionedSample a, b;
+        const bool got = conditioner.Push(in, a) == ConditionerStatus::kReady;
+        ASSERT_EQ(got, reference.Push(in, b));
+        if (!got) continue;
+        ++ready;
+        if (a.t == b.t && SameBits(a.Y.data(), b.Y.data(), 60) && SameBits(a.F.data(), b.F.data(), 6)) ++same;
+      }
+      EXPECT_EQ(conditioner.restarts(), 1u);
+      EXPECT_GT(ready, 3000u) << "derive " << derive;
+      EXPECT_EQ(same, ready) << "derive " << derive << ", sign " << sign;
+    }
+  }
 }
 
 TEST(SampleConditioner, GapRestartsTheFilter) {

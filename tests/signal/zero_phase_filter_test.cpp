@@ -52,18 +52,18 @@ TEST(MovingAverageCascade, EqualsTheStageByStageCascadeBitForBit) {
   std::mt19937 rng(3);
   std::normal_distribution<double> noise(0.0, 1.0);
   for (int L : {1, 3, 7, 71}) {
-    MovingAverageCascade<70> filter(L);
-    ReferenceCascade<70> reference(L);
+    MovingAverageCascade<22> filter(L);
+    ReferenceCascade<22> reference(L);
     for (int k = 0; k < 3000; ++k) {
-      Eigen::Matrix<double, 70, 1> in;
-      for (int c = 0; c < 70; ++c) in[c] = std::sin(0.003 * k * (c + 1)) * (1.0 + c) + 1e-3 * noise(rng);
-      Eigen::Matrix<double, 70, 1> a = Eigen::Matrix<double, 70, 1>::Zero(), b = a;
+      Eigen::Matrix<double, 22, 1> in;
+      for (int c = 0; c < 22; ++c) in[c] = std::sin(0.003 * k * (c + 1)) * (1.0 + c) + 1e-3 * noise(rng);
+      Eigen::Matrix<double, 22, 1> a = Eigen::Matrix<double, 22, 1>::Zero(), b = a;
       const bool ready = filter.Push(in, a);
       ASSERT_EQ(ready, reference.Push(in, b)) << L << " " << k;
       if (ready) ASSERT_EQ(0, std::memcmp(a.data(), b.data(), sizeof a)) << "length " << L << ", sample " << k;
       if (k == 1500) {  // after a reset, from empty rings again
         filter.Reset();
-        reference = ReferenceCascade<70>(L);
+        reference = ReferenceCascade<22>(L);
       }
     }
   }

@@ -10,7 +10,12 @@
 /// acceleration part, linear in α, takes α = d/dt G(ω) by a central difference of the filtered
 /// gyro — the same as G(dω/dt) since G and d/dt commute. Plain finite differences of a noisy gyro
 /// would inject white noise of σ_ω·√2/(2Δt) into α (3.5 rad/s² for σ_ω = 0.005 rad/s at 1 kHz)
-/// and bias the inertia; here the noise is cut with everything above the cutoff.
+/// and bias the inertia; here the noise is cut with everything above the cutoff. Of the 60 entries
+/// of the regressor without α, 24 are zero and the others are 12 distinct signals or their negatives
+/// (s, ωᵢωⱼ and sums and differences of ωᵢ²): those 12 are filtered and the filtered regressor is
+/// assembled from them — the numbers filtering all 60 gives, to the last bit (the filter works
+/// channel by channel and commutes exactly with negation; test
+/// SampleConditioner.FilteringTwelveSignalsGivesTheFilteredRegressorBitForBit).
 
 #include <cstddef>
 #include <optional>
@@ -129,10 +134,11 @@ class SampleConditioner {
   }
 
  private:
-  using FilterVector = Eigen::Matrix<double, 70, 1>;  // [t − t0; F (6); vec(Y₀) (60); ω or α (3)]
+  // [t − t0; F (6); the 12 distinct entries of Y₀ (sample_conditioner.cpp); ω or α (3)]
+  using FilterVector = Eigen::Matrix<double, 22, 1>;
   SampleConditionerOptions options_;
   bool filtering_;
-  MovingAverageCascade<70> filter_;
+  MovingAverageCascade<22> filter_;
   SegmentClock clock_;
   // The last three filter outputs, for the central difference of ω.
   FilterVector window_[3];

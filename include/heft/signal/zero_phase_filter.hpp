@@ -73,7 +73,7 @@ class MovingAverageCascade {
 
 extern template class MovingAverageCascade<3>;
 extern template class MovingAverageCascade<6>;
-extern template class MovingAverageCascade<70>;
+extern template class MovingAverageCascade<22>;  // sensor-frame logs
 extern template class MovingAverageCascade<1 + 6 + 2 * kMaxJoints>;  // joint-space logs
 
 }  // namespace heft
