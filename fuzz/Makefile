@@ -29,12 +29,30 @@ LIB_SRCS := io/csv_log.cpp io/shape_file.cpp pipeline/payload_prior.cpp io/mcap_
   inertia/inertial_parameters.cpp inertia/converters.cpp model/regressor.cpp \
   signal/zero_phase_filter.cpp
 
-LIB_OBJS := $(addprefix $(OUT)/obj/,$(LIB_SRCS:.cpp=.o))
+# The library sources are compiled as a few unity units (each #includes a group of them): under
+# ASan + UBSan most of a unit's time is code generation for the Eigen templates it instantiates, and
+# a unit generates each once, however many of its sources use it (the 14 estimation sources: 157 s
+# of CPU as one unit, 251 s as two, 312 s one by one). The sources' file-local names are distinct
+# within a group so that they can share a unit. The largest group first: with `make -j2` it takes
+# one core while the other three follow one another on the other.
+UNITY_numeric := $(filter estimation/% inertia/% model/% signal/%,$(LIB_SRCS))
+UNITY_pipeline := $(filter pipeline/%,$(LIB_SRCS))
+UNITY_io := $(filter io/%,$(LIB_SRCS))
+UNITY_robot := $(filter robot/%,$(LIB_SRCS))
+UNITY_GROUPS := numeric pipeline io robot
+ifneq ($(sort $(LIB_SRCS)),$(sort $(foreach g,$(UNITY_GROUPS),$(UNITY_$(g)))))
+  $(error fuzz/Makefile: the unity groups do not cover LIB_SRCS exactly)
+endif
+
+LIB_OBJS := $(addprefix $(OUT)/unity/,$(addsuffix .o,$(UNITY_GROUPS)))
 
 all: $(addprefix $(OUT)/,$(TARGETS))
 
-$(OUT)/obj/%.o: $(ROOT)/src/%.cpp
+$(OUT)/unity/%.cpp: $(ROOT)/fuzz/Makefile
 	@mkdir -p $(dir $@)
+	printf '#include "%s"\n' $(UNITY_$*) > $@
+
+$(OUT)/unity/%.o: $(OUT)/unity/%.cpp
 	$(CXX) $(CXXFLAGS) -fsanitize=fuzzer-no-link -MMD -MP -c $< -o $@
 
 $(OUT)/obj/fuzz/%.o: $(ROOT)/fuzz/%.cpp

@@ -9,7 +9,8 @@
 # exception); the input that triggered it is in build-fuzz/artifacts/<target>/. Exits 77 (CTest:
 # skipped) when clang++-14 or libFuzzer (libclang-rt-14-dev) is missing.
 #   usage: scripts/fuzz.sh (--smoke | --long SECONDS | --build) [TARGET...]
-# Environment: HEFT_FUZZ_JOBS (make -j, default nproc), HEFT_FUZZ_SMOKE_S (default 10).
+# Environment: HEFT_FUZZ_JOBS (make -j, and the targets fuzzed at a time; default nproc),
+# HEFT_FUZZ_SMOKE_S (default 10).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
@@ -54,31 +55,45 @@ max_len() {
 export ASAN_OPTIONS="detect_leaks=1:allocator_may_return_null=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 export LSAN_OPTIONS="suppressions=$root/fuzz/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
-failed=()
-for t in "${targets[@]}"; do
-  bin="$out/fuzz_$t"
-  art="$out/artifacts/$t/"
-  work="$out/corpus/$t"   # new inputs go here, not into the repository's corpus
-  mkdir -p "$art" "$work"
-  log="$out/fuzz_$t.log"
-  common=(-timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=1024 -max_len="$(max_len "$t")" -artifact_prefix="$art")
+# One target: its regressions, then fuzzing; what it prints goes to $out/report_<target>, and it
+# exits non-zero on a finding.
+run_target() {
+  local t="$1" bin="$out/fuzz_$1" art="$out/artifacts/$1/" work="$out/corpus/$1" log="$out/fuzz_$1.log"
+  mkdir -p "$art" "$work"  # the fuzzer's new inputs go to $work, not into the repository's corpus
+  local common=(-timeout=10 -rss_limit_mb=2048 -malloc_limit_mb=1024 -max_len="$(max_len "$t")" -artifact_prefix="$art")
   # 1. every regression input once (each was a crash or hang once, fixed since).
   if compgen -G "fuzz/regressions/$t/*" >/dev/null; then
     if ! "$bin" "${common[@]}" -runs=1 fuzz/regressions/"$t"/* >"$log.regressions" 2>&1; then
-      tail -40 "$log.regressions"; echo "fuzz.sh: $t: a regression input fails again" >&2; failed+=("$t"); continue
+      tail -40 "$log.regressions"; echo "fuzz.sh: $t: a regression input fails again"; return 1
     fi
   fi
   # 2. fuzzing from the corpus. -close_fd_mask=1: the targets' own stdout is noise.
   if "$bin" "${common[@]}" -max_total_time="$seconds" -print_final_stats=1 -close_fd_mask=1 \
        "$work" "fuzz/corpus/$t" >"$log" 2>&1; then
+    local stats cov
     stats=$(grep -aE "stat::number_of_executed_units|stat::peak_rss_mb" "$log" | awk '{print $2}' | paste -sd' ')
     cov=$(grep -aoE "cov: [0-9]+" "$log" | tail -1)
     echo "fuzz.sh: $t: ok (${seconds} s; runs, peak RSS MB: $stats; $cov)"
   else
     tail -60 "$log"
-    echo "fuzz.sh: $t: FINDING (log $log; input in $art)" >&2
-    failed+=("$t")
+    echo "fuzz.sh: $t: FINDING (log $log; input in $art)"
+    return 1
   fi
+}
+
+# The targets run HEFT_FUZZ_JOBS (default nproc) at a time, each for its own $seconds; their reports
+# are printed in the targets' order.
+jobs_max="${HEFT_FUZZ_JOBS:-$(nproc)}"
+declare -A pid_of=()
+for t in "${targets[@]}"; do
+  while [[ $(jobs -rp | wc -l) -ge $jobs_max ]]; do wait -n || true; done
+  run_target "$t" > "$out/report_$t" 2>&1 &
+  pid_of[$t]=$!
+done
+failed=()
+for t in "${targets[@]}"; do
+  if ! wait "${pid_of[$t]}"; then failed+=("$t"); fi
+  cat "$out/report_$t"
 done
 echo "fuzz.sh: $mode run of ${#targets[@]} targets took $(( $(date +%s) - start )) s"
 if [[ ${#failed[@]} -gt 0 ]]; then

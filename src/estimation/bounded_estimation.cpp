@@ -33,13 +33,13 @@ std::string Num(double v) {
   return buf;
 }
 
-Mat4 PseudoInertiaOf(const Vector10d& psi) noexcept {
+Mat4 ScaledPseudoInertia(const Vector10d& psi) noexcept {
   Mat4 J = Mat4::Zero();
   for (int i = 0; i < kNumInertialParams; ++i) J += psi[i] * PseudoInertiaBasis(i);
   return J;
 }
 
-Vector10d ScaleDiagonal(double length) noexcept {
+Vector10d ScaledCoordinates(double length) noexcept {
   const double l2 = length * length;
   Vector10d d;
   d << 1.0, length, length, length, l2, l2, l2, l2, l2, l2;
@@ -63,7 +63,7 @@ struct Problem {
 /// log det J(ψ) and Σ log s_k, false outside the set; K = J⁻¹ and s the slacks if asked.
 bool Barrier(const Problem& p, const Vector10d& psi, double& logdet, double& logslack, Mat4* K,
              std::array<double, kMaxQuadrics>* s) {
-  const Eigen::LLT<Mat4> llt(PseudoInertiaOf(psi));
+  const Eigen::LLT<Mat4> llt(ScaledPseudoInertia(psi));
   if (llt.info() != Eigen::Success) return false;
   double b = 0.0;
   for (int i = 0; i < 4; ++i) {
@@ -400,7 +400,7 @@ InteriorSolution<N> InteriorEstimate(const ParamVector<N>& theta_hat, const Para
     const double lmax = e.eigenvalues()[3];
     return lmax > 0 ? e.eigenvalues()[0] / lmax : kNaN;
   };
-  const Vector10d D = ScaleDiagonal(options.length_scale);
+  const Vector10d D = ScaledCoordinates(options.length_scale);
 
   InteriorSolution<N> out;
   out.theta = theta_hat;
@@ -410,7 +410,7 @@ InteriorSolution<N> InteriorEstimate(const ParamVector<N>& theta_hat, const Para
     if (inside) {
       out.unchanged = true;
       out.converged = true;
-      out.margin = margin_of(PseudoInertiaOf(phi_hat.cwiseQuotient(D)));
+      out.margin = margin_of(ScaledPseudoInertia(phi_hat.cwiseQuotient(D)));
       out.bounds_margin = bounds_margin(J_hat_phi);
       out.riemannian_distance = 0.0;
       return out;
@@ -463,7 +463,7 @@ InteriorSolution<N> InteriorEstimate(const ParamVector<N>& theta_hat, const Para
   double logdet_J0s = 0.0;  // log det of J₀ in the scaled coordinates
   if (prior) {
     const Vector10d psi0_prior = InertialParameters::FromPseudoInertia(J0).vector().cwiseQuotient(D);
-    const Eigen::LLT<Mat4> llt(PseudoInertiaOf(psi0_prior));
+    const Eigen::LLT<Mat4> llt(ScaledPseudoInertia(psi0_prior));
     const Mat4 K0 = llt.solve(Mat4::Identity());
     for (int i = 0; i < kNumInertialParams; ++i) p.c[i] = (K0 * PseudoInertiaBasis(i)).trace();
     for (int i = 0; i < 4; ++i) logdet_J0s += 2.0 * std::log(llt.matrixLLT()(i, i));
@@ -492,7 +492,7 @@ InteriorSolution<N> InteriorEstimate(const ParamVector<N>& theta_hat, const Para
     Jb(3, 3) = m0;
     psi0 = InertialParameters::FromPseudoInertia(Jb).vector().cwiseQuotient(D);
   } else if (!have_start) {
-    const Mat4 Jh = PseudoInertiaOf(p.psi_hat);
+    const Mat4 Jh = ScaledPseudoInertia(p.psi_hat);
     const Eigen::SelfAdjointEigenSolver<Mat4> je(Jh);
     const double js = je.eigenvalues().cwiseAbs().maxCoeff();
     const double floor = js > 0 ? 1e-3 * js : 1e-9;
@@ -616,7 +616,7 @@ InteriorSolution<N> InteriorEstimate(const ParamVector<N>& theta_hat, const Para
   }
 
   Vector10d phi = psi.cwiseProduct(D);
-  const Mat4 J_opt = PseudoInertiaOf(psi);
+  const Mat4 J_opt = ScaledPseudoInertia(psi);
   for (double eps = 1e-14; !InertialParameters(phi).CheckConsistency().consistent() && eps <= 1.0; eps *= 10.0) {
     phi = InertialParameters::FromPseudoInertia(J_opt + eps * J_opt.norm() * Mat4::Identity()).vector().cwiseProduct(D);
   }
@@ -627,7 +627,7 @@ InteriorSolution<N> InteriorEstimate(const ParamVector<N>& theta_hat, const Para
   const ParamVector<N> move = out.theta - theta_hat;
   out.chi_square = std::max(0.0, move.dot(Asym * move));
   const Mat4 J_phi = InertialParameters(phi).PseudoInertia();
-  out.margin = margin_of(PseudoInertiaOf(phi.cwiseQuotient(D)));
+  out.margin = margin_of(ScaledPseudoInertia(phi.cwiseQuotient(D)));
   out.bounds_margin = bounds_margin(J_phi);
   out.riemannian_distance = PseudoInertiaDistance(J_hat_phi, J_phi);
   if (prior) {

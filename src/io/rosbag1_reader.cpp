@@ -23,22 +23,22 @@ namespace heft {
 namespace {
 
 enum Op : std::uint8_t {
-  kMessageData = 0x02,
-  kBagHeader = 0x03,
-  kIndexData = 0x04,
-  kChunk = 0x05,
-  kChunkInfo = 0x06,
-  kConnection = 0x07,
+  kOpMessageData = 0x02,
+  kOpBagHeader = 0x03,
+  kOpIndexData = 0x04,
+  kOpChunk = 0x05,
+  kOpChunkInfo = 0x06,
+  kOpConnection = 0x07,
 };
 
 const char* OpName(int op) {
   switch (op) {
-    case kMessageData: return "message data";
-    case kBagHeader: return "bag header";
-    case kIndexData: return "index data";
-    case kChunk: return "chunk";
-    case kChunkInfo: return "chunk info";
-    case kConnection: return "connection";
+    case kOpMessageData: return "message data";
+    case kOpBagHeader: return "bag header";
+    case kOpIndexData: return "index data";
+    case kOpChunk: return "chunk";
+    case kOpChunkInfo: return "chunk info";
+    case kOpConnection: return "connection";
     default: return "record";
   }
 }
@@ -258,19 +258,19 @@ struct Rosbag1Reader::Impl {
         const Rec r = Parse(chunk.data(), at, chunk_size, chunk_offset);
         chunk_pos = r.next;
         const unsigned char* data = chunk.data() + r.data_at;
-        if (r.op == kConnection) AddConnection(r, at, chunk_offset, data);
-        else if (r.op == kMessageData && Message(r, at, chunk_offset, data, m)) return true;
+        if (r.op == kOpConnection) AddConnection(r, at, chunk_offset, data);
+        else if (r.op == kOpMessageData && Message(r, at, chunk_offset, data, m)) return true;
       }
       in_chunk = false;
       if (pos >= index_pos) return false;
       const std::uint64_t at = pos;
       const Rec r = Parse(nullptr, at, index_pos, 0);
       pos = r.next;
-      if (r.op == kChunk) {
+      if (r.op == kOpChunk) {
         LoadChunk(r, at);
-      } else if (r.op == kConnection) {
+      } else if (r.op == kOpConnection) {
         AddConnection(r, at, 0, Data(r).data());
-      } else if (r.op == kMessageData) {
+      } else if (r.op == kOpMessageData) {
         if (Message(r, at, 0, Data(r).data(), m)) return true;
       }
     }
@@ -288,7 +288,7 @@ Rosbag1Reader::Rosbag1Reader(const std::string& path, McapLimits limits) : impl_
     d.Fail(0, -1, 0, "", "not a ROS 1 bag of format 2.0 (it does not start with \"#ROSBAG V2.0\")");
   }
   const Impl::Rec h = d.Parse(nullptr, sizeof magic, d.size, 0);
-  if (h.op != kBagHeader) d.Fail(sizeof magic, h.op, 0, "op", "the first record is not the bag header");
+  if (h.op != kOpBagHeader) d.Fail(sizeof magic, h.op, 0, "op", "the first record is not the bag header");
   d.index_pos = d.Field(h, sizeof magic, 0, "index_pos", 8);
   if (d.index_pos == 0) {
     d.Fail(sizeof magic, h.op, 0, "index_pos",
@@ -302,7 +302,7 @@ Rosbag1Reader::Rosbag1Reader(const std::string& path, McapLimits limits) : impl_
   std::uint64_t at = d.index_pos;
   while (at < d.size) {
     const Impl::Rec r = d.Parse(nullptr, at, d.size, 0);
-    if (r.op == kConnection) d.AddConnection(r, at, 0, d.Data(r).data());
+    if (r.op == kOpConnection) d.AddConnection(r, at, 0, d.Data(r).data());
     at = r.next;
   }
 }

@@ -10,10 +10,10 @@ namespace heft {
 
 namespace {
 
-constexpr int kT = 0;
-constexpr int kF = 1;
-constexpr int kQ = 7;
-constexpr int kDq = 7 + kMaxJoints;
+constexpr int kSlotT = 0;
+constexpr int kSlotF = 1;
+constexpr int kSlotQ = 7;
+constexpr int kSlotDq = 7 + kMaxJoints;
 
 int Length(const JointConditionerOptions& o) {
   const bool filtering = o.filter || !(o.have_dq && o.have_ddq);
@@ -47,20 +47,20 @@ double JointSampleConditioner::filter_cutoff_hz() const noexcept {
 
 void JointSampleConditioner::Emit(const FilterVector& prev, const FilterVector& center, const FilterVector& next,
                                   ConditionedSample& out) noexcept {
-  q_ = center.segment(kQ, n_);
-  const double t0 = prev[kT], t1 = center[kT], t2 = next[kT];
+  q_ = center.segment(kSlotQ, n_);
+  const double t0 = prev[kSlotT], t1 = center[kSlotT], t2 = next[kSlotT];
   if (options_.have_dq) {
-    dq_ = center.segment(kDq, n_);
+    dq_ = center.segment(kSlotDq, n_);
     // q̈ from the filtered q̇ (one differentiation instead of two).
-    ddq_ = (next.segment(kDq, n_) - prev.segment(kDq, n_)) / (t2 - t0);
+    ddq_ = (next.segment(kSlotDq, n_) - prev.segment(kSlotDq, n_)) / (t2 - t0);
   } else {
-    const JointVector slope_a = (center.segment(kQ, n_) - prev.segment(kQ, n_)) / (t1 - t0);
-    const JointVector slope_b = (next.segment(kQ, n_) - center.segment(kQ, n_)) / (t2 - t1);
-    dq_ = (next.segment(kQ, n_) - prev.segment(kQ, n_)) / (t2 - t0);
+    const JointVector slope_a = (center.segment(kSlotQ, n_) - prev.segment(kSlotQ, n_)) / (t1 - t0);
+    const JointVector slope_b = (next.segment(kSlotQ, n_) - center.segment(kSlotQ, n_)) / (t2 - t1);
+    dq_ = (next.segment(kSlotQ, n_) - prev.segment(kSlotQ, n_)) / (t2 - t0);
     ddq_ = 2.0 * (slope_b - slope_a) / (t2 - t0);
   }
   out.t = t1 + clock_.origin();
-  out.F = center.segment<6>(kF);
+  out.F = center.segment<6>(kSlotF);
   const SensorKinematics kin = robot_.SensorMotionFromJointState(q_, dq_, ddq_, data_, /*compute_pose=*/false);
   motion_ = kin.motion();
   RigidRegressor(motion_, out.Y);
@@ -90,10 +90,10 @@ ConditionerStatus JointSampleConditioner::Push(const LogSample& in, ConditionedS
     ++restarts_;
   }
   FilterVector x = FilterVector::Zero();
-  x[kT] = in.t - clock_.origin();
-  x.segment<6>(kF) = F;
-  x.segment(kQ, n_) = in.q;
-  if (options_.have_dq) x.segment(kDq, n_) = in.dq;
+  x[kSlotT] = in.t - clock_.origin();
+  x.segment<6>(kSlotF) = F;
+  x.segment(kSlotQ, n_) = in.q;
+  if (options_.have_dq) x.segment(kSlotDq, n_) = in.dq;
   FilterVector y;
   ++pending_;
   if (!filter_.Push(x, y)) return ConditionerStatus::kPending;
@@ -102,7 +102,7 @@ ConditionerStatus JointSampleConditioner::Push(const LogSample& in, ConditionedS
   window_[2] = y;
   if (window_count_ < 3) ++window_count_;
   if (window_count_ < 3) return ConditionerStatus::kPending;
-  if (!(window_[2][kT] > window_[1][kT] && window_[1][kT] > window_[0][kT])) return ConditionerStatus::kPending;
+  if (!(window_[2][kSlotT] > window_[1][kSlotT] && window_[1][kSlotT] > window_[0][kSlotT])) return ConditionerStatus::kPending;
   --pending_;
   Emit(window_[0], window_[1], window_[2], out);
   return ConditionerStatus::kReady;

@@ -24,7 +24,6 @@ namespace heft {
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 [[noreturn]] void Fail(const std::string& path, const std::string& element, const std::string& problem) {
   throw RobotModelError(path, 0, 0, element, path + ": " + (element.empty() ? "" : element + ": ") + problem);
@@ -260,8 +259,8 @@ RobotModel LoadRobotUrdf(const std::string& path, const UrdfOptions& options) {
             l.limits.q_min = j->limits->lower;
             l.limits.q_max = j->limits->upper;
           }
-          l.limits.dq_max = j->limits->velocity > 0 ? j->limits->velocity : kInf;
-          l.limits.tau_max = j->limits->effort > 0 ? j->limits->effort : kInf;
+          l.limits.dq_max = j->limits->velocity > 0 ? j->limits->velocity : JointLimits::kInf;
+          l.limits.tau_max = j->limits->effort > 0 ? j->limits->effort : JointLimits::kInf;
         }
         model.links.push_back(l);
         joint_names.push_back(j->name);

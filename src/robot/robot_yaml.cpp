@@ -29,7 +29,6 @@ RobotModelError::RobotModelError(std::string file, std::size_t line, std::size_t
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 const std::vector<std::string> kTopKeys{"name", "dh", "gravity", "links", "sensor"};
 const std::vector<std::string> kLinkKeys{"a",       "alpha", "d",     "theta_offset", "type",    "mass",   "com",
@@ -131,10 +130,11 @@ class YamlReader {
     if (!node.IsScalar()) Fail(node.Mark(), field, "expected a number, got " + Describe(node));
     std::string text = node.Scalar();
     // YAML 1.2 core schema spellings of infinity and NaN.
+    constexpr double inf = JointLimits::kInf;
     static const std::map<std::string, double> kSpecial{
-        {".inf", kInf},   {".Inf", kInf},   {".INF", kInf},   {"+.inf", kInf},
-        {"+.Inf", kInf},  {"+.INF", kInf},  {"-.inf", -kInf}, {"-.Inf", -kInf},
-        {"-.INF", -kInf}, {".nan", std::numeric_limits<double>::quiet_NaN()},
+        {".inf", inf},   {".Inf", inf},   {".INF", inf},   {"+.inf", inf},
+        {"+.Inf", inf},  {"+.INF", inf},  {"-.inf", -inf}, {"-.Inf", -inf},
+        {"-.INF", -inf}, {".nan", std::numeric_limits<double>::quiet_NaN()},
         {".NaN", std::numeric_limits<double>::quiet_NaN()}, {".NAN", std::numeric_limits<double>::quiet_NaN()}};
     if (const auto s = kSpecial.find(text); s != kSpecial.end()) return s->second;
     const char* begin = text.data();
