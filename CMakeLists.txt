@@ -47,6 +47,12 @@ function(heft_layer name)
   target_compile_options(heft_${name} PRIVATE $<$<CONFIG:Release,RelWithDebInfo>:-O3>)
   # heft never reads errno after a math call; without it g++ may fuse sin and cos into one sincos.
   target_compile_options(heft_${name} PRIVATE -fno-math-errno)
+  # Eigen and the standard headers every unit parses, precompiled once per layer (a second less a
+  # unit on the 2-core machine). Units compiled at another -O than the layer's, whose functions from
+  # the header would keep the layer's level, and src/inertia/inertial_parameters.cpp, where the
+  # header's order moves g++ 12's false -Wstringop-overflow / -Warray-bounds warnings about
+  # std::string copies, skip it (SKIP_PRECOMPILE_HEADERS).
+  target_precompile_headers(heft_${name} PRIVATE <Eigen/Dense> <algorithm> <cmath> <string> <vector>)
   set(closure ${name})
   foreach(dep IN LISTS arg_DEPENDS)
     if(NOT dep IN_LIST HEFT_LAYERS)
@@ -89,6 +95,7 @@ heft_layer(core SOURCES
   src/estimation/identifiability.cpp
   src/estimation/static_poses.cpp
 )
+set_source_files_properties(src/inertia/inertial_parameters.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 # heft/version.hpp: generated from project()'s VERSION into the build tree, installed with the rest.
 configure_file(cmake/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/heft/version.hpp @ONLY)
 target_include_directories(heft_core PUBLIC
@@ -129,7 +136,7 @@ heft_layer(robot DEPENDS core io LIBRARIES yaml-cpp urdfdom::urdfdom_model SOURC
 )
 # Robot::Conditioning is one JacobiSVD off the per-sample path: at -O3 its unit alone takes 31 s to
 # compile, at -O2 21 s, with bit-identical results (checked on 4800 random Jacobians of 1 to 12 columns).
-set_source_files_properties(src/robot/robot_conditioning.cpp PROPERTIES COMPILE_OPTIONS -O2)
+set_source_files_properties(src/robot/robot_conditioning.cpp PROPERTIES COMPILE_OPTIONS -O2 SKIP_PRECOMPILE_HEADERS ON)
 # sim: the arm and sensor simulator, trajectories, excitation design (NLopt), synthetic logs.
 heft_layer(sim DEPENDS core io robot LIBRARIES nlohmann_json::nlohmann_json NLopt::nlopt SOURCES
   src/sim/smooth_motion.cpp
@@ -161,7 +168,7 @@ heft_layer(compliant DEPENDS core io robot sim LIBRARIES nlohmann_json::nlohmann
 # 30 s to compile (one took 54 s).
 set_source_files_properties(src/compliant/spring_identification_time.cpp
   src/compliant/spring_identification_time_fit.cpp src/compliant/spring_identification_time_covariance.cpp
-  PROPERTIES COMPILE_OPTIONS -O2)
+  PROPERTIES COMPILE_OPTIONS -O2 SKIP_PRECOMPILE_HEADERS ON)
 
 # pipeline: samples conditioned and estimated (the session, heft estimate), compensation, the join.
 heft_layer(pipeline DEPENDS core io robot compliant LIBRARIES nlohmann_json::nlohmann_json Threads::Threads SOURCES
@@ -238,6 +245,8 @@ if(HEFT_BUILD_CLI)
   target_sources(heft_cli PRIVATE cli/estimation_options.cpp cli/bag_input.cpp)
   target_link_libraries(heft_cli PRIVATE heft heft_cli_support nlohmann_json::nlohmann_json Threads::Threads)
   target_compile_options(heft_cli PRIVATE -Wall -Wextra)
+  # CLI11, nlohmann/json and Eigen, which every command's unit parses, precompiled once.
+  target_precompile_headers(heft_cli PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <Eigen/Dense> <string> <vector>)
   install(TARGETS heft_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 

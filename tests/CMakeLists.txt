@@ -11,6 +11,11 @@ add_library(heft_test_support STATIC
 target_include_directories(heft_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(heft_test_support PUBLIC heft GTest::gtest)
 
+# The headers nearly every test unit parses (GoogleTest, Eigen, nlohmann/json and the standard
+# library's), precompiled once per test binary: about a second less per unit on the 2-core machine.
+set(HEFT_TEST_PCH <gtest/gtest.h> <Eigen/Dense> <nlohmann/json.hpp> <algorithm> <cmath> <filesystem>
+  <fstream> <random> <sstream> <string> <vector>)
+
 # Unit tests of the library, mirroring include/heft/<area>.
 add_executable(heft_unit_tests
   inertia/inertial_parameters_test.cpp
@@ -69,6 +74,9 @@ add_executable(heft_unit_tests
 target_include_directories(heft_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(heft_unit_tests PRIVATE heft heft_test_support GTest::gtest_main
   ${HEFT_ZSTD_LINK_LIBRARIES} ${HEFT_LZ4_LINK_LIBRARIES})  # io/mcap_reader_test.cpp compresses chunks
+target_precompile_headers(heft_unit_tests PRIVATE ${HEFT_TEST_PCH})
+# There the header's order moves g++ 12's false -Wstringop-overflow warning about std::string copies.
+set_source_files_properties(io/output_file_test.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_compile_definitions(heft_unit_tests PRIVATE HEFT_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}/tmp"
   HEFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(heft_unit_tests DISCOVERY_TIMEOUT 60)
@@ -97,6 +105,7 @@ target_include_directories(heft_oracle_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}
 target_include_directories(heft_oracle_tests PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(heft_oracle_tests PRIVATE heft heft_test_support GTest::gtest_main mujoco ${orocos_kdl_LIBRARIES}
   urdfdom::urdfdom_model)  # the makers' URDFs parsed for KDL (robot/kdl_oracle_test.cpp)
+target_precompile_headers(heft_oracle_tests PRIVATE ${HEFT_TEST_PCH})
 target_compile_definitions(heft_oracle_tests PRIVATE HEFT_HAVE_ROBOT_PRESETS)
 target_compile_definitions(heft_oracle_tests PRIVATE HEFT_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}/tmp"
   HEFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -115,6 +124,7 @@ if(HEFT_BUILD_CLI)
   # heft_cli_support: live_io's UdpLineFeeder is tested on its own (live_cli_test.cpp).
   target_link_libraries(heft_cli_tests PRIVATE heft heft_cli_support heft_test_support GTest::gtest_main
     nlohmann_json::nlohmann_json Threads::Threads)
+  target_precompile_headers(heft_cli_tests PRIVATE ${HEFT_TEST_PCH})
   target_compile_definitions(heft_cli_tests PRIVATE
     HEFT_CLI_PATH="$<TARGET_FILE:heft_cli>"
     HEFT_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}/tmp"
