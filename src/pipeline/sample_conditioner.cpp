@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -37,46 +38,26 @@ void RegressorSignals(const Vec3& s, const Vec3& w, double* r) noexcept {
   r[11] = wxx - wyy;
 }
 
-/// RigidRegressor's Y₀ (α = 0) from the filtered signals f of RegressorSignals: where Y₀ holds −x
-/// (or 0 − x), the filter's output of that entry is 0.0 − G(x) bit for bit (round-to-nearest is
-/// symmetric, and the filter's sums, started at +0, never hold −0, so an all-zero input gives +0,
-/// as 0.0 − (+0) does); where it holds x + 0 or x − 0, G(x).
+/// Where each entry of RigidRegressor's Y₀ (α = 0) comes from: 0 for zero, k for signal k − 1 of
+/// RegressorSignals, −k for its negative. Columns m, m·c (3), I (6), as the parameters.
+constexpr std::int8_t kRegressorSignal[6][kNumInertialParams] = {{1, 4, 7, 8, 0, 0, 0, 0, 0, 0},
+                                                                 {2, 7, 5, 9, 0, 0, 0, 0, 0, 0},
+                                                                 {3, 8, 9, 6, 0, 0, 0, 0, 0, 0},
+                                                                 {0, 0, 3, -2, 0, -8, 7, -9, 10, 9},
+                                                                 {0, -3, 0, 1, 8, 9, 11, 0, -7, -8},
+                                                                 {0, 2, -1, 0, -7, 12, -9, 7, 8, 0}};
+
+/// Y₀ from the filtered signals f: where Y₀ holds −x (or 0 − x), the filter's output of that entry
+/// is 0.0 − G(x) bit for bit (round-to-nearest is symmetric, and the filter's sums, started at +0,
+/// never hold −0, so an all-zero input gives +0, as 0.0 − (+0) does); where it holds x + 0 or
+/// x − 0, G(x).
 void RegressorFromSignals(const double* f, Regressor10& Y) noexcept {
-  const auto neg = [](double v) { return 0.0 - v; };
-  Y.setZero();
-  Y(0, kMass) = f[0];
-  Y(1, kMass) = f[1];
-  Y(2, kMass) = f[2];
-  Y(0, kMcx) = f[3];
-  Y(0, kMcy) = f[6];
-  Y(0, kMcz) = f[7];
-  Y(1, kMcx) = f[6];
-  Y(1, kMcy) = f[4];
-  Y(1, kMcz) = f[8];
-  Y(2, kMcx) = f[7];
-  Y(2, kMcy) = f[8];
-  Y(2, kMcz) = f[5];
-  Y(3, kMcy) = f[2];
-  Y(3, kMcz) = neg(f[1]);
-  Y(4, kMcx) = neg(f[2]);
-  Y(4, kMcz) = f[0];
-  Y(5, kMcx) = f[1];
-  Y(5, kMcy) = neg(f[0]);
-  Y(3, kIxy) = neg(f[7]);
-  Y(3, kIxz) = f[6];
-  Y(3, kIyy) = neg(f[8]);
-  Y(3, kIyz) = f[9];
-  Y(3, kIzz) = f[8];
-  Y(4, kIxx) = f[7];
-  Y(4, kIxy) = f[8];
-  Y(4, kIxz) = f[10];
-  Y(4, kIyz) = neg(f[6]);
-  Y(4, kIzz) = neg(f[7]);
-  Y(5, kIxx) = neg(f[6]);
-  Y(5, kIxy) = f[11];
-  Y(5, kIxz) = neg(f[8]);
-  Y(5, kIyy) = f[6];
-  Y(5, kIyz) = f[7];
+  for (int c = 0; c < kNumInertialParams; ++c) {
+    for (int r = 0; r < 6; ++r) {
+      const int k = kRegressorSignal[r][c];
+      Y(r, c) = k == 0 ? 0.0 : k > 0 ? f[k - 1] : 0.0 - f[-k - 1];
+    }
+  }
 }
 
 bool AllFinite(const LogSample& s) noexcept {
