@@ -102,7 +102,9 @@ ConditionerStatus JointSampleConditioner::Push(const LogSample& in, ConditionedS
   window_[2] = y;
   if (window_count_ < 3) ++window_count_;
   if (window_count_ < 3) return ConditionerStatus::kPending;
-  if (!(window_[2][kSlotT] > window_[1][kSlotT] && window_[1][kSlotT] > window_[0][kSlotT])) return ConditionerStatus::kPending;
+  if (!(window_[2][kSlotT] > window_[1][kSlotT] && window_[1][kSlotT] > window_[0][kSlotT])) {
+    return ConditionerStatus::kPending;
+  }
   --pending_;
   Emit(window_[0], window_[1], window_[2], out);
   return ConditionerStatus::kReady;
