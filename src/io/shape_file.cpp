@@ -17,6 +17,8 @@
 #include <unordered_map>
 #include <vector>
 
+#include "heft/core/number_text.hpp"
+
 namespace heft {
 
 namespace {
@@ -26,11 +28,6 @@ constexpr std::size_t kMaxShapeBytes = std::size_t{1} << 30;
 /// A shape larger than this across is not a wrist payload in metres.
 constexpr double kMaxExtent = 5.0;
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 [[noreturn]] void Fail(const std::string& path, std::size_t line, const std::string& field, const std::string& what) {
   std::string msg = path + ":";
@@ -637,9 +634,10 @@ ShapeSolid LoadShape(const std::string& path) {
     }
   }
   if (extent.maxCoeff() > kMaxExtent) {
-    Fail(path, 0, "", "the shape is " + Num(extent.maxCoeff()) +
-                          " m across: heft reads metres in the sensor frame (a CAD export in millimetres? scale it by "
-                          "0.001)");
+    Fail(path, 0, "",
+         "the shape is " + ShortText(extent.maxCoeff()) +
+             " m across: heft reads metres in the sensor frame (a CAD export in millimetres? scale it by "
+             "0.001)");
   }
 
   if (mesh.triangles.empty()) {

@@ -21,7 +21,7 @@ const char* ToString(JointType t) noexcept { return t == JointType::kRevolute ? 
 
 namespace {
 
-[[noreturn]] void Fail(const RobotModel& m, int link, const std::string& field, const std::string& what) {
+[[noreturn]] void FailLink(const RobotModel& m, int link, const std::string& field, const std::string& what) {
   std::string msg = "robot model";
   if (!m.name.empty()) msg += " '" + m.name + "'";
   if (link >= 0) msg += ", link " + std::to_string(link + 1);
@@ -30,23 +30,25 @@ namespace {
 }
 
 void Finite(const RobotModel& m, int link, const char* field, double v) {
-  if (!std::isfinite(v)) Fail(m, link, field, "is not finite (" + std::to_string(v) + ")");
+  if (!std::isfinite(v)) FailLink(m, link, field, "is not finite (" + std::to_string(v) + ")");
 }
 
 }  // namespace
 
 void RobotModel::Validate() const {
-  if (links.empty()) Fail(*this, -1, "links", "the chain has no joints");
+  if (links.empty()) FailLink(*this, -1, "links", "the chain has no joints");
   if (dof() > kMaxJoints) {
-    Fail(*this, -1, "links", std::to_string(dof()) + " joints, more than heft's maximum of " + std::to_string(kMaxJoints));
+    FailLink(*this, -1, "links",
+             std::to_string(dof()) + " joints, more than heft's maximum of " + std::to_string(kMaxJoints));
   }
   if (!joint_names.empty() && joint_names.size() != links.size()) {
-    Fail(*this, -1, "joint_names", std::to_string(joint_names.size()) + " names for " + std::to_string(dof()) + " joints");
+    FailLink(*this, -1, "joint_names",
+             std::to_string(joint_names.size()) + " names for " + std::to_string(dof()) + " joints");
   }
   for (int i = 0; i < 3; ++i) Finite(*this, -1, "gravity", gravity_B[i]);
-  if (!X_NS.matrix().allFinite()) Fail(*this, -1, "sensor", "pose is not finite");
+  if (!X_NS.matrix().allFinite()) FailLink(*this, -1, "sensor", "pose is not finite");
   if ((X_NS.linear().transpose() * X_NS.linear() - Mat3::Identity()).cwiseAbs().maxCoeff() > 1e-9) {
-    Fail(*this, -1, "sensor", "rotation is not orthonormal");
+    FailLink(*this, -1, "sensor", "rotation is not orthonormal");
   }
   for (int i = 0; i < dof(); ++i) {
     const LinkParameters& l = links[static_cast<std::size_t>(i)];
@@ -55,18 +57,18 @@ void RobotModel::Validate() const {
     Finite(*this, i, "d", l.d);
     Finite(*this, i, "theta_offset", l.theta_offset);
     Finite(*this, i, "mass", l.mass);
-    if (l.mass < 0) Fail(*this, i, "mass", "is negative (" + std::to_string(l.mass) + " kg)");
+    if (l.mass < 0) FailLink(*this, i, "mass", "is negative (" + std::to_string(l.mass) + " kg)");
     for (int k = 0; k < 3; ++k) Finite(*this, i, "com", l.com[k]);
-    if (!l.inertia_com.allFinite()) Fail(*this, i, "inertia", "is not finite");
+    if (!l.inertia_com.allFinite()) FailLink(*this, i, "inertia", "is not finite");
     if ((l.inertia_com - l.inertia_com.transpose()).cwiseAbs().maxCoeff() > 1e-12) {
-      Fail(*this, i, "inertia", "is not symmetric");
+      FailLink(*this, i, "inertia", "is not symmetric");
     }
     // Principal moments, ascending. Any rigid body's satisfy A + B >= C (the mass's distances from one axis squared
     // are at most the sums of its distances from the other two): a tensor that breaks this, often a CAD export's
     // rounding or a tensor taken about the wrong point, is no body's, and physics engines (MuJoCo) refuse it.
     const Vec3 moments = Eigen::SelfAdjointEigenSolver<Mat3>(l.inertia_com, Eigen::EigenvaluesOnly).eigenvalues();
     if (moments[0] < -1e-12) {
-      Fail(*this, i, "inertia", "is not positive semidefinite (eigenvalue " + std::to_string(moments[0]) + ")");
+      FailLink(*this, i, "inertia", "is not positive semidefinite (eigenvalue " + std::to_string(moments[0]) + ")");
     }
     if (moments[0] + moments[1] < moments[2] - 1e-12) {
       std::ostringstream os;
@@ -74,16 +76,17 @@ void RobotModel::Validate() const {
          << ", " << moments[2] << " kg·m² break the triangle inequality A + B >= C (" << moments[0] << " + "
          << moments[1] << " < " << moments[2] << "); correct the link's inertia tensor (about its COM, in the link "
          << "frame)";
-      Fail(*this, i, "inertia", os.str());
+      FailLink(*this, i, "inertia", os.str());
     }
     if (convention == DhConvention::kJointOrigins) {
-      if (!l.origin.matrix().allFinite()) Fail(*this, i, "origin", "is not finite");
-      if (!l.axis.allFinite() || std::abs(l.axis.norm() - 1.0) > 1e-9) Fail(*this, i, "axis", "must be a unit vector");
+      if (!l.origin.matrix().allFinite()) FailLink(*this, i, "origin", "is not finite");
+      if (!l.axis.allFinite() || std::abs(l.axis.norm() - 1.0) > 1e-9)
+        FailLink(*this, i, "axis", "must be a unit vector");
     }
-    if (l.limits.q_min > l.limits.q_max) Fail(*this, i, "q_min", "is above q_max");
+    if (l.limits.q_min > l.limits.q_max) FailLink(*this, i, "q_min", "is above q_max");
     for (const auto& [name, v] : {std::pair{"dq_max", l.limits.dq_max}, std::pair{"ddq_max", l.limits.ddq_max},
                                   std::pair{"tau_max", l.limits.tau_max}}) {
-      if (!(v > 0)) Fail(*this, i, name, "must be positive");
+      if (!(v > 0)) FailLink(*this, i, name, "must be positive");
     }
   }
 }

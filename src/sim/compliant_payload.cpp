@@ -7,21 +7,15 @@
 #include <cmath>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <stdexcept>
 
+#include "heft/core/number_text.hpp"
 #include "heft/spatial/so3.hpp"
 
 namespace heft {
 
 namespace {
 
-std::string Num(double v) {
-  std::ostringstream o;
-  o.precision(6);
-  o << v;
-  return o.str();
-}
 
 bool Finite(const Mat3& M) { return M.allFinite(); }
 
@@ -35,7 +29,7 @@ std::string SymmetricProblem(const Mat3& M, bool definite) {
   const Vec3 e = eig.eigenvalues();
   if (definite ? !(e.minCoeff() > 0.0) : (e.minCoeff() < -1e-12 * scale)) {
     return std::string("not positive ") + (definite ? "definite" : "semidefinite") + " (smallest eigenvalue " +
-           Num(e.minCoeff()) + ")";
+           ShortText(e.minCoeff()) + ")";
   }
   return {};
 }
@@ -55,11 +49,12 @@ void ItemInS(const CompliantPayload& p, const Mat3& R, Vec3& c_S, Mat3& I_A_S) n
 }  // namespace
 
 void CompliantPayload::Validate() const {
-  if (!std::isfinite(tool.mass) || tool.mass < 0.0) Invalid("tool.mass", "must be finite and ≥ 0, got " + Num(tool.mass));
+  if (!std::isfinite(tool.mass) || tool.mass < 0.0)
+    Invalid("tool.mass", "must be finite and ≥ 0, got " + ShortText(tool.mass));
   if (!tool.p_SoCm_S.allFinite()) Invalid("tool.p_SoCm_S", "not finite");
   if (const std::string e = SymmetricProblem(tool.I_Cm_S, false); !e.empty()) Invalid("tool.I_Cm_S", e);
   if (!pivot_S.allFinite()) Invalid("pivot_S", "not finite");
-  if (!std::isfinite(mass) || !(mass > 0.0)) Invalid("mass", "must be positive, got " + Num(mass));
+  if (!std::isfinite(mass) || !(mass > 0.0)) Invalid("mass", "must be positive, got " + ShortText(mass));
   if (!com_A.allFinite()) Invalid("com_A", "not finite");
   if (const std::string e = SymmetricProblem(inertia_com, true); !e.empty()) Invalid("inertia_com", e);
   {
@@ -68,8 +63,8 @@ void CompliantPayload::Validate() const {
     const Vec3 e = eig.eigenvalues();
     const double tol = 1e-12 * e.maxCoeff();
     if (e[2] > e[0] + e[1] + tol) {
-      Invalid("inertia_com", "principal moments break the triangle inequality (" + Num(e[0]) + ", " + Num(e[1]) +
-                                 ", " + Num(e[2]) + ")");
+      Invalid("inertia_com", "principal moments break the triangle inequality (" + ShortText(e[0]) + ", " +
+                                 ShortText(e[1]) + ", " + ShortText(e[2]) + ")");
     }
   }
   if (const std::string e = SymmetricProblem(stiffness, false); !e.empty()) Invalid("stiffness", e);
@@ -252,7 +247,7 @@ CompliantPayload LoadCompliantPayloadJson(const std::string& path, const RigidPa
   const nlohmann::json& item = JsonMember(j, "item", path, "item");
   if (!item.is_object()) FailField(path, "item", "expected an object with mass, com, inertia_pivot");
   p.mass = JsonNumber(JsonMember(item, "mass", path, "item.mass"), path, "item.mass");
-  if (!(p.mass > 0.0)) FailField(path, "item.mass", "must be positive, got " + Num(p.mass));
+  if (!(p.mass > 0.0)) FailField(path, "item.mass", "must be positive, got " + ShortText(p.mass));
   p.com_A = JsonVector3(JsonMember(item, "com", path, "item.com"), path, "item.com");
   const nlohmann::json& ip = JsonMember(item, "inertia_pivot", path, "item.inertia_pivot");
   if (!ip.is_array() || ip.size() != 6) FailField(path, "item.inertia_pivot", "expected [ixx, ixy, ixz, iyy, iyz, izz]");

@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "heft/core/number_text.hpp"
 #include "heft/estimation/sample_check.hpp"
 #include "heft/model/regressor.hpp"
 
@@ -21,11 +22,6 @@ namespace {
 
 using Info = ParamMatrix<kNumInertialParams>;
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 Vec6 RowWeights(const Vec6& channel_sigma) {
   const Vec6 sigma = (channel_sigma.array() > 0.0).all() ? channel_sigma : DefaultChannelSigma();
@@ -207,7 +203,7 @@ struct Problem {
   }
 };
 
-double Objective(unsigned n, const double* x, double* grad, void* data) {
+double JointObjective(unsigned n, const double* x, double* grad, void* data) {
   (void)n;
   (void)grad;  // derivative-free
   auto* p = static_cast<Problem*>(data);
@@ -260,7 +256,8 @@ void ExcitationOptions::Validate() const {
                                 std::to_string(samples_per_period));
   }
   if (!(limit_margin >= 0.0 && limit_margin < 0.5)) {
-    throw std::invalid_argument("ExcitationOptions: field 'limit_margin': must be in [0, 0.5), got " + Num(limit_margin));
+    throw std::invalid_argument("ExcitationOptions: field 'limit_margin': must be in [0, 0.5), got " +
+                                ShortText(limit_margin));
   }
   if (starts < 1) throw std::invalid_argument("ExcitationOptions: field 'starts': must be >= 1, got " + std::to_string(starts));
   if (max_evaluations < 0) {
@@ -268,7 +265,8 @@ void ExcitationOptions::Validate() const {
                                 std::to_string(max_evaluations));
   }
   if (!(default_ddq_max > 0.0)) {
-    throw std::invalid_argument("ExcitationOptions: field 'default_ddq_max': must be > 0, got " + Num(default_ddq_max));
+    throw std::invalid_argument("ExcitationOptions: field 'default_ddq_max': must be > 0, got " +
+                                ShortText(default_ddq_max));
   }
 }
 
@@ -372,7 +370,7 @@ ExcitationDesign DesignExcitation(const Robot& robot, const ExcitationOptions& o
       }
     }
     std::vector<double> tol(static_cast<std::size_t>(3 * n), 0.0);
-    nlopt_result r = nlopt_set_min_objective(opt, scaled ? ScaledObjective : Objective, &p);
+    nlopt_result r = nlopt_set_min_objective(opt, scaled ? ScaledObjective : JointObjective, &p);
     if (r > 0 && !scaled) {
       r = nlopt_add_inequality_mconstraint(opt, static_cast<unsigned>(3 * n), Constraints, &p, tol.data());
     }

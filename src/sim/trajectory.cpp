@@ -15,6 +15,7 @@
 #include <string>
 #include <string_view>
 
+#include "heft/core/number_text.hpp"
 #include "heft/io/csv_log.hpp"
 #include "heft/io/output_file.hpp"
 
@@ -24,11 +25,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-std::string Num(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.6g", v);
-  return buf;
-}
 
 /// Usage of the position range by q: |q − mid| / half-range for a finite range; with one side
 /// unbounded, 0 inside and 1 + the distance beyond the finite limit outside; 0 with no limits.
@@ -76,7 +72,8 @@ LimitUsage EvaluateLimits(const Trajectory& trajectory, const RobotModel& robot,
     throw std::invalid_argument("EvaluateLimits: trajectory has " + std::to_string(n) + " joints, robot '" +
                                 robot.name + "' has " + std::to_string(robot.dof()));
   }
-  if (!(dt > 0.0) || !std::isfinite(dt)) throw std::invalid_argument("EvaluateLimits: dt must be > 0, got " + Num(dt));
+  if (!(dt > 0.0) || !std::isfinite(dt))
+    throw std::invalid_argument("EvaluateLimits: dt must be > 0, got " + ShortText(dt));
   LimitUsage u;
   u.position = JointVector::Zero(n);
   u.velocity = JointVector::Zero(n);
@@ -112,7 +109,7 @@ void FourierSpec::Validate() const {
         std::to_string(harmonics));
   }
   if (!(period > 0.0) || !std::isfinite(period)) {
-    throw std::invalid_argument("FourierSpec: field 'period': must be finite and > 0, got " + Num(period));
+    throw std::invalid_argument("FourierSpec: field 'period': must be finite and > 0, got " + ShortText(period));
   }
   if (periods < 1) throw std::invalid_argument("FourierSpec: field 'periods': must be >= 1, got " + std::to_string(periods));
 }
@@ -233,9 +230,9 @@ void CheckScalable(const FourierTrajectory& trajectory, const RobotModel& robot,
   for (int j = 0; j < trajectory.dof(); ++j) {
     const double u0 = PositionUsage(robot.links[static_cast<std::size_t>(j)].limits, trajectory.q0()[j]);
     if (u0 >= target) {
-      throw std::invalid_argument(std::string(who) + ": joint " + std::to_string(j + 1) + ": the centre q0 = " +
-                                  Num(trajectory.q0()[j]) + " alone uses " + Num(u0) +
-                                  " of the position range, more than the target " + Num(target));
+      throw std::invalid_argument(std::string(who) + ": joint " + std::to_string(j + 1) +
+                                  ": the centre q0 = " + ShortText(trajectory.q0()[j]) + " alone uses " +
+                                  ShortText(u0) + " of the position range, more than the target " + ShortText(target));
     }
   }
 }
@@ -312,16 +309,16 @@ SineTrajectory::SineTrajectory(const JointVector& q0, int joint, double amplitud
                                 std::to_string(q0.size()) + ")");
   }
   if (!(amplitude >= 0.0) || !std::isfinite(amplitude)) {
-    throw std::invalid_argument("SineTrajectory: amplitude must be finite and >= 0, got " + Num(amplitude));
+    throw std::invalid_argument("SineTrajectory: amplitude must be finite and >= 0, got " + ShortText(amplitude));
   }
   if (!(frequency_hz > 0.0) || !std::isfinite(frequency_hz)) {
-    throw std::invalid_argument("SineTrajectory: frequency must be finite and > 0, got " + Num(frequency_hz));
+    throw std::invalid_argument("SineTrajectory: frequency must be finite and > 0, got " + ShortText(frequency_hz));
   }
   if (!(duration > 0.0) || !std::isfinite(duration)) {
-    throw std::invalid_argument("SineTrajectory: duration must be finite and > 0, got " + Num(duration));
+    throw std::invalid_argument("SineTrajectory: duration must be finite and > 0, got " + ShortText(duration));
   }
   if (!(fade > 0.0) || fade > 0.5 * duration) {
-    throw std::invalid_argument("SineTrajectory: fade must be in (0, duration/2], got " + Num(fade));
+    throw std::invalid_argument("SineTrajectory: fade must be in (0, duration/2], got " + ShortText(fade));
   }
 }
 
@@ -384,8 +381,8 @@ StopAndGoTrajectory::StopAndGoTrajectory(const RobotModel& robot, std::vector<Jo
       }
       if (w[j] < l.q_min || w[j] > l.q_max) {
         throw std::invalid_argument("StopAndGoTrajectory: waypoint " + std::to_string(i) + ", joint " +
-                                    std::to_string(j + 1) + ": " + Num(w[j]) + " is outside [" + Num(l.q_min) + ", " +
-                                    Num(l.q_max) + "]");
+                                    std::to_string(j + 1) + ": " + ShortText(w[j]) + " is outside [" +
+                                    ShortText(l.q_min) + ", " + ShortText(l.q_max) + "]");
       }
     }
   }
@@ -552,7 +549,7 @@ FileTrajectory::FileTrajectory(const std::string& path, int expected_dof) {
       }
       if (i == 0) {
         if (!times.empty() && !(v > times.back())) {
-          throw error(1, "t", "time " + std::string(f) + " is not after the previous time " + Num(times.back()));
+          throw error(1, "t", "time " + std::string(f) + " is not after the previous time " + ShortText(times.back()));
         }
         times.push_back(v);
       } else {
@@ -647,7 +644,7 @@ void FileTrajectory::Evaluate(double t, JointVector& q, JointVector& dq, JointVe
 
 void WriteTrajectoryCsv(const std::string& path, const Trajectory& trajectory, double rate_hz) {
   if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) {
-    throw std::invalid_argument("WriteTrajectoryCsv: rate must be finite and > 0, got " + Num(rate_hz));
+    throw std::invalid_argument("WriteTrajectoryCsv: rate must be finite and > 0, got " + ShortText(rate_hz));
   }
   OutputFile f(path);
   const int n = trajectory.dof();

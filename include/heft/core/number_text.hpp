@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Numbers as text that reads back bit for bit: how heft's URDF, MJCF, YAML and payload-JSON
-/// writers spell a double.
+/// Numbers as text: bit for bit, as heft's URDF, MJCF, YAML and payload-JSON writers spell a double,
+/// and short, as its error messages quote one.
 
 #include <cstdio>
 #include <string>
@@ -14,6 +14,13 @@ namespace heft {
 inline std::string RoundTripText(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+/// `v` with 6 significant digits (%.6g, the same as an ostream's default): a number quoted in a message.
+inline std::string ShortText(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
   return buf;
 }
 
