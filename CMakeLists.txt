@@ -186,6 +186,13 @@ heft_layer(pipeline DEPENDS core io robot compliant LIBRARIES nlohmann_json::nlo
   src/pipeline/bag_log.cpp
   src/pipeline/bag_input.cpp
 )
+# Every layer above core compiles as unity units (CMake's UNITY_BUILD: each unit #includes up to 8 of
+# its sources), which share the headers' parse and the templates' instantiation; units at another -O
+# stay out of them (CMake leaves out sources with COMPILE_OPTIONS). core does not: its estimation sources
+# instantiate Eigen's decompositions at many fixed sizes, and as one unit g++ takes longer than one by
+# one. A layer's sources keep their file-local names distinct so that they can share a unit.
+set_target_properties(heft_io heft_robot heft_sim heft_compliant heft_pipeline PROPERTIES UNITY_BUILD ON)
+
 # The umbrella: one library of every layer's objects, what the CLI, Python, tests and an installed
 # heft's users link.
 add_library(heft)
@@ -247,6 +254,8 @@ if(HEFT_BUILD_CLI)
   target_compile_options(heft_cli PRIVATE -Wall -Wextra)
   # CLI11, nlohmann/json and Eigen, which every command's unit parses, precompiled once.
   target_precompile_headers(heft_cli PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp> <Eigen/Dense> <string> <vector>)
+  # The commands' sources as unity units, as the layers above core are.
+  set_target_properties(heft_cli PROPERTIES UNITY_BUILD ON)
   install(TARGETS heft_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
 

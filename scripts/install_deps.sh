@@ -11,6 +11,7 @@ set -euo pipefail
 # The library and the CLI (scripts/build.sh --core).
 CORE_PACKAGES=(
   build-essential cmake
+  ninja-build              # the build tool scripts/build.sh configures (layers compile side by side)
   libeigen3-dev            # linear algebra (header-only), 3.4
   libcli11-dev             # command-line parsing
   nlohmann-json3-dev       # JSON result files
