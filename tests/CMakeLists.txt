@@ -75,6 +75,10 @@ target_include_directories(heft_unit_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} $
 target_link_libraries(heft_unit_tests PRIVATE heft heft_test_support GTest::gtest_main
   ${HEFT_ZSTD_LINK_LIBRARIES} ${HEFT_LZ4_LINK_LIBRARIES})  # io/mcap_reader_test.cpp compresses chunks
 target_precompile_headers(heft_unit_tests PRIVATE ${HEFT_TEST_PCH})
+# The test binaries compile as unity units (each #includes up to 8 of their sources), as the library's
+# layers above core do: a binary's test files keep their file-local names distinct, and helpers several
+# of them need live in tests/support.
+set_target_properties(heft_unit_tests PROPERTIES UNITY_BUILD ON)
 # There the header's order moves g++ 12's false -Wstringop-overflow warning about std::string copies.
 set_source_files_properties(io/output_file_test.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
 target_compile_definitions(heft_unit_tests PRIVATE HEFT_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}/tmp"
@@ -106,6 +110,10 @@ target_include_directories(heft_oracle_tests PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(heft_oracle_tests PRIVATE heft heft_test_support GTest::gtest_main mujoco ${orocos_kdl_LIBRARIES}
   urdfdom::urdfdom_model)  # the makers' URDFs parsed for KDL (robot/kdl_oracle_test.cpp)
 target_precompile_headers(heft_oracle_tests PRIVATE ${HEFT_TEST_PCH})
+set_target_properties(heft_oracle_tests PROPERTIES UNITY_BUILD ON)
+# The two MuJoCo harnesses (tests/support) keep their own file-local helpers: each compiles alone.
+set_source_files_properties(support/mujoco_payload_sim.cpp support/mujoco_robot.cpp PROPERTIES
+  SKIP_UNITY_BUILD_INCLUSION ON)
 target_compile_definitions(heft_oracle_tests PRIVATE HEFT_HAVE_ROBOT_PRESETS)
 target_compile_definitions(heft_oracle_tests PRIVATE HEFT_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}/tmp"
   HEFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
@@ -125,6 +133,7 @@ if(HEFT_BUILD_CLI)
   target_link_libraries(heft_cli_tests PRIVATE heft heft_cli_support heft_test_support GTest::gtest_main
     nlohmann_json::nlohmann_json Threads::Threads)
   target_precompile_headers(heft_cli_tests PRIVATE ${HEFT_TEST_PCH})
+  set_target_properties(heft_cli_tests PROPERTIES UNITY_BUILD ON)
   target_compile_definitions(heft_cli_tests PRIVATE
     HEFT_CLI_PATH="$<TARGET_FILE:heft_cli>"
     HEFT_TEST_TMPDIR="${CMAKE_CURRENT_BINARY_DIR}/tmp"

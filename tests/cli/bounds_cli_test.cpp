@@ -33,7 +33,7 @@ std::string BoxLog() {
   return path;
 }
 
-nlohmann::json ReadJson(const std::string& path) {
+nlohmann::json ParseJsonFile(const std::string& path) {
   std::ifstream in(path);
   return nlohmann::json::parse(in);
 }
@@ -102,7 +102,7 @@ TEST(BoundsCli, BoundsThatContainThePayloadGiveAnEstimateInsideThem) {
     const CliRun r = Heft("estimate " + log + " --bounds " + spec + " -o " + json);
     ASSERT_EQ(r.code, 0) << r.out;
     EXPECT_NE(r.out.find("inside --bounds"), std::string::npos) << r.out;
-    const nlohmann::json j = ReadJson(json);
+    const nlohmann::json j = ParseJsonFile(json);
     const auto& c = j.at("consistency");
     EXPECT_EQ(c.at("bounds").get<std::string>().substr(0, spec.find(':')), spec.substr(0, spec.find(':')));
     EXPECT_GT(c.at("margin").get<double>(), 0.0);
@@ -115,7 +115,7 @@ TEST(BoundsCli, BoundsThatContainThePayloadGiveAnEstimateInsideThem) {
   const std::string json = Tmp("bounds_bias.json");
   const CliRun r = Heft("estimate " + log + " -q --bias --bounds box:-0.06,-0.035,-0.015,0.16,0.035,0.055 -o " + json);
   ASSERT_EQ(r.code, 0) << r.out;
-  const nlohmann::json j = ReadJson(json);
+  const nlohmann::json j = ParseJsonFile(json);
   EXPECT_GT(j.at("consistency").at("margin").get<double>(), 0.0);
   EXPECT_TRUE(j.at("physically_consistent").get<bool>());
   EXPECT_NEAR(j.at("mass").get<double>(), 0.5, 0.02);
@@ -129,7 +129,7 @@ TEST(BoundsCli, ABoxThatExcludesTheComRaisesADiagnostic) {
   const std::string json = Tmp("bounds_exclude.json");
   const CliRun r = Heft("estimate " + log + " --bounds box:0.1,-0.035,-0.015,0.3,0.035,0.055 -o " + json);
   ASSERT_EQ(r.code, 0) << r.out;
-  const nlohmann::json j = ReadJson(json);
+  const nlohmann::json j = ParseJsonFile(json);
   ASSERT_TRUE(HasDiagnostic(j, "bounds_exclude_com")) << j.at("diagnostics").dump();
   for (const auto& d : j.at("diagnostics")) {
     if (d.at("code") != "bounds_exclude_com") continue;
@@ -140,7 +140,7 @@ TEST(BoundsCli, ABoxThatExcludesTheComRaisesADiagnostic) {
   EXPECT_EQ(Heft("estimate " + log + " -q --bounds box:0.1,-0.035,-0.015,0.3,0.035,0.055 --fail-on warning").code, 3);
   const std::string plain = Tmp("bounds_none.json");
   ASSERT_EQ(Heft("estimate " + log + " -q -o " + plain).code, 0);
-  const nlohmann::json p = ReadJson(plain);
+  const nlohmann::json p = ParseJsonFile(plain);
   EXPECT_FALSE(HasDiagnostic(p, "bounds_exclude_com"));
   EXPECT_FALSE(p.at("consistency").contains("bounds"));
 }
@@ -152,7 +152,7 @@ TEST(BoundsCli, RlsAndLiveReportTheBoundedEstimate) {
   const std::string spec = "box:-0.06,-0.035,-0.015,0.16,0.035,0.055";
   const std::string json = Tmp("bounds_rls.json");
   ASSERT_EQ(Heft("estimate " + log + " -q --method rls --bounds " + spec + " -o " + json).code, 0);
-  const nlohmann::json r = ReadJson(json);
+  const nlohmann::json r = ParseJsonFile(json);
   EXPECT_TRUE(r.at("consistency").contains("bounds"));
   EXPECT_GT(r.at("consistency").at("margin").get<double>(), 0.0);
 
@@ -201,7 +201,7 @@ TEST(BoundsCli, StaticPosesWithBoundsStayInside) {
   const std::string json = Tmp("bounds_static.json");
   const CliRun r = Heft("estimate " + path + " -q --bounds box:-0.05,-0.06,0,0.07,0.02,0.1 -o " + json);
   ASSERT_EQ(r.code, 0) << r.out;
-  const nlohmann::json j = ReadJson(json);
+  const nlohmann::json j = ParseJsonFile(json);
   EXPECT_FALSE(j.at("static_poses").is_null());
   EXPECT_TRUE(j.at("consistency").contains("bounds"));
   EXPECT_GT(j.at("consistency").at("margin").get<double>(), 0.0);
@@ -249,7 +249,7 @@ TEST(BoundsCli, ShapeGivesTheMapEstimateInsideItsBox) {
   const CliRun r = Heft("estimate " + log + " --shape " + BoxObj("shape.obj", 0.0) + " -o " + json);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("MAP estimate with the shape"), std::string::npos) << r.out;
-  const nlohmann::json j = ReadJson(json);
+  const nlohmann::json j = ParseJsonFile(json);
   const auto& c = j.at("consistency");
   EXPECT_EQ(c.at("bounds").get<std::string>().rfind("box:-0.05,-0.03,-0.01,0.15,0.03,0.05", 0), 0u) << c.dump();
   const auto& prior = c.at("prior");
@@ -266,7 +266,7 @@ TEST(BoundsCli, ShapeGivesTheMapEstimateInsideItsBox) {
   // The payload is that box: the estimate's inertia lies closer to it than the default's.
   const std::string plain = Tmp("shape_plain.json");
   ASSERT_EQ(Heft("estimate " + log + " -q -o " + plain).code, 0);
-  const nlohmann::json p = ReadJson(plain);
+  const nlohmann::json p = ParseJsonFile(plain);
   const double truth[3] = {0.5 / 3 * (0.0009 + 0.0009), 0.5 / 3 * (0.01 + 0.0009), 0.5 / 3 * (0.01 + 0.0009)};
   double e_shape = 0, e_plain = 0;
   for (int i = 0; i < 3; ++i) {
@@ -283,7 +283,7 @@ TEST(BoundsCli, ShapeGivesTheMapEstimateInsideItsBox) {
   }
   const std::string cj = Tmp("shape_cloud.json");
   ASSERT_EQ(Heft("estimate " + log + " -q --shape " + ply + " -o " + cj).code, 0);
-  EXPECT_NE(ReadJson(cj).at("consistency").at("prior").at("source").get<std::string>().find("a point cloud"),
+  EXPECT_NE(ParseJsonFile(cj).at("consistency").at("prior").at("source").get<std::string>().find("a point cloud"),
             std::string::npos);
 }
 
@@ -296,7 +296,7 @@ TEST(BoundsCli, PriorFileGivesTheMapEstimateWithItsStatedWeight) {
   const std::string json = Tmp("prior_out.json");
   const CliRun r = Heft("estimate " + log + " --prior " + prior + " --bounds box:-0.06,-0.035,-0.015,0.16,0.035,0.055 -o " + json);
   ASSERT_EQ(r.code, 0) << r.out;
-  const nlohmann::json j = ReadJson(json);
+  const nlohmann::json j = ParseJsonFile(json);
   const auto& p = j.at("consistency").at("prior");
   EXPECT_NEAR(p.at("weight").get<double>(), 100.0, 1e-9);
   EXPECT_EQ(p.at("weight_rule"), "relative_std 0.1");

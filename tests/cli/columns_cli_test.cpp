@@ -57,7 +57,7 @@ std::string Fmt(double v) {
   return buf;
 }
 
-nlohmann::json Json(const std::string& path) {
+nlohmann::json JsonColumns(const std::string& path) {
   std::ifstream in(path);
   return nlohmann::json::parse(in);
 }
@@ -110,7 +110,7 @@ SensorLogs MakeSensorLogs(const std::string& stem, bool quoted_header) {
 
 /// The two results' parameters agree within `tolerance` of each one's std (0: bit for bit).
 void ExpectSameEstimate(const std::string& a_json, const std::string& b_json, double tolerance) {
-  const nlohmann::json a = Json(a_json), b = Json(b_json);
+  const nlohmann::json a = JsonColumns(a_json), b = JsonColumns(b_json);
   ASSERT_TRUE(a.contains("phi")) << a.dump();
   ASSERT_EQ(a["phi"].size(), 10u);
   ASSERT_EQ(b["phi"].size(), 10u);
@@ -261,7 +261,7 @@ JoinFiles MakeJoinFiles() {
   return f;
 }
 
-std::string Slurp(const std::string& path) {
+std::string SlurpColumns(const std::string& path) {
   std::ifstream in(path);
   std::stringstream s;
   s << in.rdbuf();
@@ -275,9 +275,9 @@ TEST(ColumnsCli, Ros2TopicEchoCsvWrenchFileJoinsAsHeftsOwn) {
   ASSERT_EQ(native.code, 0) << native.out;
   const CliRun ros2 = Heft("join " + f.ros2 + " " + f.joints + " --robot ur5e --wrench-columns ros2-wrench -o " + b);
   ASSERT_EQ(ros2.code, 0) << ros2.out;
-  const std::string joined = Slurp(b);
+  const std::string joined = SlurpColumns(b);
   EXPECT_GT(joined.size(), 1000u);
-  EXPECT_EQ(joined, Slurp(a));  // every stamp and value the same
+  EXPECT_EQ(joined, SlurpColumns(a));  // every stamp and value the same
   // Without the preset, the headerless file is refused with what heft found.
   const CliRun plain = Heft("join " + f.ros2 + " " + f.joints + " --robot ur5e -o " + Tmp("cols_never.csv"));
   EXPECT_EQ(plain.code, 1) << plain.out;
@@ -303,8 +303,8 @@ TEST(ColumnsCli, RostopicEchoWrenchFileJoinsOnItsHeaderStamps) {
   ASSERT_EQ(Heft("join " + own + " " + f.joints + " --robot ur5e -o " + a).code, 0);
   const CliRun r = Heft("join " + f.ros1 + " " + f.joints + " --robot ur5e --wrench-columns rostopic -o " + b);
   ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_GT(Slurp(b).size(), 1000u);
-  EXPECT_EQ(Slurp(b), Slurp(a));
+  EXPECT_GT(SlurpColumns(b).size(), 1000u);
+  EXPECT_EQ(SlurpColumns(b), SlurpColumns(a));
 }
 
 }  // namespace

@@ -18,7 +18,7 @@
 
 namespace {
 
-std::string Slurp(const std::string& path) {
+std::string DemoText(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
@@ -124,7 +124,7 @@ TEST(CliDemo, ShortRunWritesEveryFileAWellFormedPlotAndAnEstimateWithinOnePercen
   }
 
   // The plot: one self-contained SVG document, three panels, one path per series, axis labels.
-  const std::string svg = Slurp(dir + "/convergence.svg");
+  const std::string svg = DemoText(dir + "/convergence.svg");
   EXPECT_EQ(Count(svg, "<svg"), 1u);
   EXPECT_EQ(Count(svg, "</svg>"), 1u);
   EXPECT_EQ(svg.find("</svg>"), svg.rfind("</svg>"));
@@ -174,7 +174,7 @@ TEST(CliDemo, ShortRunWritesEveryFileAWellFormedPlotAndAnEstimateWithinOnePercen
   EXPECT_DOUBLE_EQ(conv["table"][3]["t"].get<double>(), 5.0);
 
   // The trace covers the run.
-  const std::string trace = Slurp(dir + "/trace.csv");
+  const std::string trace = DemoText(dir + "/trace.csv");
   EXPECT_EQ(trace.rfind("t,m,mcx,mcy,mcz,Ixx", 0), 0u);
   const std::string last = trace.substr(trace.rfind('\n', trace.size() - 2) + 1);
   EXPECT_NEAR(std::stod(last), 6.0, 0.02);

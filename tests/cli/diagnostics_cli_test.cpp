@@ -15,7 +15,7 @@ namespace {
 
 using namespace heft_cli_test;
 
-std::string Path(const std::string& name) { return Tmp("diagnostics_" + name); }
+std::string DiagnosticsPath(const std::string& name) { return Tmp("diagnostics_" + name); }
 
 /// The hammer moved for 10 s at 1 kHz (heft's synthetic sensor-frame log), the wrench negated when
 /// `sign` is −1 (a sensor that reports the load on itself).
@@ -23,7 +23,7 @@ std::string HammerLog(const std::string& name, double sign) {
   heft::SyntheticLogOptions o;
   o.duration_s = 10.0;
   o.wrench_sign = sign;
-  const std::string path = Path(name);
+  const std::string path = DiagnosticsPath(name);
   heft::WriteSyntheticLog(path, heft::MountedPayload(heft::FindWorkshopTool("hammer")), o);
   return path;
 }
@@ -36,7 +36,7 @@ bool HasCode(const Json& result, const std::string& code) {
 }
 
 TEST(DiagnosticsCli, NegatedLogSaysWrenchSignAndFailOnExitsThree) {
-  const std::string log = HammerLog("negated.csv", -1.0), json = Path("negated.json");
+  const std::string log = HammerLog("negated.csv", -1.0), json = DiagnosticsPath("negated.json");
   const CliRun run = Heft("estimate " + log + " -o " + json);
   ASSERT_EQ(run.code, 0) << run.out;
   EXPECT_NE(run.out.find("error [wrench_sign]: the data fit the opposite wrench sign"), std::string::npos) << run.out;
@@ -57,7 +57,7 @@ TEST(DiagnosticsCli, NegatedLogSaysWrenchSignAndFailOnExitsThree) {
 }
 
 TEST(DiagnosticsCli, CleanLogPassesFailOnWarningAndABadValueIsAUsageError) {
-  const std::string log = HammerLog("clean.csv", 1.0), json = Path("clean.json");
+  const std::string log = HammerLog("clean.csv", 1.0), json = DiagnosticsPath("clean.json");
   const CliRun run = Heft("estimate " + log + " -q --fail-on warning -o " + json);
   EXPECT_EQ(run.code, 0) << run.out;
   const Json r = Json::parse(ReadFile(json));
@@ -68,7 +68,7 @@ TEST(DiagnosticsCli, CleanLogPassesFailOnWarningAndABadValueIsAUsageError) {
 
 TEST(DiagnosticsCli, LiveLinesCarryDiagnosticsAndFailOnJudgesTheFinalOne) {
   const std::string log = HammerLog("live_negated.csv", -1.0);
-  const std::string out = Path("live.jsonl"), err = Path("live.err");
+  const std::string out = DiagnosticsPath("live.jsonl"), err = DiagnosticsPath("live.err");
   LiveProcess live({"--report-every", "2", "--fail-on", "error", "-o", out}, out + ".stdout", err);
   ASSERT_TRUE(live.Write(ReadFile(log)));
   live.CloseInput();
@@ -83,7 +83,7 @@ TEST(DiagnosticsCli, LiveLinesCarryDiagnosticsAndFailOnJudgesTheFinalOne) {
   EXPECT_TRUE(HasCode(lines.back(), "wrench_sign")) << lines.back()["diagnostics"].dump();
 
   const std::string clean = HammerLog("live_clean.csv", 1.0);
-  const std::string out2 = Path("live_clean.jsonl");
+  const std::string out2 = DiagnosticsPath("live_clean.jsonl");
   LiveProcess ok({"--fail-on", "warning", "-o", out2}, out2 + ".stdout", err);
   ASSERT_TRUE(ok.Write(ReadFile(clean)));
   ok.CloseInput();

@@ -15,7 +15,7 @@ namespace {
 
 using nlohmann::json;
 
-json ReadJson(const std::string& path) {
+json ReadJsonDrift(const std::string& path) {
   std::ifstream f(path);
   if (!f) {
     ADD_FAILURE() << "no result file " << path;
@@ -37,14 +37,14 @@ TEST(DriftCli, ADriftingFzIsNamedAndEstimated) {
   const CliRun sim = Heft("simulate --robot ur5e --payload hammer --sensor nadeau-low --sensor-bias 1,0.5,-0.8,0.02,0.01,-0.03 "
                           "--sensor-drift 0,0,0.1,0,0,0 --duration 20 --trajectory stop-and-go -o " + log + " --truth " + truth);
   ASSERT_EQ(sim.code, 0) << sim.out;
-  const json t = ReadJson(truth);
+  const json t = ReadJsonDrift(truth);
 
   const std::string plain_path = Tmp("drift_fz_plain.json");
   const CliRun plain = Heft("estimate " + log + " --robot ur5e --bias -o " + plain_path);
   ASSERT_EQ(plain.code, 0) << plain.out;
   EXPECT_NE(plain.out.find("warning [offset_drift]"), std::string::npos) << plain.out;
   EXPECT_NE(plain.out.find("--bias-drift"), std::string::npos) << plain.out;
-  const json p = ReadJson(plain_path);
+  const json p = ReadJsonDrift(plain_path);
   const json* d = FindDiagnostic(p, "offset_drift");
   ASSERT_NE(d, nullptr) << p["diagnostics"].dump();
   EXPECT_EQ((*d)["channels"], json::array({"fz"}));
@@ -55,7 +55,7 @@ TEST(DriftCli, ADriftingFzIsNamedAndEstimated) {
   const CliRun drift = Heft("estimate " + log + " --robot ur5e --bias-drift -o " + drift_path);
   ASSERT_EQ(drift.code, 0) << drift.out;
   EXPECT_NE(drift.out.find("bias force rate"), std::string::npos) << drift.out;
-  const json r = ReadJson(drift_path);
+  const json r = ReadJsonDrift(drift_path);
   EXPECT_EQ(FindDiagnostic(r, "offset_drift"), nullptr) << r["diagnostics"].dump();
   ASSERT_TRUE(r.contains("bias_drift"));
   const double rate = r["bias_drift"]["rate"]["force"][2].get<double>();
@@ -88,7 +88,7 @@ TEST(DriftCli, BiasDriftOnStaticPosesSaysItIsNotApplied) {
   const CliRun r = Heft("estimate " + log + " --wrench-sign -1 --bias-drift -o " + out);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find("--bias-drift is not applied to static poses"), std::string::npos) << r.out;
-  const json j = ReadJson(out);
+  const json j = ReadJsonDrift(out);
   EXPECT_EQ(j.count("bias_drift"), 0u);
   bool warned = false;
   for (const json& w : j.value("warnings", json::array())) warned = warned || w.get<std::string>().find("--bias-drift") != std::string::npos;

@@ -41,7 +41,7 @@ std::string PayloadJson(const std::string& name) {
   return path;
 }
 
-std::string Slurp(const std::string& path) {
+std::string ExportText(const std::string& path) {
   std::ifstream in(path);
   std::stringstream s;
   s << in.rdbuf();
@@ -74,7 +74,7 @@ TEST(ExportCli, FramePoseMovesTheUrdfInertialWrittenToAFile) {
   const CliRun r = Heft("export " + PayloadJson("pose.json") + " --to urdf --frame-pose 0.01,0.02,0.1,0.3,-0.4,2.0 -o " + out);
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_NE(r.out.find(out), std::string::npos) << r.out;
-  const heft::UrdfInertial u = heft::ParseUrdfInertialXml(Slurp(out));
+  const heft::UrdfInertial u = heft::ParseUrdfInertialXml(ExportText(out));
   const heft::Mat3 R = heft::RotationFromRpy(heft::Vec3(0.3, -0.4, 2.0));
   const heft::Vec3 c_T = R * kCom + heft::Vec3(0.01, 0.02, 0.1);
   const heft::Mat3 I_T = R * Inertia() * R.transpose();
@@ -178,7 +178,7 @@ TEST(ExportCli, ACovarianceWithANegativeVarianceIsRefused) {
   EXPECT_NE(bad.out.find(path + ": field 'covariance[3][3]': negative variance"), std::string::npos) << bad.out;
   EXPECT_EQ(bad.out.find("std:"), std::string::npos) << bad.out;
 
-  nlohmann::json k = nlohmann::json::parse(Slurp(PayloadJson("negstd_base.json")));
+  nlohmann::json k = nlohmann::json::parse(ExportText(PayloadJson("negstd_base.json")));
   k["std"] = {{"mass", -0.01}, {"com", {0.001, 0.001, 0.001}},
               {"inertia_com", {{1e-5, 1e-6, 1e-6}, {1e-6, 1e-5, 1e-6}, {1e-6, 1e-6, 1e-5}}}};
   const std::string negstd = Tmp("export_negstd.json");
@@ -202,13 +202,13 @@ TEST(ExportCli, IntoAModelWritesTheWholeModelWithThePayloadAttached) {
   const std::string out_urdf = Tmp("export_arm_with_payload.urdf");
   const CliRun u = Heft("export " + in + " --to urdf --into " + urdf + " --parent tool0 --name gripper -o " + out_urdf);
   ASSERT_EQ(u.code, 0) << u.out;
-  const std::string text = Slurp(out_urdf);
+  const std::string text = ExportText(out_urdf);
   EXPECT_NE(text.find("<robot name=\"arm\">"), std::string::npos) << text;
   EXPECT_NE(text.find("<link name=\"gripper\">"), std::string::npos) << text;
   EXPECT_NE(text.find("<parent link=\"tool0\"/>"), std::string::npos) << text;
   EXPECT_EQ(heft::ParseUrdfInertialXml(text).mass, kMass);
   // The model file itself is not changed.
-  EXPECT_EQ(Slurp(urdf).find("gripper"), std::string::npos);
+  EXPECT_EQ(ExportText(urdf).find("gripper"), std::string::npos);
 
   const CliRun m = Heft("export " + in + " --to mujoco --into " + mjcf + " --parent flange");
   ASSERT_EQ(m.code, 0) << m.out;

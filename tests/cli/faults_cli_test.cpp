@@ -83,7 +83,7 @@ std::string Text(const Log& log) {
   return s;
 }
 
-std::string Write(const Log& log, const std::string& name) {
+std::string WriteFaults(const Log& log, const std::string& name) {
   const std::string path = Path(name);
   std::ofstream(path) << Text(log);
   return path;
@@ -123,7 +123,8 @@ TEST(FaultsCli, FrozenAndZeroSensorAreWarnedByEstimateAndLive) {
   Log frozen = SyntheticLog(truth, 7), zeros = frozen;
   Freeze(frozen, 4.0, 5.0, false);
   Freeze(zeros, 4.0, 5.0, true);
-  const std::string frozen_path = Write(frozen, "faults_frozen.csv"), zeros_path = Write(zeros, "faults_zeros.csv");
+  const std::string frozen_path = WriteFaults(frozen, "faults_frozen.csv"),
+                    zeros_path = WriteFaults(zeros, "faults_zeros.csv");
   const std::string est = Path("faults_frozen.json");
   const CliRun run = Heft("estimate " + frozen_path + " --cutoff none -o " + est);
   ASSERT_EQ(run.code, 0) << run.out;
@@ -171,7 +172,8 @@ TEST(FaultsCli, RepeatedAndBackwardTimestampsAreNamed) {
     repeated.rows.push_back(row);
     if (row[0] >= 4.0 - 1e-9 && row[0] < 4.1 - 1e-9) repeated.rows.push_back(row);
   }
-  const std::string clean_path = Write(clean, "faults_clean.csv"), path = Write(repeated, "faults_repeated.csv");
+  const std::string clean_path = WriteFaults(clean, "faults_clean.csv"),
+                    path = WriteFaults(repeated, "faults_repeated.csv");
   const std::string ce = Path("faults_clean.json"), re = Path("faults_repeated.json");
   ASSERT_EQ(Heft("estimate " + clean_path + " --cutoff none -q -o " + ce).code, 0);
   ASSERT_EQ(Heft("estimate " + path + " --cutoff none -q -o " + re).code, 0);
@@ -195,7 +197,7 @@ TEST(FaultsCli, RepeatedAndBackwardTimestampsAreNamed) {
 
   Log back = clean;
   for (std::size_t i = 5000; i < back.rows.size(); ++i) back.rows[i][0] -= 0.5;
-  const std::string back_path = Write(back, "faults_backward.csv");
+  const std::string back_path = WriteFaults(back, "faults_backward.csv");
   const CliRun strict = Heft("estimate " + back_path + " --strict -q -o " + Path("faults_backward.json"));
   EXPECT_NE(strict.code, 0);
   EXPECT_NE(strict.out.find(back_path + ":5002:1"), std::string::npos) << strict.out;
@@ -218,7 +220,7 @@ TEST(FaultsCli, ReleaseMidMotionWithAndWithoutDetectChanges) {
   Log log = SyntheticLog(truth, 7);
   const Log empty = SyntheticLog(heft::RigidPayload{}, 8);
   for (std::size_t i = 5000; i < log.rows.size(); ++i) log.rows[i] = empty.rows[i];
-  const std::string path = Write(log, "faults_release.csv");
+  const std::string path = WriteFaults(log, "faults_release.csv");
   const std::string blend_json = Path("faults_release_blend.json"), json = Path("faults_release.json");
   ASSERT_EQ(Heft("estimate " + path + " -q -o " + blend_json).code, 0);
   ASSERT_EQ(Heft("estimate " + path + " --detect-changes -q -o " + json).code, 0);

@@ -35,7 +35,7 @@ using Json = nlohmann::json;
 using heft_cli_test::ReadFile;
 using heft_cli_test::ReadLines;
 
-std::string Path(const std::string& name) {
+std::string HostilePath(const std::string& name) {
   return Tmp(std::string("hostile_") + ::testing::UnitTest::GetInstance()->current_test_info()->name() + "_" + name);
 }
 
@@ -54,7 +54,7 @@ struct Measured {
 /// test process's resident size as its own peak (Linux carries ru_maxrss across fork and exec), which
 /// after heavy suites in one gtest process exceeds the bound by itself.
 Measured RunMeasured(const std::string& args) {
-  const std::string out_path = Path("run.out"), result_path = Path("run.result");
+  const std::string out_path = HostilePath("run.out"), result_path = HostilePath("run.result");
   std::string limit;
 #if !defined(__SANITIZE_ADDRESS__)
   if (!HeftIsSanitized()) limit = "ulimit -v 2000000; ";
@@ -92,7 +92,7 @@ Measured RunMeasured(const std::string& args) {
 
 /// A sensor-frame log of the hammer, 10 s at 1 kHz, as heft simulate writes it.
 std::string SimulatedLog() {
-  const std::string log = Path("log.csv");
+  const std::string log = HostilePath("log.csv");
   const CliRun sim = Heft("simulate --robot ur5e --payload hammer --frame sensor --sensor nadeau-low --duration 10 -q -o " +
                           log);
   EXPECT_EQ(sim.code, 0) << sim.out;
@@ -113,7 +113,7 @@ std::string Join(const std::vector<std::string>& lines, bool final_newline = tru
 }
 
 std::string WriteText(const std::string& name, const std::string& text) {
-  const std::string path = Path(name);
+  const std::string path = HostilePath(name);
   std::ofstream(path, std::ios::binary) << text;
   return path;
 }
@@ -134,22 +134,22 @@ TEST(HostileInputCli, EndlessLinesAndHugeFilesFailFastInBoundedMemory) {
   const std::string log = SimulatedLog();
   const std::string wrench = WriteText("w.csv", "t,fx,fy,fz,tx,ty,tz\n0,1,2,3,4,5,6\n");
   const std::string joints = WriteText("j.csv", "t,q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0,0\n");
-  const std::string payload = Path("payload.json");
+  const std::string payload = HostilePath("payload.json");
   ASSERT_EQ(Heft("estimate " + log + " -q -o " + payload).code, 0);
-  const std::string sparse = Path("sparse.csv");
+  const std::string sparse = HostilePath("sparse.csv");
   {
     const int fd = ::open(sparse.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ASSERT_GE(fd, 0);
     ASSERT_EQ(::ftruncate(fd, off_t{2} << 30), 0);
     ::close(fd);
   }
-  const std::string yaml = Path("huge.yaml");
+  const std::string yaml = HostilePath("huge.yaml");
   {
     std::ofstream y(yaml);
     y << "name: big\ndh: standard\nlinks:\n";
     for (int i = 0; i < 300000; ++i) y << "  - {a: 0.1, alpha: 0, d: 0.1, mass: 1}\n";
   }
-  const std::string out = Path("out.csv");
+  const std::string out = HostilePath("out.csv");
   const std::string too_long = ":1: line longer than 1048576 bytes";
   for (const std::string& big : {std::string("/dev/zero"), sparse}) {
     ExpectFastAndSmall(RunMeasured("estimate " + big + " -q"), "estimate " + big, big + too_long);
@@ -172,7 +172,7 @@ TEST(HostileInputCli, NonUtf8ByteIsOneBadRow) {
   std::vector<std::string> lines = Lines(SimulatedLog());
   lines[501].insert(lines[501].find(',') + 1, "\xFF");
   const std::string bad = WriteText("ff.csv", Join(lines));
-  const std::string result = Path("ff.json");
+  const std::string result = HostilePath("ff.json");
   const CliRun r = Heft("estimate " + bad + " -q -o " + result);
   ASSERT_EQ(r.code, 0) << r.out;
   const Json j = Json::parse(ReadFile(result));
@@ -180,7 +180,7 @@ TEST(HostileInputCli, NonUtf8ByteIsOneBadRow) {
   const std::string dump = j.dump();
   EXPECT_NE(dump.find(bad + ":502:2: column 'fx': bytes that are not UTF-8 text '\\\\xFF"), std::string::npos) << dump;
 
-  const std::string live_out = Path("ff.jsonl"), err = Path("ff.err");
+  const std::string live_out = HostilePath("ff.jsonl"), err = HostilePath("ff.err");
   heft_cli_test::LiveProcess live({"--report-every", "1", "-o", live_out}, live_out + ".stdout", err);
   ASSERT_TRUE(live.Write(Join(lines)));
   live.CloseInput();
@@ -201,7 +201,7 @@ TEST(HostileInputCli, NonUtf8ByteIsOneBadRow) {
   ::getsockname(probe, reinterpret_cast<sockaddr*>(&a), &len);
   const int port = ntohs(a.sin_port);
   ::close(probe);
-  const std::string udp_out = Path("ff_udp.jsonl"), udp_err = Path("ff_udp.err");
+  const std::string udp_out = HostilePath("ff_udp.jsonl"), udp_err = HostilePath("ff_udp.err");
   std::filesystem::remove(udp_err);
   heft_cli_test::LiveProcess udp({"--udp", "127.0.0.1:" + std::to_string(port), "--header", lines[0], "--report-every",
                                   "1", "-o", udp_out},
@@ -234,11 +234,12 @@ TEST(HostileInputCli, NonUtf8ByteIsOneBadRow) {
 // cutoff reads the log twice).
 TEST(HostileInputCli, FifoAndProcessSubstitutionGiveTheFileResult) {
   const std::string log = SimulatedLog();
-  const std::string from_file = Path("file.json"), from_subst = Path("subst.json"), from_fifo = Path("fifo.json");
+  const std::string from_file = HostilePath("file.json"), from_subst = HostilePath("subst.json"),
+                    from_fifo = HostilePath("fifo.json");
   ASSERT_EQ(Heft("estimate " + log + " -q -o " + from_file).code, 0);
   const Measured subst = RunMeasured("estimate <(cat " + log + ") -q -o " + from_subst);
   ASSERT_EQ(subst.code, 0) << subst.out;
-  const std::string fifo = Path("log.fifo");
+  const std::string fifo = HostilePath("log.fifo");
   std::filesystem::remove(fifo);
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
   std::thread feeder([&] {
@@ -267,7 +268,7 @@ TEST(HostileInputCli, CutLastRowIsNotUsed) {
   std::string& last = lines.back();
   last.resize(last.size() - 7);  // the last number loses its last digits and still parses
   const std::string cut = WriteText("cut.csv", Join(lines, false));
-  const std::string a = Path("whole.json"), b = Path("cut.json");
+  const std::string a = HostilePath("whole.json"), b = HostilePath("cut.json");
   ASSERT_EQ(Heft("estimate " + whole + " --cutoff none -q -o " + a).code, 0);
   const CliRun r = Heft("estimate " + cut + " --cutoff none -q -o " + b);
   ASSERT_EQ(r.code, 0) << r.out;
@@ -291,7 +292,7 @@ TEST(HostileInputCli, OneWildTimestampCostsOneRow) {
                   2 * s, 2 * c, -6.8, 0.1 * c, -0.1 * s, 0.01, 2.9 * s, 2.9 * c, -6.8, 0.1 * s, 0.2 * c, 0.3, 0.0);
     text += row;
   }
-  const std::string log = WriteText("wild.csv", text), result = Path("wild.json");
+  const std::string log = WriteText("wild.csv", text), result = HostilePath("wild.json");
   const CliRun r = Heft("estimate " + log + " --cutoff none -q -o " + result);
   ASSERT_EQ(r.code, 0) << r.out;
   const Json j = Json::parse(ReadFile(result));
@@ -314,8 +315,8 @@ TEST(HostileInputCli, HostileUrdfsAreRefused) {
   for (int i = 0; i < 50000; ++i) deep += "<a>";
   for (int i = 0; i < 50000; ++i) deep += "</a>";
   const std::string deep_path = WriteText("deep.urdf", deep + "</robot>\n");
-  const Measured d = RunMeasured("simulate --robot " + deep_path + " --payload hammer --duration 1 -q -o " +
-                                 Path("deep.csv"));
+  const Measured d =
+      RunMeasured("simulate --robot " + deep_path + " --payload hammer --duration 1 -q -o " + HostilePath("deep.csv"));
   EXPECT_EQ(d.code, 1) << d.out;
   EXPECT_NE(d.out.find("nested more than 100 deep"), std::string::npos) << d.out;
 
@@ -334,12 +335,12 @@ TEST(HostileInputCli, HostileUrdfsAreRefused) {
     return s + "</robot>\n";
   };
   const std::string good = WriteText("good.urdf", urdf("1"));
-  const std::string log = Path("urdf_log.csv");
+  const std::string log = HostilePath("urdf_log.csv");
   const CliRun sim = Heft("simulate --robot " + good + " --payload hammer --duration 2 -q -o " + log);
   ASSERT_EQ(sim.code, 0) << sim.out;
   for (const std::string mass : {"nan", "1e999"}) {
     const std::string bad = WriteText("mass.urdf", urdf(mass));
-    const CliRun s = Heft("simulate --robot " + bad + " --payload hammer --duration 2 -q -o " + Path("bad.csv"));
+    const CliRun s = Heft("simulate --robot " + bad + " --payload hammer --duration 2 -q -o " + HostilePath("bad.csv"));
     EXPECT_EQ(s.code, 1) << mass << ": " << s.out;
     EXPECT_NE(s.out.find(bad + ": urdfdom could not read all of the file"), std::string::npos) << s.out;
     EXPECT_NE(s.out.find("l3"), std::string::npos) << s.out;
@@ -353,7 +354,7 @@ TEST(HostileInputCli, HostileUrdfsAreRefused) {
 // trace, or in simulate --compliant's item JSON, is an error naming the file.
 TEST(HostileInputCli, NumberBeyondADoubleNamesTheFile) {
   const std::string log = SimulatedLog();
-  const std::string result = Path("result.json"), trace = Path("trace.csv");
+  const std::string result = HostilePath("result.json"), trace = HostilePath("trace.csv");
   ASSERT_EQ(Heft("estimate " + log + " --method rls --trace " + trace + " -q -o " + result).code, 0);
   std::string text = ReadFile(result);
   const std::size_t mass = text.find("\"mass\"");
@@ -361,7 +362,7 @@ TEST(HostileInputCli, NumberBeyondADoubleNamesTheFile) {
   const std::size_t colon = text.find(':', mass), end = text.find_first_of(",}", colon);
   text.replace(colon + 1, end - colon - 1, " 1e400");
   const std::string huge = WriteText("huge_result.json", text);
-  const CliRun r = Heft("report " + huge + " -q -o " + Path("report.html"));
+  const CliRun r = Heft("report " + huge + " -q -o " + HostilePath("report.html"));
   EXPECT_EQ(r.code, 1) << r.out;
   EXPECT_NE(r.out.find(huge + ": not a valid JSON"), std::string::npos) << r.out;
 
@@ -378,7 +379,7 @@ TEST(HostileInputCli, NumberBeyondADoubleNamesTheFile) {
     lines[2] = row;
   }
   const std::string huge_trace = WriteText("huge_trace.csv", Join(lines));
-  const CliRun t = Heft("report " + result + " --trace " + huge_trace + " -q -o " + Path("report.html"));
+  const CliRun t = Heft("report " + result + " --trace " + huge_trace + " -q -o " + HostilePath("report.html"));
   EXPECT_EQ(t.code, 1) << t.out;
   EXPECT_NE(t.out.find(huge_trace + ":3: column"), std::string::npos) << t.out;
   EXPECT_NE(t.out.find("beyond the range of a double"), std::string::npos) << t.out;
@@ -388,7 +389,7 @@ TEST(HostileInputCli, NumberBeyondADoubleNamesTheFile) {
                                      "{\"mass\": 0.1, \"com\": [0, 0, 0.05], \"inertia_pivot\": [1e-4, 0, 0, 1e-4, 0, "
                                      "1e-4]}}");
   const CliRun c = Heft("simulate --robot ur5e --payload hammer --compliant " + item + " --duration 1 -q -o " +
-                        Path("compliant.csv"));
+                        HostilePath("compliant.csv"));
   EXPECT_EQ(c.code, 1) << c.out;
   EXPECT_NE(c.out.find(item + ": not valid JSON"), std::string::npos) << c.out;
 }

@@ -53,7 +53,7 @@ double Number(const std::string& text, const std::string& after) {
   return std::strtod(text.c_str() + at + after.size(), nullptr);
 }
 
-nlohmann::json Json(const std::string& path) {
+nlohmann::json JoinJson(const std::string& path) {
   std::ifstream in(path);
   return nlohmann::json::parse(in);
 }
@@ -90,7 +90,7 @@ TEST(CliJoin, EstimatedOffsetJoinsASplitLogThatEstimateReads) {
   ASSERT_EQ(zero.code, 0) << zero.out;
   EXPECT_NE(zero.out.find("offset 0.000000 s (given)"), std::string::npos) << zero.out;
   ASSERT_EQ(Heft("estimate " + joined0 + " --robot ur5e -q -o " + est0).code, 0);
-  const nlohmann::json t = Json(truth), e = Json(est), e0 = Json(est0);
+  const nlohmann::json t = JoinJson(truth), e = JoinJson(est), e0 = JoinJson(est0);
   const auto inertia_error = [&](const nlohmann::json& r) {
     double num = 0, den = 0;
     for (int i = 0; i < 3; ++i) {

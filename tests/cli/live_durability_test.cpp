@@ -45,7 +45,7 @@ using heft_cli_test::ReadLines;
 using heft_cli_test::WriteFile;
 using LiveChild = heft_cli_test::LiveProcess;
 
-std::string WriteLog(const std::string& name, double duration_s, double rate_hz, std::uint64_t seed) {
+std::string WriteDurableLog(const std::string& name, double duration_s, double rate_hz, std::uint64_t seed) {
   return heft_cli_test::WriteHammerLog(name, duration_s, rate_hz, seed);
 }
 
@@ -100,7 +100,7 @@ std::string Joined(const std::vector<std::string>& v) {
 // watches for a temporary file beside the checkpoint and kills 0 … 0.5 ms after it appears.
 TEST(LiveDurability, KilledAt20RandomMomentsWhileCheckpointingLeavesAWholeCheckpointThatResumes) {
   std::signal(SIGPIPE, SIG_IGN);  // a write to the killed child's pipe must fail, not kill the test
-  const std::string log = WriteLog("dur_kill.csv", 20.0, 1000.0, 11);
+  const std::string log = WriteDurableLog("dur_kill.csv", 20.0, 1000.0, 11);
   const std::vector<std::string> lines = LogLines(log);
   ASSERT_GE(lines.size(), 20001u);  // header + 20 s at 1 kHz
   const std::string whole = Tmp("dur_kill_whole.json");
@@ -208,7 +208,7 @@ std::string MakeCheckpoint(const std::string& log, const std::string& name) {
 }
 
 TEST(LiveDurability, CorruptedTruncatedOrForeignCheckpointIsRefusedWithItsReasonAndLeftAsItWas) {
-  const std::string log = WriteLog("dur_refuse.csv", 3.0, 1000.0, 3);
+  const std::string log = WriteDurableLog("dur_refuse.csv", 3.0, 1000.0, 3);
   const std::string good = ReadFile(MakeCheckpoint(log, "dur_refuse_good.ckpt"));
   ASSERT_GT(good.size(), 1000u);
   struct Case {
@@ -303,7 +303,7 @@ int CountPrefixEvents(const std::vector<std::pair<std::uint32_t, std::string>>& 
 // write going to a temporary FILE.tmp.XXXXXX and FILE appearing only by rename (IN_MOVED_TO), never opened for writing
 // or modified in place (a truncate-and-write would show IN_MODIFY on FILE itself).
 TEST(LiveDurability, CheckpointAndFinalResultAreReplacedByRenameNeverWrittenInPlace) {
-  const std::string log = WriteLog("dur_rename.csv", 4.0, 1000.0, 4);
+  const std::string log = WriteDurableLog("dur_rename.csv", 4.0, 1000.0, 4);
   const fs::path dir = fs::path(Tmp("dur_rename_dir"));
   fs::remove_all(dir);
   fs::create_directories(dir);

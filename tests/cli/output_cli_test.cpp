@@ -101,7 +101,7 @@ Ran RunHeft(const std::vector<std::string>& args, const Child& c = {}) {
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status), ReadFile(err_path)};
 }
 
-std::string Joined(const std::vector<std::string>& args) {
+std::string JoinLines(const std::vector<std::string>& args) {
   std::string s;
   for (const std::string& a : args) s += a + " ";
   return s;
@@ -180,7 +180,7 @@ TEST(OutputCli, TheInputIsRefusedAsTheOutput) {
       {{"live", "--final", in.log}, in.log},
   };
   for (const Case& c : cases) {
-    SCOPED_TRACE(Joined(c.args));
+    SCOPED_TRACE(JoinLines(c.args));
     Child child;
     if (!c.stdin_path.empty()) child.stdin_path = c.stdin_path;
     const Ran r = RunHeft(c.args, child);
@@ -234,7 +234,7 @@ TEST(OutputCli, NoCommandExitsZeroOnAFullDisk) {
     for (const auto& w : Writers(in, full)) cases.push_back({w, Child{}});
   }
   for (const Case& c : cases) {
-    SCOPED_TRACE(Joined(c.args));
+    SCOPED_TRACE(JoinLines(c.args));
     const Ran r = RunHeft(c.args, c.child);
     EXPECT_EQ(r.code, 1) << r.err;
     EXPECT_NE(r.err.find("No space left on device"), std::string::npos) << r.err;
@@ -274,7 +274,7 @@ TEST(OutputCli, NoCommandExitsZeroUnderAFileSizeLimit) {
     limited.fsize_limit = 3000;  // below every writer's output here (the result JSON is about 11 KB)
     for (const auto& w : Writers(in, dir + "/out")) {
       if (w[0] == "export") continue;  // its output fits in 3000 bytes: below
-      SCOPED_TRACE(Joined(w));
+      SCOPED_TRACE(JoinLines(w));
       std::remove((dir + "/out").c_str());
       const Ran r = RunHeft(w, limited);
       EXPECT_EQ(r.code, 1) << r.err;
@@ -308,7 +308,7 @@ TEST(OutputCli, NoCommandExitsZeroIntoAClosedPipe) {
              {{"export", in.result, "--to", "yaml"}, closed},
              {{"estimate", in.log}, closed},
              {{"compensate", in.log, "--payload", in.result, "-q", "-o", "-"}, closed}}) {
-      SCOPED_TRACE(Joined(args));
+      SCOPED_TRACE(JoinLines(args));
       const Ran r = RunHeft(args, child);
       EXPECT_EQ(r.code, 1) << r.err;
       EXPECT_NE(r.err.find("Broken pipe"), std::string::npos) << r.err;
@@ -358,7 +358,7 @@ TEST(OutputCli, EveryWriterFollowsASymlinkAndKeepsIt) {
   cases.push_back({{"live", "--final", link}, in.log});
   cases.push_back({{"live", "--checkpoint", link}, in.log});
   for (const auto& [args, stdin_path] : cases) {
-    SCOPED_TRACE(Joined(args));
+    SCOPED_TRACE(JoinLines(args));
     WriteFile(real, "old");
     Child c;
     c.stdin_path = stdin_path;
@@ -388,7 +388,7 @@ TEST(OutputCli, DeviceNodesAndFifosAreWrittenInPlace) {
     cases.push_back({{"live", "--resume", "--checkpoint", dir + "/c.ckpt", "-o", null}, in.log});
     cases.push_back({{"live", "--final", null}, in.log});
     for (const auto& [args, stdin_path] : cases) {
-      SCOPED_TRACE(Joined(args));
+      SCOPED_TRACE(JoinLines(args));
       Child c;
       c.stdin_path = stdin_path;
       const Ran r = RunHeft(args, c);
@@ -516,7 +516,8 @@ TEST(OutputCli, LiveKilledAt20RandomMomentsKeepsEveryLineAndEndsWithTheUninterru
   const std::vector<std::string> lines = LogLines(log);
   const std::vector<std::string> estimation = {"--method", "rls", "--bias", "--compensate", "--report-every", "0.1"};
   const std::string whole = dir + "/whole.json";
-  ASSERT_EQ(Heft("live " + Joined(estimation) + "--final " + whole + " -o " + dir + "/whole.jsonl < " + log).code, 0);
+  ASSERT_EQ(Heft("live " + JoinLines(estimation) + "--final " + whole + " -o " + dir + "/whole.jsonl < " + log).code,
+            0);
 
   const std::string ckpt = dir + "/run.ckpt", out = dir + "/lines.jsonl";
   std::mt19937 rng(20261224);
@@ -551,8 +552,8 @@ TEST(OutputCli, LiveKilledAt20RandomMomentsKeepsEveryLineAndEndsWithTheUninterru
     partial_lines_left += kept.size() < now.size() ? 1 : 0;
   }
   const std::string fin = dir + "/final.json";
-  const CliRun last = Heft("live " + Joined(estimation) + "--checkpoint " + ckpt + " --resume --final " + fin + " -o " +
-                           out + " < " + log);
+  const CliRun last = Heft("live " + JoinLines(estimation) + "--checkpoint " + ckpt + " --resume --final " + fin +
+                           " -o " + out + " < " + log);
   ASSERT_EQ(last.code, 0) << last.out;
   const std::string all = ReadFile(out);
   ASSERT_EQ(all.substr(0, kept.size()), kept) << "the last run lost earlier lines";

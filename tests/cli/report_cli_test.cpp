@@ -27,12 +27,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string Slurp(const std::string& path) {
+std::string SlurpReport(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
 }
 
-std::size_t Count(const std::string& text, const std::string& what) {
+std::size_t CountReport(const std::string& text, const std::string& what) {
   std::size_t n = 0;
   for (std::size_t p = text.find(what); p != std::string::npos; p = text.find(what, p + what.size())) ++n;
   return n;
@@ -178,7 +178,7 @@ TEST(CliReport, RealRunRendersInChromiumWithoutErrorsAndEveryPlotHasAxesWithUnit
   const CliRun rep = Heft("report " + result + " --trace " + trace + " --truth " + truth + " --log " + log +
                           " -o " + html_path);
   ASSERT_EQ(rep.code, 0) << rep.out;
-  const std::string html = Slurp(html_path);
+  const std::string html = SlurpReport(html_path);
   ASSERT_FALSE(html.empty());
 
   // Self-contained: no script, no external resource of any kind.
@@ -186,13 +186,13 @@ TEST(CliReport, RealRunRendersInChromiumWithoutErrorsAndEveryPlotHasAxesWithUnit
   EXPECT_EQ(html.find("src="), std::string::npos);
   EXPECT_EQ(html.find("href"), std::string::npos);
   EXPECT_EQ(html.find("@import"), std::string::npos);
-  EXPECT_EQ(Count(html, "http"), Count(html, "xmlns=\"http://www.w3.org/2000/svg\""));
-  EXPECT_EQ(Count(html, "url("), Count(html, "url(#"));
+  EXPECT_EQ(CountReport(html, "http"), CountReport(html, "xmlns=\"http://www.w3.org/2000/svg\""));
+  EXPECT_EQ(CountReport(html, "url("), CountReport(html, "url(#"));
   // 10 parameters + 3 COM, 2 residual, 1 condition number, 2 measured-wrench charts.
-  EXPECT_EQ(Count(html, "<svg"), 18u);
+  EXPECT_EQ(CountReport(html, "<svg"), 18u);
   EXPECT_NE(rep.out.find("18 charts"), std::string::npos) << rep.out;
   // The change is marked on every chart over time (one dashed line each, its title the event).
-  EXPECT_EQ(Count(html, "<title>detected change</title>"), 18u * r["changes"].size());
+  EXPECT_EQ(CountReport(html, "<title>detected change</title>"), 18u * r["changes"].size());
   // The summary table has the estimate and the truth.
   const nlohmann::json t = nlohmann::json::parse(std::ifstream(truth));
   char mass[32], mass_true[32];
@@ -212,7 +212,7 @@ TEST(CliReport, RealRunRendersInChromiumWithoutErrorsAndEveryPlotHasAxesWithUnit
   std::ofstream(probe_path) << probe;
   const ShellRun dom = Shell(Chromium(chromium, dir + "/profile1", "--window-size=1280,2000 --virtual-time-budget=10000 --dump-dom", probe_path,
                                  dir + "/dom.log"));
-  ASSERT_EQ(dom.code, 0) << Slurp(dir + "/dom.log");
+  ASSERT_EQ(dom.code, 0) << SlurpReport(dir + "/dom.log");
   const std::size_t a = dom.out.find("<pre id=\"heft-check\">");
   ASSERT_NE(a, std::string::npos) << "the page's load handler did not run:\n" << dom.out.substr(0, 2000);
   const std::size_t b = dom.out.find("</pre>", a);
@@ -247,11 +247,11 @@ TEST(CliReport, RealRunRendersInChromiumWithoutErrorsAndEveryPlotHasAxesWithUnit
                                   "--enable-logging=stderr --v=0 --virtual-time-budget=10000 --window-size=1280," +
                                       std::to_string(height) + " --screenshot=" + png,
                                   html_path, dir + "/shot.log"));
-  const std::string shot_log = Slurp(dir + "/shot.log");
+  const std::string shot_log = SlurpReport(dir + "/shot.log");
   ASSERT_EQ(shot.code, 0) << shot_log;
   EXPECT_EQ(shot_log.find("CONSOLE"), std::string::npos) << shot_log;
   EXPECT_EQ(shot_log.find("Uncaught"), std::string::npos) << shot_log;
-  const std::string image = Slurp(png);
+  const std::string image = SlurpReport(png);
   ASSERT_GT(image.size(), 24u) << png;
   EXPECT_EQ(image.substr(1, 3), "PNG");
   const auto be32 = [&](std::size_t at) {
@@ -285,7 +285,7 @@ TEST(CliReport, OlderTraceWithoutStdResidualOrConditionColumnsGivesAReportThatSa
       out << line.substr(0, p) << "\n";
     }
   }
-  ASSERT_EQ(Slurp(old_trace).substr(0, Slurp(old_trace).find('\n')),
+  ASSERT_EQ(SlurpReport(old_trace).substr(0, SlurpReport(old_trace).find('\n')),
             "t,m,mcx,mcy,mcz,Ixx,Ixy,Ixz,Iyy,Iyz,Izz,bfx,bfy,bfz,btx,bty,btz,mass,cx,cy,cz");
   const std::string html_path = Tmp("report_old.html");
   const CliRun rep = Heft("report " + result + " --trace " + old_trace + " --truth " + truth + " -o " + html_path);
@@ -293,14 +293,14 @@ TEST(CliReport, OlderTraceWithoutStdResidualOrConditionColumnsGivesAReportThatSa
   for (const char* note : {"no std_ columns", "no res_ columns", "no condition_number column"}) {
     EXPECT_NE(rep.out.find(note), std::string::npos) << note << "\n" << rep.out;
   }
-  const std::string html = Slurp(html_path);
+  const std::string html = SlurpReport(html_path);
   EXPECT_NE(html.find("no std_ columns"), std::string::npos);
-  EXPECT_EQ(Count(html, "<svg"), 19u);  // 16 parameters and the COM; no residual or condition charts
+  EXPECT_EQ(CountReport(html, "<svg"), 19u);  // 16 parameters and the COM; no residual or condition charts
   EXPECT_EQ(html.find("force residual"), std::string::npos);
   EXPECT_EQ(html.find("fill-opacity=\"0.18\" stroke=\"none\""), std::string::npos);  // no band drawn
   // The full trace: a band on every estimate chart.
   ASSERT_EQ(Heft("report " + result + " --trace " + trace + " -q -o " + html_path).code, 0);
-  EXPECT_EQ(Count(Slurp(html_path), "fill-opacity=\"0.18\" stroke=\"none\""), 19u);
+  EXPECT_EQ(CountReport(SlurpReport(html_path), "fill-opacity=\"0.18\" stroke=\"none\""), 19u);
 }
 
 TEST(CliReport, BadInputNamesTheFileLineAndColumn) {
@@ -413,7 +413,7 @@ TEST(CliReport, BandsAreTwoSigmaTheTruthAndTheChangeMarkersSitWhereTheFilesSay) 
   }
   const CliRun r = Heft("report " + result + " --trace " + trace + " --truth " + truth + " -o " + out);
   ASSERT_EQ(r.code, 0) << r.out;
-  const std::string svg = ChartSvg(Slurp(out), "mass m");
+  const std::string svg = ChartSvg(SlurpReport(out), "mass m");
   ASSERT_FALSE(svg.empty());
   const AxisMap tx = FitTicks(svg, 'x'), my = FitTicks(svg, 'y');
   ASSERT_GE(tx.ticks, 3);
@@ -464,9 +464,9 @@ TEST(CliReport, DemoWritesAReport) {
   fs::remove_all(dir);
   const CliRun r = Heft("demo --out-dir " + dir + " --duration 2 --design-evals 20 -q");
   ASSERT_EQ(r.code, 0) << r.out;
-  const std::string html = Slurp(dir + "/report.html");
+  const std::string html = SlurpReport(dir + "/report.html");
   EXPECT_NE(html.find("<h1>heft demo: ur5e carrying the Hammer"), std::string::npos) << html.substr(0, 800);
-  EXPECT_GE(Count(html, "<svg"), 18u);
+  EXPECT_GE(CountReport(html, "<svg"), 18u);
   EXPECT_EQ(html.find("<script"), std::string::npos);
 }
 

@@ -13,14 +13,14 @@
 
 namespace {
 
-std::string Slurp(const std::string& path) {
+std::string FileText(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::stringstream s;
   s << in.rdbuf();
   return s.str();
 }
 
-nlohmann::json Json(const std::string& path) { return nlohmann::json::parse(Slurp(path)); }
+nlohmann::json Json(const std::string& path) { return nlohmann::json::parse(FileText(path)); }
 
 TEST(CliSimulate, SimulateThenEstimateRecoversTheTool) {
   const std::string log = Tmp("sim_recipe.csv"), truth = Tmp("sim_recipe_truth.json"), est = Tmp("sim_recipe_est.json");
@@ -82,10 +82,10 @@ TEST(CliSimulate, SameSeedSameLogByteForByte) {
   ASSERT_EQ(Heft(args + Tmp("sim_seed_a.csv") + " --seed 7").code, 0);
   ASSERT_EQ(Heft(args + Tmp("sim_seed_b.csv") + " --seed 7").code, 0);
   ASSERT_EQ(Heft(args + Tmp("sim_seed_c.csv") + " --seed 8").code, 0);
-  const std::string a = Slurp(Tmp("sim_seed_a.csv"));
+  const std::string a = FileText(Tmp("sim_seed_a.csv"));
   EXPECT_GT(a.size(), 100000u);
-  EXPECT_EQ(a, Slurp(Tmp("sim_seed_b.csv")));
-  EXPECT_NE(a, Slurp(Tmp("sim_seed_c.csv")));
+  EXPECT_EQ(a, FileText(Tmp("sim_seed_b.csv")));
+  EXPECT_NE(a, FileText(Tmp("sim_seed_c.csv")));
 }
 
 TEST(CliSimulate, SensorFrameLogWithAnImuIsEstimable) {

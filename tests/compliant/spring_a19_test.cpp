@@ -55,11 +55,12 @@
 
 #include "heft/compliant/spring_model.hpp"
 #include "heft/sim/compliant_payload.hpp"
+#include "support/test_payloads.hpp"
 
 namespace heft {
 namespace {
 
-constexpr double kG = 9.81;
+using test::kG;
 
 /// The planar two-body system of seed A.3.5 (tool m₁, item m₂ hanging c below the pivot).
 struct Planar {

@@ -19,17 +19,16 @@
 #include "heft/compliant/spring_model.hpp"
 #include "heft/spatial/so3.hpp"
 #include "support/test_tmp.hpp"
+#include "support/test_payloads.hpp"
 
 namespace heft {
 namespace {
 
-constexpr double kG = 9.81;
+using test::kG;
 
-Mat3 BoxInertia(double m, double a, double b, double c) {
-  return (m / 12.0) * Vec3(b * b + c * c, a * a + c * c, a * a + b * b).asDiagonal().toDenseMatrix();
-}
+using test::BoxInertia;
 
-CompliantPayload Item(double k, double lambda) {
+CompliantPayload ItemSpringIdentification(double k, double lambda) {
   CompliantPayload p;
   p.tool.mass = 0.6;
   p.tool.p_SoCm_S = Vec3(0.01, -0.005, 0.04);
@@ -47,8 +46,9 @@ using MotionFn = std::function<SensorMotion(double)>;
 
 /// Samples at `rate` of the nonlinear model (RK4 at the sample step) with Nadeau et al.'s low noise
 /// (0.05 N, 0.0025 N·m, 0.025 m/s², 0.25 rad/s²) when `noisy`.
-std::vector<SpringSample> Simulate(const CompliantPayload& p, const MotionFn& motion, double duration, double rate,
-                                   bool noisy, std::uint64_t seed = 7, bool motion_noise = true) {
+std::vector<SpringSample> SimulateSpringIdentification(const CompliantPayload& p, const MotionFn& motion,
+                                                       double duration, double rate, bool noisy, std::uint64_t seed = 7,
+                                                       bool motion_noise = true) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   std::vector<SpringSample> out;
@@ -84,7 +84,7 @@ MotionFn SineY(double amp, double w) {
   };
 }
 
-SpringOptions OptionsFor(const CompliantPayload& p) {
+SpringOptions OptionsForSpringIdentification(const CompliantPayload& p) {
   SpringOptions o;
   o.tool = p.tool;
   o.pivot_S = p.pivot_S;
@@ -92,12 +92,12 @@ SpringOptions OptionsFor(const CompliantPayload& p) {
 }
 
 TEST(SpringSine, RecoversStiffnessDampingAndResonanceNearResonanceAtLowNoise) {
-  const CompliantPayload p = Item(1.5, 0.02);
+  const CompliantPayload p = ItemSpringIdentification(1.5, 0.02);
   const SwingFigures f = PlanarSwingFigures(p, Vec3::UnitX(), Vec3(0, 0, kG));
   for (const double detune : {1.0, 0.97, 1.04}) {
     const double w = detune * f.natural_frequency;
-    const auto samples = Simulate(p, SineY(0.001, w), 40.0, 1000.0, true);
-    const SpringEstimate e = IdentifySpringSine(samples, OptionsFor(p));
+    const auto samples = SimulateSpringIdentification(p, SineY(0.001, w), 40.0, 1000.0, true);
+    const SpringEstimate e = IdentifySpringSine(samples, OptionsForSpringIdentification(p));
     const double f0 = f.natural_frequency / (2 * M_PI);
     std::printf("[ sine, heft model, ω = %.2f·ω0 ] k %.4f (true 1.5 ± %.2g), λ %.5f (0.02 ± %.2g), f0 %.4f Hz (%.4f), "
                 "Q %.2f (%.2f), m %.4f (0.9), c %.4f (0.12), I %.5f (%.5f), swing %.3f rad\n",
@@ -118,11 +118,11 @@ TEST(SpringSine, RecoversStiffnessDampingAndResonanceNearResonanceAtLowNoise) {
 }
 
 TEST(SpringSine, FarFromResonanceGivesAClearErrorNotANumber) {
-  const CompliantPayload p = Item(1.5, 0.02);
+  const CompliantPayload p = ItemSpringIdentification(1.5, 0.02);
   const SwingFigures f = PlanarSwingFigures(p, Vec3::UnitX(), Vec3(0, 0, kG));
-  const auto samples = Simulate(p, SineY(0.01, 0.25 * f.natural_frequency), 60.0, 1000.0, true);
+  const auto samples = SimulateSpringIdentification(p, SineY(0.01, 0.25 * f.natural_frequency), 60.0, 1000.0, true);
   try {
-    const SpringEstimate e = IdentifySpringSine(samples, OptionsFor(p));
+    const SpringEstimate e = IdentifySpringSine(samples, OptionsForSpringIdentification(p));
     // If it answers, the answer must be right.
     std::printf("[ sine far from resonance ] answered k %.4f ± %.2g, λ %.5f ± %.2g\n", e.stiffness(0, 0),
                 e.std_stiffness[0], e.damping(0, 0), e.std_damping[0]);
@@ -136,10 +136,10 @@ TEST(SpringSine, FarFromResonanceGivesAClearErrorNotANumber) {
 }
 
 TEST(SpringSine, StiffItemIsReportedAsNotSwinging) {
-  const CompliantPayload p = Item(5000.0, 2.0);  // ω0 ≈ 2.3 kHz: practically rigid
-  const auto samples = Simulate(p, SineY(0.002, 9.0), 30.0, 1000.0, true);
+  const CompliantPayload p = ItemSpringIdentification(5000.0, 2.0);  // ω0 ≈ 2.3 kHz: practically rigid
+  const auto samples = SimulateSpringIdentification(p, SineY(0.002, 9.0), 30.0, 1000.0, true);
   try {
-    IdentifySpringSine(samples, OptionsFor(p));
+    IdentifySpringSine(samples, OptionsForSpringIdentification(p));
     FAIL() << "a rigid item must not produce a stiffness";
   } catch (const SpringIdentificationError& err) {
     std::printf("[ sine, stiff item ] %s\n", err.what());
@@ -148,11 +148,11 @@ TEST(SpringSine, StiffItemIsReportedAsNotSwinging) {
 }
 
 TEST(SpringSine, LogWithoutMotionIsRefused) {
-  const CompliantPayload p = Item(1.5, 0.02);
-  const auto samples = Simulate(p, SineY(0.0, 9.0), 20.0, 1000.0, true);
-  EXPECT_THROW(IdentifySpringSine(samples, OptionsFor(p)), SpringIdentificationError);
+  const CompliantPayload p = ItemSpringIdentification(1.5, 0.02);
+  const auto samples = SimulateSpringIdentification(p, SineY(0.0, 9.0), 20.0, 1000.0, true);
+  EXPECT_THROW(IdentifySpringSine(samples, OptionsForSpringIdentification(p)), SpringIdentificationError);
   try {
-    IdentifySpringSine(samples, OptionsFor(p));
+    IdentifySpringSine(samples, OptionsForSpringIdentification(p));
   } catch (const SpringIdentificationError& err) {
     std::printf("[ sine, no motion ] %s\n", err.what());
     EXPECT_NE(std::string(err.what()).find("no sinusoidal excitation"), std::string::npos) << err.what();
@@ -175,12 +175,12 @@ MotionFn SteppedSineY(double amp, std::vector<double> w, double seconds) {
 }
 
 TEST(SpringSweep, SteppedSineRecoversStiffnessDampingAndResonanceFromEveryChannel) {
-  const CompliantPayload p = Item(1.5, 0.02);
+  const CompliantPayload p = ItemSpringIdentification(1.5, 0.02);
   const SwingFigures f = PlanarSwingFigures(p, Vec3::UnitX(), Vec3(0, 0, kG));
   std::vector<double> w;
   for (double r : {0.85, 0.92, 0.97, 1.0, 1.03, 1.08, 1.15}) w.push_back(r * f.natural_frequency);
-  const auto samples = Simulate(p, SteppedSineY(0.001, w, 12.0), 84.0, 500.0, true);
-  const SpringEstimate e = IdentifySpringSweep(samples, OptionsFor(p));
+  const auto samples = SimulateSpringIdentification(p, SteppedSineY(0.001, w, 12.0), 84.0, 500.0, true);
+  const SpringEstimate e = IdentifySpringSweep(samples, OptionsForSpringIdentification(p));
   const double f0 = f.natural_frequency / (2 * M_PI);
   std::printf("[ sweep, heft model, 7 steps 0.85-1.15·ω0 ] k %.4f ± %.2g (1.5), λ %.5f ± %.2g (0.02), f0 %.4f ± %.2g Hz "
               "(%.4f), Q %.2f (%.2f), m %.4f, c %.4f, I %.5f ± %.2g (%.5f), %zu steps used, %d rejected, %d iterations%s%s\n",
@@ -206,13 +206,13 @@ TEST(SpringSweep, SteppedSineRecoversStiffnessDampingAndResonanceFromEveryChanne
 }
 
 TEST(SpringSweep, StepsFarBelowTheResonanceGiveAClearError) {
-  const CompliantPayload p = Item(1.5, 0.02);
+  const CompliantPayload p = ItemSpringIdentification(1.5, 0.02);
   const SwingFigures f = PlanarSwingFigures(p, Vec3::UnitX(), Vec3(0, 0, kG));
   std::vector<double> w;
   for (double r : {0.3, 0.35, 0.4}) w.push_back(r * f.natural_frequency);
-  const auto samples = Simulate(p, SteppedSineY(0.01, w, 28.0), 84.0, 500.0, true);
+  const auto samples = SimulateSpringIdentification(p, SteppedSineY(0.01, w, 28.0), 84.0, 500.0, true);
   try {
-    const SpringEstimate e = IdentifySpringSweep(samples, OptionsFor(p));
+    const SpringEstimate e = IdentifySpringSweep(samples, OptionsForSpringIdentification(p));
     std::printf("[ sweep far below resonance ] answered k %.4f ± %.2g, λ %.5f ± %.2g\n", e.stiffness(0, 0),
                 e.std_stiffness[0], e.damping(0, 0), e.std_damping[0]);
     EXPECT_NEAR(e.stiffness(0, 0), 1.5, 0.05 * 1.5);
@@ -224,10 +224,11 @@ TEST(SpringSweep, StepsFarBelowTheResonanceGiveAClearError) {
 }
 
 TEST(SpringSweep, StiffItemGivesAClearError) {
-  const CompliantPayload p = Item(5000.0, 2.0);  // ω0 ≈ 2.3 kHz: practically rigid
-  const auto samples = Simulate(p, SteppedSineY(0.002, {9.0, 10.0, 11.0, 12.0}, 20.0), 80.0, 500.0, true);
+  const CompliantPayload p = ItemSpringIdentification(5000.0, 2.0);  // ω0 ≈ 2.3 kHz: practically rigid
+  const auto samples =
+      SimulateSpringIdentification(p, SteppedSineY(0.002, {9.0, 10.0, 11.0, 12.0}, 20.0), 80.0, 500.0, true);
   try {
-    const SpringEstimate e = IdentifySpringSweep(samples, OptionsFor(p));
+    const SpringEstimate e = IdentifySpringSweep(samples, OptionsForSpringIdentification(p));
     FAIL() << "a rigid item gave k " << e.stiffness(0, 0) << " ± " << e.std_stiffness[0];
   } catch (const SpringIdentificationError& err) {
     std::printf("[ sweep, stiff item ] %s\n", err.what());
@@ -238,11 +239,11 @@ TEST(SpringSweep, StiffItemGivesAClearError) {
 }
 
 TEST(SpringSweep, SinglePureSineIsNotASweep) {
-  const CompliantPayload p = Item(1.5, 0.02);
+  const CompliantPayload p = ItemSpringIdentification(1.5, 0.02);
   const SwingFigures f = PlanarSwingFigures(p, Vec3::UnitX(), Vec3(0, 0, kG));
-  const auto samples = Simulate(p, SineY(0.001, f.natural_frequency), 30.0, 500.0, true);
+  const auto samples = SimulateSpringIdentification(p, SineY(0.001, f.natural_frequency), 30.0, 500.0, true);
   try {
-    IdentifySpringSweep(samples, OptionsFor(p));
+    IdentifySpringSweep(samples, OptionsForSpringIdentification(p));
     FAIL() << "one frequency cannot be a frequency sweep";
   } catch (const SpringIdentificationError& err) {
     std::printf("[ sweep, one frequency ] %s\n", err.what());
@@ -251,10 +252,10 @@ TEST(SpringSweep, SinglePureSineIsNotASweep) {
 }
 
 TEST(SpringSweep, LogWithoutMotionIsRefused) {
-  const CompliantPayload p = Item(1.5, 0.02);
-  const auto samples = Simulate(p, SineY(0.0, 9.0), 20.0, 500.0, true);
+  const CompliantPayload p = ItemSpringIdentification(1.5, 0.02);
+  const auto samples = SimulateSpringIdentification(p, SineY(0.0, 9.0), 20.0, 500.0, true);
   try {
-    IdentifySpringSweep(samples, OptionsFor(p));
+    IdentifySpringSweep(samples, OptionsForSpringIdentification(p));
     FAIL() << "a log without motion must not give a result";
   } catch (const SpringIdentificationError& err) {
     std::printf("[ sweep, no motion ] %s\n", err.what());
@@ -292,7 +293,7 @@ MotionFn MultiSine(double scale) {
 }
 
 CompliantPayload TimeItem() {
-  CompliantPayload p = Item(1.5, 0.02);
+  CompliantPayload p = ItemSpringIdentification(1.5, 0.02);
   const Mat3 R = RotX(0.2) * RotZ(0.4);
   p.inertia_com = R * BoxInertia(0.9, 0.05, 0.09, 0.14) * R.transpose();
   p.com_A = Vec3(0.005, -0.004, -0.12);
@@ -300,8 +301,8 @@ CompliantPayload TimeItem() {
 }
 
 SpringEstimate RunTime(const CompliantPayload& p, bool motion_noise, const char* label) {
-  const auto samples = Simulate(p, MultiSine(1.0), 20.0, 500.0, true, 7, motion_noise);
-  const SpringEstimate e = IdentifySpringTime(samples, OptionsFor(p));
+  const auto samples = SimulateSpringIdentification(p, MultiSine(1.0), 20.0, 500.0, true, 7, motion_noise);
+  const SpringEstimate e = IdentifySpringTime(samples, OptionsForSpringIdentification(p));
   std::printf("[ time, heft model, %s ] m %.4f ± %.2g (0.9), k %.4f ± %.2g (1.5), λ %.5f ± %.2g (0.02), "
               "com (%.4f %.4f %.4f), f0 %.4f Hz, Q %.2f, %d iterations, swing up to %.3f rad, rms f %.3g t %.3g%s%s\n",
               label, e.mass, e.std_mass, e.stiffness(0, 0), e.std_stiffness[0], e.damping(0, 0), e.std_damping[0],
@@ -348,10 +349,10 @@ TEST(SpringTime, NoisyMotionBiasesTheDampingBeyondTheTarget) {
 }
 
 TEST(SpringTime, LogWithoutSwingIsRefused) {
-  const CompliantPayload p = Item(1.5, 0.02);
-  const auto samples = Simulate(p, SineY(0.0, 9.0), 10.0, 500.0, true);
+  const CompliantPayload p = ItemSpringIdentification(1.5, 0.02);
+  const auto samples = SimulateSpringIdentification(p, SineY(0.0, 9.0), 10.0, 500.0, true);
   try {
-    const SpringEstimate e = IdentifySpringTime(samples, OptionsFor(p));
+    const SpringEstimate e = IdentifySpringTime(samples, OptionsForSpringIdentification(p));
     FAIL() << "a log without swing gave k " << e.stiffness(0, 0);
   } catch (const SpringIdentificationError& err) {
     std::printf("[ time, no swing ] %s\n", err.what());

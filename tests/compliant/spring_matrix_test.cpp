@@ -23,17 +23,18 @@
 #include "heft/sim/simulation.hpp"
 #include "heft/sim/trajectory.hpp"
 #include "support/test_tmp.hpp"
+#include "support/test_payloads.hpp"
 
 namespace {
 
 using heft::Mat3;
 using heft::Vec3;
 
-constexpr double kG = 9.81;
+using heft::test::kG;
 
 enum class Placement { kBelow, kBeside, kAbove };
 
-struct Case {
+struct CaseSpringMatrix {
   const char* robot;
   const char* motion;  // "sine", "fourier", "stop-and-go"
   int joint;           // sine: 0-based
@@ -55,7 +56,7 @@ heft::JointVector RestPose(const heft::RobotModel& robot) {
 
 /// Tool 0.5 kg; item 0.25 kg, 6 cm from a pivot 5 cm out along the sensor's z, k = 0.5, λ = 0.008;
 /// the COM placed along gravity at the rest pose (below), across it (beside) or against it (above).
-heft::CompliantPayload Item(const Vec3& down_S, Placement placement) {
+heft::CompliantPayload ItemSpringMatrix(const Vec3& down_S, Placement placement) {
   heft::CompliantPayload p;
   p.tool.mass = 0.5;
   p.tool.p_SoCm_S = Vec3(0.0, 0.0, 0.03);
@@ -89,7 +90,7 @@ double TrueSwing(const heft::CompliantPayload& p, const std::vector<heft::Spring
 }
 
 TEST(SpringMatrix, EveryRobotMotionIsIdentifiedOrRefusedWithAReason) {
-  const std::vector<Case> cases = {
+  const std::vector<CaseSpringMatrix> cases = {
       // UR5e, each joint alone, item below, alternating frequency ratio and log kind.
       {"ur5e", "sine", 0, 1.0, 0.05, Placement::kBelow, false},
       {"ur5e", "sine", 1, 0.5, 0.15, Placement::kBelow, true},
@@ -119,14 +120,14 @@ TEST(SpringMatrix, EveryRobotMotionIsIdentifiedOrRefusedWithAReason) {
   const std::filesystem::path dir = heft::test::TestTmpDir();
   int counted = 0, answered = 0, refused = 0;
   for (std::size_t c = 0; c < cases.size(); ++c) {
-    const Case& k = cases[c];
+    const CaseSpringMatrix& k = cases[c];
     const heft::RobotModel model = heft::RobotPreset(k.robot);
     const heft::Robot robot(model);
     const heft::JointVector q0 = RestPose(model);
     heft::RobotData data;
     const heft::Pose X = robot.SensorPose(q0, data);
     const Vec3 down_S = X.linear().transpose() * Vec3(0, 0, -1);
-    const heft::CompliantPayload item = Item(down_S, k.placement);
+    const heft::CompliantPayload item = ItemSpringMatrix(down_S, k.placement);
     const double c_down = item.com_A.dot(down_S);
     const double I = 1.1e-4 + item.mass * item.com_A.squaredNorm();
     const double w0 = std::sqrt((0.5 + item.mass * kG * c_down) / I);

@@ -11,18 +11,17 @@
 #include <vector>
 
 #include "heft/spatial/so3.hpp"
+#include "support/test_payloads.hpp"
 
 namespace heft {
 namespace {
 
-constexpr double kG = 9.81;
+using test::kG;
 
-Mat3 BoxInertia(double m, double a, double b, double c) {
-  return (m / 12.0) * Vec3(b * b + c * c, a * a + c * c, a * a + b * b).asDiagonal().toDenseMatrix();
-}
+using test::BoxInertia;
 
 /// Tool plus an item hanging 12 cm below a pivot (COM straight down in a z-up sensor at rest).
-CompliantPayload Hanging(double k, double lambda, bool rotated_inertia) {
+CompliantPayload HangingSpringModel(double k, double lambda, bool rotated_inertia) {
   CompliantPayload p;
   p.tool.mass = 0.6;
   p.tool.p_SoCm_S = Vec3(0.01, -0.005, 0.04);
@@ -39,7 +38,7 @@ CompliantPayload Hanging(double k, double lambda, bool rotated_inertia) {
 
 /// The sensor moves with amplitude ε: a translation along y and x (two sines) and a tilt about x,
 /// gravity (0, 0, −g) in the world. Everything analytic.
-SensorMotion MotionAt(double eps, double t) {
+SensorMotion MotionAtSpringModel(double eps, double t) {
   const double w1 = 5.3, w2 = 7.1, w3 = 3.7;
   const double tilt_amp = eps * 0.5, y_amp = eps * 0.05, x_amp = eps * 0.03;
   const double tilt = tilt_amp * std::sin(w3 * t);
@@ -68,19 +67,19 @@ ScalingRun RunPair(const CompliantPayload& p, double eps) {
   x.q_SI = QuaternionFromRotationVector(theta0);
   x.w_SI_I = w0;
   LinearSwingState y{theta0, w0};
-  const Vec6 rest = EvaluateCompliant(p, CompliantItemState{}, MotionAt(0.0, 0.0)).F_S;
+  const Vec6 rest = EvaluateCompliant(p, CompliantItemState{}, MotionAtSpringModel(0.0, 0.0)).F_S;
   const double h = 1e-3;
   ScalingRun r;
   for (int k = 0; k <= 4000; ++k) {
     const double t = k * h;
-    const SensorMotion m = MotionAt(eps, t);
+    const SensorMotion m = MotionAtSpringModel(eps, t);
     const Vec6 F_nl = EvaluateCompliant(p, x, m).F_S;
     const Vec6 F_lin = EvaluateLinearSwing(p, y, m).F_S;
     r.wrench_error = std::max(r.wrench_error, (F_nl - F_lin).cwiseAbs().maxCoeff());
     r.angle_error = std::max(r.angle_error, (RotationVector(x.q_SI) - y.theta).cwiseAbs().maxCoeff());
     r.swing = std::max(r.swing, RotationVector(x.q_SI).norm());
     r.dynamic = std::max(r.dynamic, (F_nl - rest).cwiseAbs().maxCoeff());
-    const SensorMotion mh = MotionAt(eps, t + 0.5 * h), m1 = MotionAt(eps, t + h);
+    const SensorMotion mh = MotionAtSpringModel(eps, t + 0.5 * h), m1 = MotionAtSpringModel(eps, t + h);
     x = StepCompliantItemRk4(p, x, m, mh, m1, h);
     y = StepLinearSwingRk4(p, y, m, mh, m1, h);
   }
@@ -89,7 +88,7 @@ ScalingRun RunPair(const CompliantPayload& p, double eps) {
 
 TEST(SpringModel, LinearisedModelErrorScalesAsTheSwingAngleSquared) {
   for (const bool rotated : {false, true}) {
-    const CompliantPayload p = Hanging(2.0, 0.02, rotated);
+    const CompliantPayload p = HangingSpringModel(2.0, 0.02, rotated);
     std::vector<ScalingRun> runs;
     const double eps[] = {0.4, 0.2, 0.1, 0.05};
     for (double e : eps) runs.push_back(RunPair(p, e));
@@ -119,7 +118,7 @@ TEST(SpringModel, LinearisedModelErrorScalesAsTheSwingAngleSquared) {
 TEST(SpringModel, PlanarSmallSwingFrequencyMatchesAFreeSwingOfTheNonlinearModel) {
   // Corrected A.17: ω0 = √((k + m·g·c)/I_xx) with I_xx about the pivot, Q = ω0·I_xx/λ.
   for (const double k : {0.0, 1.5, 8.0}) {
-    const CompliantPayload p = Hanging(k, 0.0, false);
+    const CompliantPayload p = HangingSpringModel(k, 0.0, false);
     const SensorMotion rest{Vec3(0, 0, kG), Vec3::Zero(), Vec3::Zero()};
     const SwingFigures f = PlanarSwingFigures(p, Vec3::UnitX(), rest.specific_force_S);
     CompliantItemState x;
@@ -144,7 +143,7 @@ TEST(SpringModel, PlanarSmallSwingFrequencyMatchesAFreeSwingOfTheNonlinearModel)
                 f.natural_frequency, w_measured);
     EXPECT_NEAR(w_measured / f.natural_frequency, 1.0, 1e-4);
   }
-  const CompliantPayload p = Hanging(1.5, 0.03, false);
+  const CompliantPayload p = HangingSpringModel(1.5, 0.03, false);
   const SwingFigures f = PlanarSwingFigures(p, Vec3::UnitX(), Vec3(0, 0, kG));
   EXPECT_NEAR(f.quality_factor, f.natural_frequency * f.inertia / 0.03, 1e-12);
   EXPECT_NEAR(f.gravity_stiffness, 0.9 * kG * 0.12, 1e-12);
@@ -152,7 +151,7 @@ TEST(SpringModel, PlanarSmallSwingFrequencyMatchesAFreeSwingOfTheNonlinearModel)
 
 TEST(SpringModel, ItemWrenchAtThePivotCarriesExactlyTheSpringTorque) {
   // The ball joint transmits no torque but the spring-damper's: τ_A = R_SI·(−K·θ − Λ·w).
-  const CompliantPayload p = Hanging(2.0, 0.05, true);
+  const CompliantPayload p = HangingSpringModel(2.0, 0.05, true);
   CompliantItemState x;
   x.q_SI = QuaternionFromRotationVector(Vec3(0.5, -0.3, 0.2));
   x.w_SI_I = Vec3(0.4, 1.0, -2.0);
@@ -167,7 +166,7 @@ TEST(SpringModel, ItemWrenchAtThePivotCarriesExactlyTheSpringTorque) {
 }
 
 TEST(SpringModel, CompensatorRecoversAContactWrenchOnASwingingPayload) {
-  const CompliantPayload p = Hanging(2.0, 0.05, true);
+  const CompliantPayload p = HangingSpringModel(2.0, 0.05, true);
   CompliantItemState x;
   x.q_SI = QuaternionFromRotationVector(Vec3(0.3, -0.2, 0.1));
   CompliantCompensator known(p, x);
@@ -176,14 +175,14 @@ TEST(SpringModel, CompensatorRecoversAContactWrenchOnASwingingPayload) {
   double err_known = 0, err_unknown_late = 0, err_unknown_early = 0;
   for (int k = 0; k <= 20000; ++k) {
     const double t = k * h;
-    const SensorMotion m = MotionAt(1.0, t);
+    const SensorMotion m = MotionAtSpringModel(1.0, t);
     const Vec6 contact = (Vec6() << std::sin(t), 0.5, -1.0, 0.02 * std::cos(2 * t), 0.0, 0.01).finished();
     const Vec6 F = EvaluateCompliant(p, x, m).F_S + contact;
     err_known = std::max(err_known, (known.Update(t, F, m) - contact).cwiseAbs().maxCoeff());
     const double e = (unknown.Update(t, F, m) - contact).cwiseAbs().maxCoeff();
     if (t < 1.0) err_unknown_early = std::max(err_unknown_early, e);
     if (t > 18.0) err_unknown_late = std::max(err_unknown_late, e);
-    x = StepCompliantItemRk4(p, x, m, MotionAt(1.0, t + 0.5 * h), MotionAt(1.0, t + h), h);
+    x = StepCompliantItemRk4(p, x, m, MotionAtSpringModel(1.0, t + 0.5 * h), MotionAtSpringModel(1.0, t + h), h);
   }
   std::printf("[ compensator ] known start: max error %.3g; unknown start: %.3g in the first second, %.3g after 18 s\n",
               err_known, err_unknown_early, err_unknown_late);

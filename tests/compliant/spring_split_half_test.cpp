@@ -14,15 +14,14 @@
 
 #include "heft/compliant/spring_identification.hpp"
 #include "heft/spatial/so3.hpp"
+#include "support/test_payloads.hpp"
 
 namespace heft {
 namespace {
 
-constexpr double kG = 9.81;
+using test::kG;
 
-Mat3 BoxInertia(double m, double a, double b, double c) {
-  return (m / 12.0) * Vec3(b * b + c * c, a * a + c * c, a * a + b * b).asDiagonal().toDenseMatrix();
-}
+using test::BoxInertia;
 
 CompliantPayload SplitItem() {
   CompliantPayload p;
@@ -41,7 +40,7 @@ CompliantPayload SplitItem() {
 
 /// Translation along x and y (sums of sines near the swing's resonance) and small rotations about x
 /// and y, scaled by `scale`; ω and α analytic.
-SensorMotion Motion(double scale, double phase, double t) {
+SensorMotion SwingMotion(double scale, double phase, double t) {
   const double wx = 4.3, wy = 6.1, wz = 9.7;
   const Vec3 a_W(-scale * 0.01 * wx * wx * std::sin(wx * t + phase), -scale * 0.008 * wy * wy * std::sin(wy * t + 0.4 + phase),
                  -scale * 0.005 * wz * wz * std::sin(wz * t + 1.0));
@@ -60,8 +59,9 @@ SensorMotion Motion(double scale, double phase, double t) {
   return m;
 }
 
-std::vector<SpringSample> Simulate(const CompliantPayload& p, double scale, double phase, double duration, double rate,
-                                   std::uint64_t seed, bool motion_noise, std::vector<double>* swing = nullptr) {
+std::vector<SpringSample> SimulateSpringSplitHalf(const CompliantPayload& p, double scale, double phase,
+                                                  double duration, double rate, std::uint64_t seed, bool motion_noise,
+                                                  std::vector<double>* swing = nullptr) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   std::vector<SpringSample> out;
@@ -70,7 +70,7 @@ std::vector<SpringSample> Simulate(const CompliantPayload& p, double scale, doub
   const int steps = static_cast<int>(std::lround(duration * rate));
   for (int i = 0; i < steps; ++i) {
     const double t = i * h;
-    const SensorMotion m = Motion(scale, phase, t);
+    const SensorMotion m = SwingMotion(scale, phase, t);
     SpringSample s;
     s.t = t;
     s.wrench = EvaluateCompliant(p, x, m).F_S;
@@ -82,12 +82,12 @@ std::vector<SpringSample> Simulate(const CompliantPayload& p, double scale, doub
     }
     out.push_back(s);
     if (swing != nullptr) swing->push_back(RotationVector(x.q_SI).norm());
-    x = StepCompliantItemRk4(p, x, m, Motion(scale, phase, t + 0.5 * h), Motion(scale, phase, t + h), h);
+    x = StepCompliantItemRk4(p, x, m, SwingMotion(scale, phase, t + 0.5 * h), SwingMotion(scale, phase, t + h), h);
   }
   return out;
 }
 
-SpringOptions OptionsFor(const CompliantPayload& p) {
+SpringOptions KnownPivotOptions(const CompliantPayload& p) {
   SpringOptions o;
   o.tool = p.tool;
   o.pivot_S = p.pivot_S;
@@ -103,13 +103,14 @@ TEST(SpringSplitHalf, TimeMethodHalvesAgreeWithinTheirIntervalsOnSwingsUpToOneRa
   // A half may be refused (the fit does not follow it): loud, not counted, but at most two logs.
   // k, λ, m and each COM coordinate of the halves must agree within 1.96·√(σa² + σb²) in 90 %.
   const CompliantPayload p = SplitItem();
-  const SpringOptions o = OptionsFor(p);
+  const SpringOptions o = KnownPivotOptions(p);
   constexpr int kLogs = 8;
   int answered = 0, pass_k = 0, pass_l = 0, pass_m = 0, pass_c = 0;
   double max_swing = 0.0, max_both_halves = 0.0, max_inflation = 0.0;
   for (int l = 0; l < kLogs; ++l) {
     const double scale = 1.5 + 16.5 * l / (kLogs - 1.0);
-    const auto all = Simulate(p, scale, 0.7 * l, 12.0, 500.0, 200 + static_cast<std::uint64_t>(l), false);
+    const auto all =
+        SimulateSpringSplitHalf(p, scale, 0.7 * l, 12.0, 500.0, 200 + static_cast<std::uint64_t>(l), false);
     const std::vector<SpringSample> a(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2));
     const std::vector<SpringSample> b(all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2), all.end());
     try {
@@ -157,10 +158,10 @@ TEST(SpringSplitHalf, AFitThatDoesNotFollowTheSwingIsRefusedNotGivenANoiseSizedS
   // A 10 s log whose item swings up to about 0.43 rad: the search ends in a wrong minimum
   // (k 0.62 for 1.5, residual 23× the noise) that χ²·(JᵀJ)⁻¹ alone reported as ± 0.0016.
   const CompliantPayload p = SplitItem();
-  const auto all = Simulate(p, 6.0, 0.7, 20.0, 500.0, 101, false);
+  const auto all = SimulateSpringSplitHalf(p, 6.0, 0.7, 20.0, 500.0, 101, false);
   const std::vector<SpringSample> a(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(all.size() / 2));
   try {
-    const SpringEstimate e = IdentifySpringTime(a, OptionsFor(p));
+    const SpringEstimate e = IdentifySpringTime(a, KnownPivotOptions(p));
     EXPECT_LT(std::abs(e.stiffness(0, 0) - 1.5), 3.0 * e.std_stiffness[0])
         << "k " << e.stiffness(0, 0) << " ± " << e.std_stiffness[0] << " for 1.5";
   } catch (const SpringIdentificationError& err) {
@@ -178,7 +179,8 @@ TEST(SpringSplitHalf, SwingsBeyondWhatTheFitFollowsAreRefusedNotGivenANoiseSized
   int refused = 0, halves = 0;
   for (const auto& [scale, phase] : {std::pair{30.0, 1.4}, std::pair{35.0, 2.1}}) {
     std::vector<double> swing;
-    const auto all = Simulate(p, scale, phase, 12.0, 500.0, 300 + static_cast<std::uint64_t>(scale), false, &swing);
+    const auto all =
+        SimulateSpringSplitHalf(p, scale, phase, 12.0, 500.0, 300 + static_cast<std::uint64_t>(scale), false, &swing);
     const std::ptrdiff_t half = static_cast<std::ptrdiff_t>(all.size() / 2);
     for (const bool second : {false, true}) {
       const std::vector<SpringSample> h(all.begin() + (second ? half : 0), second ? all.end() : all.begin() + half);
@@ -186,7 +188,7 @@ TEST(SpringSplitHalf, SwingsBeyondWhatTheFitFollowsAreRefusedNotGivenANoiseSized
       EXPECT_GT(true_swing, 1.5);
       ++halves;
       try {
-        const SpringEstimate e = IdentifySpringTime(h, OptionsFor(p));
+        const SpringEstimate e = IdentifySpringTime(h, KnownPivotOptions(p));
         std::printf("[ beyond ] scale %.0f, half %d, swing %.3f rad (fitted %.3f): k %.4f ± %.2g, m %.4f ± %.2g\n", scale,
                     second ? 2 : 1, true_swing, e.swing_amplitude, e.stiffness(0, 0), e.std_stiffness[0], e.mass, e.std_mass);
         EXPECT_LT(std::abs(e.stiffness(0, 0) - 1.5), 3.0 * e.std_stiffness[0])

@@ -56,12 +56,7 @@ TEST(RowProducts, EqualTheWholeOuterProductsBitForBitWhateverTheRowsSupport) {
   }
 }
 
-template <int N>
-RegressorMatrix<N> Y(const SensorMotion& m) {
-  RegressorMatrix<N> y;
-  Regressor<N>(m, y);
-  return y;
-}
+using test::Y;
 
 TEST(BatchLeastSquares, RecoversNoiseFreeParametersTo1e8) {
   std::mt19937_64 rng(41);

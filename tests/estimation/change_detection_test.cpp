@@ -103,7 +103,7 @@ struct ScenarioResult {
 };
 
 /// How the detector sees the sensor's motion.
-enum class Motion {
+enum class MotionChangeDetection {
   kExact,  ///< as a joint-space log with logged q, q̇, q̈ gives it
   kNoisy,  ///< as a sensor-frame log gives it: the preset's accelerometer and α noise added
 };
@@ -128,7 +128,7 @@ class MotionNoise {
 
 ScenarioResult RunScenario(const std::vector<Segment>& segments, double duration, const std::string& sensor,
                            std::uint64_t seed, const ChangeDetectorOptions& options = {},
-                           Motion seen = Motion::kExact) {
+                           MotionChangeDetection seen = MotionChangeDetection::kExact) {
   ScenarioResult out{ChangeDetector<kNumInertialParams>(options), {}, 0};
   std::size_t next = 1;
   Regressor10 Y;
@@ -139,7 +139,7 @@ ScenarioResult RunScenario(const std::vector<Segment>& segments, double duration
                        out.theta_at_segment_end.push_back(out.detector.theta());
                        ++next;
                      }
-                     RigidRegressor(seen == Motion::kNoisy ? noise(motion) : motion, Y);
+                     RigidRegressor(seen == MotionChangeDetection::kNoisy ? noise(motion) : motion, Y);
                      if (out.detector.Update(t, Y, reading).status != UpdateStatus::kOk) ++out.rejected;
                    });
   out.theta_at_segment_end.push_back(out.detector.theta());
@@ -381,7 +381,7 @@ TEST(ChangeDetection, NoFalseAlarmInTenMinutesOfOnePayload) {
 // variance growing as the estimate's inertia converges); the last test shows that on the same data.
 TEST(ChangeDetection, GraspShiftsAndReleaseWithNoisyMotionAtNadeauLow) {
   const std::vector<Segment> segments = HammerScenario();
-  const ScenarioResult r = RunScenario(segments, 23.0, "nadeau-low", 24, {}, Motion::kNoisy);
+  const ScenarioResult r = RunScenario(segments, 23.0, "nadeau-low", 24, {}, MotionChangeDetection::kNoisy);
   EXPECT_EQ(r.rejected, 0u);
   ExpectDetected(r.detector, kHammerTruth, 0.3, "nadeau-low, noisy motion");
   ASSERT_EQ(r.theta_at_segment_end.size(), segments.size());
@@ -391,7 +391,7 @@ TEST(ChangeDetection, GraspShiftsAndReleaseWithNoisyMotionAtNadeauLow) {
 }
 
 TEST(ChangeDetection, GraspShiftsAndReleaseWithNoisyMotionAtNadeauHigh) {
-  const ScenarioResult r = RunScenario(HammerScenario(), 23.0, "nadeau-high", 25, {}, Motion::kNoisy);
+  const ScenarioResult r = RunScenario(HammerScenario(), 23.0, "nadeau-high", 25, {}, MotionChangeDetection::kNoisy);
   ExpectDetected(r.detector, kHammerTruth, 0.3, "nadeau-high, noisy motion");
 }
 
@@ -430,10 +430,10 @@ TEST(ChangeDetection, NoFalseAlarmInTenMinutesOfOnePayloadWithNoisyMotionAtNadea
 /// the payload before the change. λ̄ is computed here from the true payloads over the 0.3 s after
 /// each change; every change with λ̄ ≥ 4 must be detected within 0.3 s and classified right.
 /// Smaller ones are reported.
-void EveryToolGraspedShiftedAndReleased(Motion seen) {
+void EveryToolGraspedShiftedAndReleased(MotionChangeDetection seen) {
   const FtSensorSpec spec = FtSensorPreset("nadeau-low");
   Mat6 motion_noise = Mat6::Zero();
-  if (seen == Motion::kNoisy) {
+  if (seen == MotionChangeDetection::kNoisy) {
     motion_noise.diagonal() << Vec3::Constant(spec.sigma_accel * spec.sigma_accel),
         Vec3::Constant(spec.sigma_angular_accel * spec.sigma_angular_accel);
   }
@@ -465,7 +465,7 @@ void EveryToolGraspedShiftedAndReleased(Motion seen) {
           lambda[c] += mean.squaredNorm() / 300.0;
         }
       }
-      if (seen == Motion::kNoisy) RigidRegressor(noise(motion), Y);
+      if (seen == MotionChangeDetection::kNoisy) RigidRegressor(noise(motion), Y);
       ASSERT_EQ(detector.Update(t, Y, reading).status, UpdateStatus::kOk);
     });
     std::printf("  %-18s %6.1f g:", tool.name.c_str(), 1e3 * tool.mass);
@@ -499,11 +499,11 @@ void EveryToolGraspedShiftedAndReleased(Motion seen) {
 }
 
 TEST(ChangeDetection, EveryWorkshopToolGraspedShiftedAndReleasedAtNadeauLow) {
-  EveryToolGraspedShiftedAndReleased(Motion::kExact);
+  EveryToolGraspedShiftedAndReleased(MotionChangeDetection::kExact);
 }
 
 TEST(ChangeDetection, EveryWorkshopToolGraspedShiftedAndReleasedWithNoisyMotionAtNadeauLow) {
-  EveryToolGraspedShiftedAndReleased(Motion::kNoisy);
+  EveryToolGraspedShiftedAndReleased(MotionChangeDetection::kNoisy);
 }
 
 TEST(ChangeDetection, SixteenParametersWithASensorOffsetClassifyTheGraspByMass) {

@@ -94,14 +94,14 @@ RigidPayload OffsetPayload() {
   return p;
 }
 
-const IdentifiedQuantity& Find(const IdentifiabilityReport& r, const std::string& name) {
+const IdentifiedQuantity& FindIdentifiability(const IdentifiabilityReport& r, const std::string& name) {
   for (const IdentifiedQuantity& q : r.quantities) {
     if (q.name == name) return q;
   }
   throw std::runtime_error("no quantity " + name);
 }
 
-void Print(const IdentifiabilityReport& r) {
+void PrintIdentifiability(const IdentifiabilityReport& r) {
   for (const IdentifiedQuantity& q : r.quantities) {
     std::printf("  %-4s %-7s std %.3g relative %.3g (tolerance %.3g) excited %d determined %d\n", q.name.c_str(),
                 q.group.c_str(), q.std, q.relative, q.tolerance, q.excited, q.determined);
@@ -119,7 +119,7 @@ TEST(Identifiability, RotationAboutOneAxisLeavesTheRightElementsNotExcited) {
   IdentifiabilityTolerances tol;
   tol.inertia_relative = 0.05;  // 20 s of this motion: Izz to a few tenths of a percent
   const IdentifiabilityReport r = AssessIdentifiability(fit.theta, fit.covariance, fit.information, tol);
-  Print(r);
+  PrintIdentifiability(r);
   ASSERT_TRUE(r.available);
   EXPECT_FALSE(r.all_determined);
   const std::set<std::string> not_excited = {"cz", "Ixx", "Ixy", "Ixz", "Iyy", "Iyz"};
@@ -130,7 +130,7 @@ TEST(Identifiability, RotationAboutOneAxisLeavesTheRightElementsNotExcited) {
   }
   // The batch covariance is a pseudo-inverse (zero along the unexcited directions); the report's
   // std of cz must not inherit that zero.
-  EXPECT_GT(Find(r, "cz").std, 1.0);
+  EXPECT_GT(FindIdentifiability(r, "cz").std, 1.0);
   // The poorly excited directions span exactly m·cz, Ixx, Ixy, Iyy about So.
   std::set<std::string> named;
   for (const ExcitationDirection& d : r.poorly_excited) {
@@ -151,7 +151,7 @@ TEST(Identifiability, RichTrajectoryIsAllDeterminedAndTheStdIsHonest) {
     const RigidPayload payload = test::GripperClassPayload(rng);
     const Fit<10> fit = BatchFit<10>(RichSamples(payload, 20000));
     const IdentifiabilityReport r = AssessIdentifiability(fit.theta, fit.covariance, fit.information);
-    Print(r);
+    PrintIdentifiability(r);
     ASSERT_TRUE(r.available);
     EXPECT_TRUE(r.all_determined);
     EXPECT_TRUE(r.poorly_excited.empty());
@@ -170,7 +170,7 @@ TEST(Identifiability, TolerancesSwitchTheFlags) {
   const RigidPayload payload = test::GripperClassPayload(rng);
   const Fit<10> fit = BatchFit<10>(RichSamples(payload, 5000));
   const IdentifiabilityReport base = AssessIdentifiability(fit.theta, fit.covariance, fit.information);
-  const double mass = Find(base, "mass").relative, ixy = Find(base, "Ixy").relative;
+  const double mass = FindIdentifiability(base, "mass").relative, ixy = FindIdentifiability(base, "Ixy").relative;
   double com_max = 0.0, inertia_max = 0.0;
   for (const IdentifiedQuantity& q : base.quantities) {
     if (q.group == "com") com_max = std::max(com_max, q.relative);
@@ -181,8 +181,8 @@ TEST(Identifiability, TolerancesSwitchTheFlags) {
   tight.com = 0.999 * com_max;
   tight.inertia_relative = 0.999 * inertia_max;
   const IdentifiabilityReport a = AssessIdentifiability(fit.theta, fit.covariance, fit.information, tight);
-  EXPECT_FALSE(Find(a, "mass").determined);
-  EXPECT_TRUE(Find(a, "mass").excited);  // excited, just not yet precise enough
+  EXPECT_FALSE(FindIdentifiability(a, "mass").determined);
+  EXPECT_TRUE(FindIdentifiability(a, "mass").excited);  // excited, just not yet precise enough
   EXPECT_FALSE(a.all_determined);
   int com_determined = 0, inertia_determined = 0;
   for (const IdentifiedQuantity& q : a.quantities) {
@@ -197,7 +197,7 @@ TEST(Identifiability, TolerancesSwitchTheFlags) {
   loose.com = 1.001 * com_max;
   loose.inertia_relative = std::max(2.0 * ixy, 1.001 * inertia_max);
   const IdentifiabilityReport b = AssessIdentifiability(fit.theta, fit.covariance, fit.information, loose);
-  Print(b);
+  PrintIdentifiability(b);
   EXPECT_TRUE(b.all_determined);
   // The COM in % of the payload's size, when it is known.
   loose.payload_size = 0.2;
@@ -226,7 +226,7 @@ TEST(Identifiability, OffsetsAreReportedWithTheSixteenParameterModel) {
   const Vec6 bias = (Vec6() << 0.8, -0.5, 0.3, 0.02, -0.01, 0.03).finished();
   const Fit<16> fit = BatchFit<16>(RichSamples(payload, 20000, bias));
   const IdentifiabilityReport r = AssessIdentifiability(fit.theta, fit.covariance, fit.information);
-  Print(r);
+  PrintIdentifiability(r);
   ASSERT_TRUE(r.available);
   ASSERT_EQ(r.quantities.size(), 16u);
   for (int i = 0; i < 6; ++i) {
@@ -241,9 +241,9 @@ TEST(Identifiability, OffsetsAreReportedWithTheSixteenParameterModel) {
   for (auto& [m, f] : z) f += bias;
   const Fit<16> weak = BatchFit<16>(z);
   const IdentifiabilityReport w = AssessIdentifiability(weak.theta, weak.covariance, weak.information);
-  Print(w);
-  EXPECT_FALSE(Find(w, "mass").excited);
-  EXPECT_FALSE(Find(w, "bfz").excited);
+  PrintIdentifiability(w);
+  EXPECT_FALSE(FindIdentifiability(w, "mass").excited);
+  EXPECT_FALSE(FindIdentifiability(w, "bfz").excited);
   EXPECT_NE(w.summary.find("mass"), std::string::npos);
 }
 
@@ -267,9 +267,7 @@ TEST(Identifiability, UnavailableAndBadTolerancesAreExplained) {
 }
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string TempPath(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
 TEST(Identifiability, EveryMethodsResultAndItsJsonCarryIt) {
   // heft estimate's result (and so heft live's periodic lines, the same session Result) carry the
@@ -279,7 +277,7 @@ TEST(Identifiability, EveryMethodsResultAndItsJsonCarryIt) {
   SyntheticLogOptions so;
   so.duration_s = 4.0;
   so.rate_hz = 1000.0;
-  const std::string log = TempPath("rich.csv");
+  const std::string log = TestTmpPath("rich.csv");
   WriteSyntheticLog(log, payload, so);
   for (const EstimationMethod method :
        {EstimationMethod::kBatch, EstimationMethod::kRls, EstimationMethod::kRtls, EstimationMethod::kKf}) {
@@ -311,7 +309,7 @@ TEST(Identifiability, SessionResultMidStreamSaysWhatIsNotYetDetermined) {
   SyntheticLogOptions so;
   so.duration_s = 4.0;
   so.rate_hz = 1000.0;
-  const std::string log = TempPath("stream.csv");
+  const std::string log = TestTmpPath("stream.csv");
   WriteSyntheticLog(log, payload, so);
   LogReader reader(log);
   LogEstimationOptions o;

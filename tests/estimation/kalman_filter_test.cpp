@@ -17,12 +17,7 @@
 namespace heft {
 namespace {
 
-template <int N>
-RegressorMatrix<N> Y(const SensorMotion& m) {
-  RegressorMatrix<N> y;
-  Regressor<N>(m, y);
-  return y;
-}
+using test::Y;
 
 TEST(ParameterKalmanFilter, RecoversNoiseFreeParametersTo1e8) {
   std::mt19937_64 rng(81);

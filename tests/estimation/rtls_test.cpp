@@ -21,12 +21,7 @@
 namespace heft {
 namespace {
 
-template <int N>
-RegressorMatrix<N> Y(const SensorMotion& m) {
-  RegressorMatrix<N> y;
-  Regressor<N>(m, y);
-  return y;
-}
+using test::Y;
 
 /// Noise levels of one experiment: wrench channels and the regressor's inputs.
 struct Noise {

@@ -34,9 +34,7 @@ namespace heft {
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string TempPath(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
 RigidPayload Hammer() { return MountedPayload(FindWorkshopTool("hammer")); }
 
@@ -68,7 +66,7 @@ Csv ReadCsv(const std::string& path) {
 }
 
 std::string WriteCsv(const Csv& csv, const std::string& name) {
-  const std::string path = TempPath(name);
+  const std::string path = TestTmpPath(name);
   std::FILE* f = std::fopen(path.c_str(), "w");
   for (std::size_t i = 0; i < csv.header.size(); ++i) std::fprintf(f, "%s%s", i ? "," : "", csv.header[i].c_str());
   std::fprintf(f, "\n");
@@ -92,7 +90,7 @@ std::string CleanLog(const std::string& name, const RigidPayload& payload, std::
   o.noise_seed = noise_seed;
   o.imu_style = imu;
   o.bias = bias;
-  const std::string path = TempPath(name);
+  const std::string path = TestTmpPath(name);
   WriteSyntheticLog(path, payload, o);
   return path;
 }
@@ -437,7 +435,7 @@ TEST(LibraryFaults, LateAndOutOfOrderJointStates) {
   jo.write_dq = jo.write_ddq = true;
   jo.sigma_force = 0.05;
   jo.sigma_torque = 0.0025;
-  const std::string path = TempPath("joint.csv");
+  const std::string path = TestTmpPath("joint.csv");
   test::WriteJointLog(path, robot, truth, trajectory, jo);
   const Csv log = ReadCsv(path);
   const std::vector<int> w = WrenchCols(log);

@@ -15,7 +15,7 @@
 namespace heft {
 namespace {
 
-std::string WriteFile(const std::string& name, const std::string& text) {
+std::string WriteLog(const std::string& name, const std::string& text) {
   const std::string path = heft::test::TestTmpPath(name);
   std::ofstream(path) << text;
   return path;
@@ -78,16 +78,16 @@ TEST(ColumnMap, QuotedHeadersSplitOnlyOutsideQuotes) {
 }
 
 TEST(ColumnMap, LogReaderThroughAMapReadsTheSameSamplesAsHeftsOwnNames) {
-  const std::string own = WriteFile("own.csv",
-                                    "t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n"
-                                    "0.5,1,2,3,4,5,6,7,8,9,0.1,0.2,0.3\n"
-                                    "0.75,-1,-2,-3,-4,-5,-6,-7,-8,-9,-0.1,-0.2,-0.3\n");
+  const std::string own = WriteLog("own.csv",
+                                   "t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n"
+                                   "0.5,1,2,3,4,5,6,7,8,9,0.1,0.2,0.3\n"
+                                   "0.75,-1,-2,-3,-4,-5,-6,-7,-8,-9,-0.1,-0.2,-0.3\n");
   // The same rows under other names, another order, forces in mN, time as two columns; and a
   // column named like one of heft's that the map replaces (ignored, not a duplicate).
-  const std::string foreign = WriteFile("foreign.csv",
-                                        "\"sec\",frac,Fx,Fy,Fz,Tx,Ty,Tz,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,fx\n"
-                                        "0,0.5,1000,2000,3000,4,5,6,7,8,9,0.1,0.2,0.3,99\n"
-                                        "0,0.75,-1000,-2000,-3000,-4,-5,-6,-7,-8,-9,-0.1,-0.2,-0.3,99\n");
+  const std::string foreign = WriteLog("foreign.csv",
+                                       "\"sec\",frac,Fx,Fy,Fz,Tx,Ty,Tz,acc_x,acc_y,acc_z,gyr_x,gyr_y,gyr_z,fx\n"
+                                       "0,0.5,1000,2000,3000,4,5,6,7,8,9,0.1,0.2,0.3,99\n"
+                                       "0,0.75,-1000,-2000,-3000,-4,-5,-6,-7,-8,-9,-0.1,-0.2,-0.3,99\n");
   LogReaderOptions o;
   o.columns = ParseColumnMap(
       "t=sec+frac,fx=Fx*1e-3,fy=Fy*1e-3,fz=Fz*1e-3,tx=Tx,ty=Ty,tz=Tz,sx=acc_x,sy=acc_y,sz=acc_z,wx=gyr_x,wy=gyr_y,"
@@ -109,9 +109,9 @@ TEST(ColumnMap, LogReaderThroughAMapReadsTheSameSamplesAsHeftsOwnNames) {
 }
 
 TEST(ColumnMap, HeaderlessRos2WrenchFileReadsItsFirstLineAsARow) {
-  const std::string path = WriteFile("ros2.csv",
-                                     "1700000000,500000000,ft_link,1,2,3,4,5,6\n"
-                                     "1700000000,501000000,ft_link,-1,-2,-3,-4,-5,-6\n");
+  const std::string path = WriteLog("ros2.csv",
+                                    "1700000000,500000000,ft_link,1,2,3,4,5,6\n"
+                                    "1700000000,501000000,ft_link,-1,-2,-3,-4,-5,-6\n");
   WrenchCsvReader r(path, ParseColumnMap("ros2-wrench"));
   double t = 0.0;
   Vec6 w;
@@ -137,7 +137,7 @@ TEST(ColumnMap, HeaderlessRos2WrenchFileReadsItsFirstLineAsARow) {
 TEST(ColumnMap, AHeaderSeparatedBySemicolonsOrTabsIsRefusedSayingHowToConvertIt) {
   const auto message = [](const std::string& name, const std::string& text) {
     try {
-      LogReader reader(WriteFile(name, text));
+      LogReader reader(WriteLog(name, text));
     } catch (const LogFormatError& e) {
       return std::string(e.what());
     }

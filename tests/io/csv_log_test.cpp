@@ -36,7 +36,7 @@ std::string TmpPath(const std::string& name = "log.csv") {
   return heft::test::TestTmpPath(name);
 }
 
-std::string WriteFile(const std::string& content, const std::string& name = "log.csv") {
+std::string WriteFileCsvLog(const std::string& content, const std::string& name = "log.csv") {
   const std::string path = TmpPath(name);
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out << content;
@@ -50,7 +50,7 @@ std::string ReadFileText(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-std::vector<LogSample> ReadAll(LogReader& reader) {
+std::vector<LogSample> ReadAllCsvLog(LogReader& reader) {
   std::vector<LogSample> samples;
   LogSample s;
   while (reader.Next(s)) samples.push_back(s);
@@ -122,7 +122,7 @@ void CheckRoundTrip(const LogWriterOptions& options, const std::string& expected
   LogReader reader(path);
   EXPECT_EQ(reader.motion_columns(), options.motion);
   EXPECT_EQ(reader.has_angular_acceleration(), options.angular_acceleration);
-  const std::vector<LogSample> samples = ReadAll(reader);
+  const std::vector<LogSample> samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), rows.size());
   EXPECT_EQ(reader.rows_read(), rows.size());
   EXPECT_EQ(reader.rows_skipped(), 0u);
@@ -272,7 +272,7 @@ TEST(CsvLogWriter, CloseIsIdempotentAndWriteAfterCloseThrows) {
   EXPECT_THROW(writer.Write(1.0, Vec6::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()),
                std::runtime_error);
   LogReader reader(path);
-  EXPECT_EQ(ReadAll(reader).size(), 1u);
+  EXPECT_EQ(ReadAllCsvLog(reader).size(), 1u);
 }
 
 TEST(CsvLogWriter, DestructorFlushesWithoutClose) {
@@ -287,7 +287,7 @@ TEST(CsvLogWriter, DestructorFlushesWithoutClose) {
 // --- Header -------------------------------------------------------------------------------------------------------
 
 TEST(CsvLogHeader, ShuffledColumnsWithUnknownColumns) {
-  const std::string path = WriteFile(
+  const std::string path = WriteFileCsvLog(
       " wz ,note,gz,t,\tfx,fy,fz,ax,ay,az,tx,ty,tz,gx,gy,wx,wy,extra\n"
       "3,hello world,-9.5,0.25,1,2,3,0.5,0.75,-10,4,5,6,0.125,0.0625,1.5,2.5,\n"
       "6,,-9.75,0.5,-1,-2,-3,1.5,1.75,-20,-4,-5,-6,1.125,1.0625,-1.5,-2.5,x\n");
@@ -296,7 +296,7 @@ TEST(CsvLogHeader, ShuffledColumnsWithUnknownColumns) {
                                                        "tx", "ty", "tz", "gx", "gy", "wx", "wy", "extra"}));
   EXPECT_EQ(reader.motion_columns(), MotionColumns::kAccelerationAndGravity);
   EXPECT_FALSE(reader.has_angular_acceleration());
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 2u);
   EXPECT_EQ(reader.rows_skipped(), 0u);
   EXPECT_EQ(samples[0].t, 0.25);
@@ -311,13 +311,13 @@ TEST(CsvLogHeader, ShuffledColumnsWithUnknownColumns) {
 }
 
 TEST(CsvLogHeader, BothMotionSetsUsesAccelerationAndGravity) {
-  const std::string path = WriteFile(
+  const std::string path = WriteFileCsvLog(
       "t,fx,fy,fz,tx,ty,tz,sx,sy,sz,ax,ay,az,gx,gy,gz,wx,wy,wz,dwz,dwy,dwx\n"
       "0,1,2,3,4,5,6,bad,bad,bad,10,20,30,1,2,3,7,8,9,0.3,0.2,0.1\n");
   LogReader reader(path);
   EXPECT_EQ(reader.motion_columns(), MotionColumns::kAccelerationAndGravity);
   EXPECT_TRUE(reader.has_angular_acceleration());
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 1u);
   EXPECT_EQ(samples[0].specific_force_S, Vec3(9, 18, 27));
   EXPECT_EQ(samples[0].w_WS_S, Vec3(7, 8, 9));
@@ -325,16 +325,17 @@ TEST(CsvLogHeader, BothMotionSetsUsesAccelerationAndGravity) {
 }
 
 TEST(CsvLogHeader, IncompleteAccelerationSetFallsBackToSpecificForce) {
-  const std::string path = WriteFile("t,fx,fy,fz,tx,ty,tz,ax,sx,sy,sz,wx,wy,wz\n0,1,2,3,4,5,6,x,7,8,9,10,11,12\n");
+  const std::string path =
+      WriteFileCsvLog("t,fx,fy,fz,tx,ty,tz,ax,sx,sy,sz,wx,wy,wz\n0,1,2,3,4,5,6,x,7,8,9,10,11,12\n");
   LogReader reader(path);
   EXPECT_EQ(reader.motion_columns(), MotionColumns::kSpecificForce);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 1u);
   EXPECT_EQ(samples[0].specific_force_S, Vec3(7, 8, 9));
 }
 
 TEST(CsvLogHeader, CrlfLineEndings) {
-  const std::string path = WriteFile(
+  const std::string path = WriteFileCsvLog(
       "# written on Windows\r\n"
       "t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\r\n"
       "0.5,1,2,3,4,5,6,7,8,9,10,11,12\r\n"
@@ -342,7 +343,7 @@ TEST(CsvLogHeader, CrlfLineEndings) {
       "0.75,1,2,3,4,5,6,7,8,9,10,11,13\r\n");
   LogReader reader(path);
   EXPECT_EQ(reader.header().back(), "wz");
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 2u);
   EXPECT_EQ(reader.rows_skipped(), 0u);
   EXPECT_EQ(samples[0].t, 0.5);
@@ -352,19 +353,19 @@ TEST(CsvLogHeader, CrlfLineEndings) {
 }
 
 TEST(CsvLogHeader, CommentsAndBlankLinesAreSkippedButCountedInLineNumbers) {
-  const std::string path = WriteFile(std::string("# recorded by rig 3\n") +  // line 1
-                                     "\n" +                                  // line 2
-                                     "   # another comment\n" +              // line 3
-                                     kHeader +                               // line 4
-                                     Row(0.1, 1) +                           // line 5
-                                     "# between rows\n" +                    // line 6
-                                     " \t \n" +                              // line 7
-                                     "\t#indented, with commas, 1,2,3\n" +   // line 8
-                                     Row(0.2, 2) +                           // line 9
-                                     "0.3,x,2,3,4,5,6,7,8,9,10,11,12\n" +    // line 10
-                                     Row(0.4, 4));                           // line 11
+  const std::string path = WriteFileCsvLog(std::string("# recorded by rig 3\n") +  // line 1
+                                           "\n" +                                  // line 2
+                                           "   # another comment\n" +              // line 3
+                                           kHeader +                               // line 4
+                                           Row(0.1, 1) +                           // line 5
+                                           "# between rows\n" +                    // line 6
+                                           " \t \n" +                              // line 7
+                                           "\t#indented, with commas, 1,2,3\n" +   // line 8
+                                           Row(0.2, 2) +                           // line 9
+                                           "0.3,x,2,3,4,5,6,7,8,9,10,11,12\n" +    // line 10
+                                           Row(0.4, 4));                           // line 11
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 3u);
   ExpectRow(samples[0], 0.1, 1);
   ExpectRow(samples[1], 0.2, 2);
@@ -376,7 +377,8 @@ TEST(CsvLogHeader, CommentsAndBlankLinesAreSkippedButCountedInLineNumbers) {
 }
 
 TEST(CsvLogHeader, MissingColumnsMessageListsEveryMissingColumn) {
-  const std::string path = WriteFile("t,fx,fy,tx,ty,tz,ax,ay,az,gx,gy,gz,wx,wy\n0,1,2,3,4,5,6,7,8,9,10,11,12,13\n");
+  const std::string path =
+      WriteFileCsvLog("t,fx,fy,tx,ty,tz,ax,ay,az,gx,gy,gz,wx,wy\n0,1,2,3,4,5,6,7,8,9,10,11,12,13\n");
   ExpectHeaderError(path,
                     path +
                         ":1: missing column(s): fz, wz (need t, fx..tz, wx..wz and either ax..az with gx..gz or "
@@ -385,32 +387,32 @@ TEST(CsvLogHeader, MissingColumnsMessageListsEveryMissingColumn) {
 }
 
 TEST(CsvLogHeader, MissingMotionColumnsAreListed) {
-  const std::string no_motion = WriteFile("# c\nt,fx,fy,fz,tx,ty,tz,wx,wy,wz\n", "no_motion.csv");
+  const std::string no_motion = WriteFileCsvLog("# c\nt,fx,fy,fz,tx,ty,tz,wx,wy,wz\n", "no_motion.csv");
   ExpectHeaderError(no_motion,
                     no_motion +
                         ":2: missing column(s): ax, ay, az, gx, gy, gz (need t, fx..tz, wx..wz and either "
                         "ax..az with gx..gz or sx..sz)",
                     2, 0, "ax");
-  const std::string partial_s = WriteFile("fx,fy,fz,tx,ty,tz,sy,wx,wy,wz\n", "partial_s.csv");
+  const std::string partial_s = WriteFileCsvLog("fx,fy,fz,tx,ty,tz,sy,wx,wy,wz\n", "partial_s.csv");
   ExpectHeaderError(partial_s,
                     partial_s +
                         ":1: missing column(s): t, sx, sz (need t, fx..tz, wx..wz and either ax..az with "
                         "gx..gz or sx..sz)",
                     1, 0, "t");
-  const std::string partial_g = WriteFile("t,fx,fy,fz,tx,ty,tz,ax,ay,az,gz,wx,wy,wz\n", "partial_g.csv");
+  const std::string partial_g = WriteFileCsvLog("t,fx,fy,fz,tx,ty,tz,ax,ay,az,gz,wx,wy,wz\n", "partial_g.csv");
   ExpectHeaderError(partial_g,
                     partial_g +
                         ":1: missing column(s): gx, gy (need t, fx..tz, wx..wz and either ax..az with "
                         "gx..gz or sx..sz)",
                     1, 0, "gx");
   // Both sets partial: the one closer to complete is reported, a/g on a tie.
-  const std::string closer_s = WriteFile("t,fx,fy,fz,tx,ty,tz,ax,sx,sy,wx,wy,wz\n", "closer_s.csv");
+  const std::string closer_s = WriteFileCsvLog("t,fx,fy,fz,tx,ty,tz,ax,sx,sy,wx,wy,wz\n", "closer_s.csv");
   ExpectHeaderError(closer_s,
                     closer_s +
                         ":1: missing column(s): sz (need t, fx..tz, wx..wz and either ax..az with gx..gz or "
                         "sx..sz)",
                     1, 0, "sz");
-  const std::string tie = WriteFile("t,fx,fy,fz,tx,ty,tz,ax,ay,az,gx,gy,sx,sy,wx,wy,wz\n", "tie.csv");
+  const std::string tie = WriteFileCsvLog("t,fx,fy,fz,tx,ty,tz,ax,ay,az,gx,gy,sx,sy,wx,wy,wz\n", "tie.csv");
   ExpectHeaderError(tie,
                     tie +
                         ":1: missing column(s): gz (need t, fx..tz, wx..wz and either ax..az with gx..gz or "
@@ -419,22 +421,22 @@ TEST(CsvLogHeader, MissingMotionColumnsAreListed) {
 }
 
 TEST(CsvLogHeader, Utf8ByteOrderMarkIsIgnored) {
-  const std::string path = WriteFile(std::string("\xEF\xBB\xBF") + kHeader + Row(0.1, 1));
+  const std::string path = WriteFileCsvLog(std::string("\xEF\xBB\xBF") + kHeader + Row(0.1, 1));
   LogReader reader(path);
   EXPECT_EQ(reader.header().front(), "t");
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 1u);
   ExpectRow(samples[0], 0.1, 1);
 }
 
 TEST(CsvLogHeader, PartialAngularAccelerationSetIsAnError) {
-  const std::string path = WriteFile("t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz,dwx\n");
+  const std::string path = WriteFileCsvLog("t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz,dwx\n");
   ExpectHeaderError(path,
                     path +
                         ":1: missing column(s): dwy, dwz (the optional dwx..dwz must be given all three or not at "
                         "all)",
                     1, 0, "dwy");
-  const std::string both = WriteFile("t,fx,fy,fz,tx,ty,sx,sy,sz,wx,wy,wz,dwx,dwz\n", "both.csv");
+  const std::string both = WriteFileCsvLog("t,fx,fy,fz,tx,ty,sx,sy,sz,wx,wy,wz,dwx,dwz\n", "both.csv");
   ExpectHeaderError(both,
                     both +
                         ":1: missing column(s): tz, dwy (need t, fx..tz, wx..wz and either ax..az with gx..gz or "
@@ -443,23 +445,23 @@ TEST(CsvLogHeader, PartialAngularAccelerationSetIsAnError) {
 }
 
 TEST(CsvLogHeader, DuplicateColumnIsAnError) {
-  const std::string path = WriteFile("t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz, fy\n");
+  const std::string path = WriteFileCsvLog("t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz, fy\n");
   ExpectHeaderError(path, path + ":1:14: duplicate column 'fy' (also column 3)", 1, 14, "fy");
 }
 
 TEST(CsvLogHeader, DuplicateUnknownColumnIsAllowed) {
   const std::string path =
-      WriteFile("note,t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz,note\na,0,1,2,3,4,5,6,7,8,9,10,11,12,b\n");
+      WriteFileCsvLog("note,t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz,note\na,0,1,2,3,4,5,6,7,8,9,10,11,12,b\n");
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 1u);
   EXPECT_EQ(samples[0].w_WS_S, Vec3(10, 11, 12));
 }
 
 TEST(CsvLogHeader, EmptyFileIsAnError) {
-  const std::string empty = WriteFile("", "empty.csv");
+  const std::string empty = WriteFileCsvLog("", "empty.csv");
   ExpectHeaderError(empty, empty + ": empty file: no header line", 0, 0, "");
-  const std::string only_comments = WriteFile("# nothing here\n\n   \n# still nothing", "comments.csv");
+  const std::string only_comments = WriteFileCsvLog("# nothing here\n\n   \n# still nothing", "comments.csv");
   ExpectHeaderError(only_comments, only_comments + ": empty file: no header line", 0, 0, "");
 }
 
@@ -475,7 +477,7 @@ TEST(CsvLogHeader, DirectoryIsAnError) {
 }
 
 TEST(CsvLogHeader, HeaderOnlyFileHasNoRows) {
-  const std::string path = WriteFile(std::string(kHeader) + "\n# no data\n");
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + "\n# no data\n");
   LogReader reader(path);
   EXPECT_EQ(reader.header().size(), kHeaderColumns);
   LogSample s;
@@ -489,7 +491,7 @@ TEST(CsvLogHeader, HeaderOnlyFileHasNoRows) {
 }
 
 TEST(CsvLogHeader, HeaderWithoutNewlineHasNoRows) {
-  const std::string path = WriteFile("t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz");
+  const std::string path = WriteFileCsvLog("t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz");
   LogReader reader(path);
   EXPECT_EQ(reader.header().back(), "wz");
   LogSample s;
@@ -501,9 +503,9 @@ TEST(CsvLogHeader, HeaderWithoutNewlineHasNoRows) {
 
 TEST(CsvLogRows, SpacesAndNumberFormsAreAccepted) {
   const std::string path =
-      WriteFile(std::string(kHeader) + "  1e-3 ,\t+2,-3.5e+1,.25,-.5,6.,7E2,  8,9 ,10,11,12,13\t\n");
+      WriteFileCsvLog(std::string(kHeader) + "  1e-3 ,\t+2,-3.5e+1,.25,-.5,6.,7E2,  8,9 ,10,11,12,13\t\n");
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 1u);
   EXPECT_EQ(samples[0].t, 1e-3);
   EXPECT_EQ(samples[0].wrench, (Vec6() << 2, -35, 0.25, -0.5, 6, 700).finished());
@@ -513,12 +515,12 @@ TEST(CsvLogRows, SpacesAndNumberFormsAreAccepted) {
 
 TEST(CsvLogRows, TextValueIsSkipped) {
   const std::string path =
-      WriteFile(std::string(kHeader) + Row(0.1, 1) + "0.2,1,2,3,4,5,6,7,8,9,ten,11,12\n" +  // line 3
-                "0.3,1,2,3,4,5,6,7,8,9,10 11,11,12\n" +                                     // line 4
-                "0.4,1,2,3,4,5,6,7,8,9,1x,11,12\n" +                                        // line 5
-                Row(0.5, 5));
+      WriteFileCsvLog(std::string(kHeader) + Row(0.1, 1) + "0.2,1,2,3,4,5,6,7,8,9,ten,11,12\n" +  // line 3
+                      "0.3,1,2,3,4,5,6,7,8,9,10 11,11,12\n" +                                     // line 4
+                      "0.4,1,2,3,4,5,6,7,8,9,1x,11,12\n" +                                        // line 5
+                      Row(0.5, 5));
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 2u);
   ExpectRow(samples[0], 0.1, 1);
   ExpectRow(samples[1], 0.5, 5);
@@ -530,9 +532,9 @@ TEST(CsvLogRows, TextValueIsSkipped) {
 }
 
 TEST(CsvLogRows, EmptyFieldIsMalformed) {
-  const std::string path = WriteFile(std::string(kHeader) + "0.2,1,2,3,4,5,6,7,8,9,10,11,  \n" + Row(0.3, 3));
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + "0.2,1,2,3,4,5,6,7,8,9,10,11,  \n" + Row(0.3, 3));
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 1u);
   ExpectRow(samples[0], 0.3, 3);
   ASSERT_EQ(reader.errors().size(), 1u);
@@ -540,14 +542,14 @@ TEST(CsvLogRows, EmptyFieldIsMalformed) {
 }
 
 TEST(CsvLogRows, NanAndInfAreSkipped) {
-  const std::string path = WriteFile(std::string(kHeader) + "0.1,nan,2,3,4,5,6,7,8,9,10,11,12\n" +  // line 2
-                                     "0.2,1,2,3,4,5,6,7,8,9,10,11,inf\n" +                          // line 3
-                                     "0.3,1,2,-Infinity,4,5,6,7,8,9,10,11,12\n" +                   // line 4
-                                     "0.4,1,2,3,4,5,6,7,1e999,9,10,11,12\n" +                       // line 5
-                                     "NaN,1,2,3,4,5,6,7,8,9,10,11,12\n" +                           // line 6
-                                     "0.6,1,2,3,4,5,6,7,8,9,10,11,1e-999\n");  // line 7: underflow is zero
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + "0.1,nan,2,3,4,5,6,7,8,9,10,11,12\n" +  // line 2
+                                           "0.2,1,2,3,4,5,6,7,8,9,10,11,inf\n" +                          // line 3
+                                           "0.3,1,2,-Infinity,4,5,6,7,8,9,10,11,12\n" +                   // line 4
+                                           "0.4,1,2,3,4,5,6,7,1e999,9,10,11,12\n" +                       // line 5
+                                           "NaN,1,2,3,4,5,6,7,8,9,10,11,12\n" +                           // line 6
+                                           "0.6,1,2,3,4,5,6,7,8,9,10,11,1e-999\n");  // line 7: underflow is zero
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 1u);
   EXPECT_EQ(samples[0].t, 0.6);
   EXPECT_EQ(samples[0].w_WS_S, Vec3(10, 11, 0));
@@ -562,7 +564,7 @@ TEST(CsvLogRows, NanAndInfAreSkipped) {
 
 TEST(CsvLogRows, DuplicatedAndBackwardsTimestampsAreSkipped) {
   // `t` is the third column, so the error column is 3.
-  const std::string path = WriteFile(
+  const std::string path = WriteFileCsvLog(
       "fx,fy,t,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n"
       "1,2,0.1,3,4,5,6,7,8,9,10,11,12\n"     // line 2
       "1,2,0.2,3,4,5,6,7,8,9,10,11,12\n"     // line 3
@@ -571,7 +573,7 @@ TEST(CsvLogRows, DuplicatedAndBackwardsTimestampsAreSkipped) {
       "1,2,x,3,4,5,6,7,8,9,10,11,12\n"       // line 6: malformed
       "1,2,0.25,3,4,5,6,7,8,9,10,11,12\n");  // line 7
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 3u);
   EXPECT_EQ(samples[0].t, 0.1);
   EXPECT_EQ(samples[1].t, 0.2);
@@ -592,16 +594,16 @@ TEST(CsvLogRows, DuplicatedAndBackwardsTimestampsAreSkipped) {
 }
 
 TEST(CsvLogRows, FirstRowTimeMayBeNegative) {
-  const std::string path = WriteFile(std::string(kHeader) + Row(-5.0, 1) + Row(-4.0, 2));
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + Row(-5.0, 1) + Row(-4.0, 2));
   LogReader reader(path);
-  EXPECT_EQ(ReadAll(reader).size(), 2u);
+  EXPECT_EQ(ReadAllCsvLog(reader).size(), 2u);
   EXPECT_EQ(reader.rows_skipped(), 0u);
 }
 
 TEST(CsvLogRows, TruncatedLastLineIsSkipped) {
-  const std::string path = WriteFile(std::string(kHeader) + Row(0.1, 1) + Row(0.2, 2) + "0.3,301,302,30");
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + Row(0.1, 1) + Row(0.2, 2) + "0.3,301,302,30");
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 2u);
   ExpectRow(samples[1], 0.2, 2);
   EXPECT_EQ(reader.rows_skipped(), 1u);
@@ -610,9 +612,9 @@ TEST(CsvLogRows, TruncatedLastLineIsSkipped) {
 }
 
 TEST(CsvLogRows, TruncatedLastLineInsideNumberIsMalformed) {
-  const std::string path = WriteFile(std::string(kHeader) + Row(0.1, 1) + "0.2,1,2,3,4,5,6,7,8,9,10,11,1e");
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + Row(0.1, 1) + "0.2,1,2,3,4,5,6,7,8,9,10,11,1e");
   LogReader reader(path);
-  EXPECT_EQ(ReadAll(reader).size(), 1u);
+  EXPECT_EQ(ReadAllCsvLog(reader).size(), 1u);
   ASSERT_EQ(reader.errors().size(), 1u);
   ExpectError(reader.errors()[0], path + ":3" + kCutLastLine, 3, 0, "");
 }
@@ -622,32 +624,32 @@ TEST(CsvLogRows, TruncatedLastLineInsideNumberIsMalformed) {
 TEST(CsvLogRows, CompleteLastLineWithoutNewlineIsNotUsed) {
   std::string last = Row(0.2, 2);
   last.pop_back();
-  const std::string path = WriteFile(std::string(kHeader) + Row(0.1, 1) + last);
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + Row(0.1, 1) + last);
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 1u);
   ExpectRow(samples[0], 0.1, 1);
   EXPECT_EQ(reader.rows_skipped(), 1u);
   // A comment or blank last line without a newline is no row: nothing is skipped.
-  LogReader comment(WriteFile(std::string(kHeader) + Row(0.1, 1) + "# end", "comment.csv"));
-  EXPECT_EQ(ReadAll(comment).size(), 1u);
+  LogReader comment(WriteFileCsvLog(std::string(kHeader) + Row(0.1, 1) + "# end", "comment.csv"));
+  EXPECT_EQ(ReadAllCsvLog(comment).size(), 1u);
   EXPECT_EQ(comment.rows_skipped(), 0u);
 }
 
 TEST(CsvLogRows, TooFewFieldsInUnknownColumnIsSkipped) {
-  const std::string path = WriteFile(std::string("t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz,note,more\n") +
-                                     "0.1,1,2,3,4,5,6,7,8,9,10,11,12,a\n");
+  const std::string path = WriteFileCsvLog(std::string("t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz,note,more\n") +
+                                           "0.1,1,2,3,4,5,6,7,8,9,10,11,12,a\n");
   LogReader reader(path);
-  EXPECT_EQ(ReadAll(reader).size(), 0u);
+  EXPECT_EQ(ReadAllCsvLog(reader).size(), 0u);
   ASSERT_EQ(reader.errors().size(), 1u);
   ExpectError(reader.errors()[0], path + ":2:15: column 'more': row has 14 fields, header has 15", 2, 15, "more");
 }
 
 TEST(CsvLogRows, TooManyFieldsIsSkipped) {
-  const std::string path = WriteFile(std::string(kHeader) + "0.1,1,2,3,4,5,6,7,8,9,10,11,12,13,14\n" +
-                                     "0.2,1,2,3,4,5,6,7,8,9,10,11,12,\n" + Row(0.3, 3));
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + "0.1,1,2,3,4,5,6,7,8,9,10,11,12,13,14\n" +
+                                           "0.2,1,2,3,4,5,6,7,8,9,10,11,12,\n" + Row(0.3, 3));
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 1u);
   ExpectRow(samples[0], 0.3, 3);
   ASSERT_EQ(reader.errors().size(), 2u);
@@ -658,13 +660,13 @@ TEST(CsvLogRows, TooManyFieldsIsSkipped) {
 TEST(CsvLogRows, SkippedRowDoesNotAlterFollowingRows) {
   // The bad row's leading fields parse before the bad `wy`; none of them may leak into the next row,
   // and the bad row's time must not become the "previous time".
-  const std::string path = WriteFile(
+  const std::string path = WriteFileCsvLog(
       "t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz,dwx,dwy,dwz\n"
       "1.0,1,2,3,4,5,6,7,8,9,10,11,12,13,14,15\n"
       "9.0,91,92,93,94,95,96,97,98,99,910,bad,912,913,914,915\n"
       "2.0,-1,-2,-3,-4,-5,-6,-7,-8,-9,-10,-11,-12,-13,-14,-15\n");
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 2u);
   EXPECT_EQ(samples[1].t, 2.0);
   EXPECT_EQ(samples[1].wrench, (Vec6() << -1, -2, -3, -4, -5, -6).finished());
@@ -680,11 +682,11 @@ TEST(CsvLogRows, ErrorsBeyondTheLimitAreCountedNotStored) {
   std::string content = kHeader;
   for (int i = 0; i < 5; ++i) content += "x,1,2,3,4,5,6,7,8,9,10,11,12\n";
   content += Row(1.0, 1);
-  const std::string path = WriteFile(content);
+  const std::string path = WriteFileCsvLog(content);
   LogReaderOptions options;
   options.max_stored_errors = 2;
   LogReader reader(path, options);
-  EXPECT_EQ(ReadAll(reader).size(), 1u);
+  EXPECT_EQ(ReadAllCsvLog(reader).size(), 1u);
   EXPECT_EQ(reader.rows_skipped(), 5u);
   ASSERT_EQ(reader.errors().size(), 2u);
   EXPECT_EQ(reader.errors()[1].line, 3u);
@@ -692,22 +694,23 @@ TEST(CsvLogRows, ErrorsBeyondTheLimitAreCountedNotStored) {
 
 TEST(CsvLogRows, LongMalformedFieldIsQuotedShortened) {
   const std::string junk(100, 'z');
-  const std::string path = WriteFile(std::string(kHeader) + "0.1," + junk + ",2,3,4,5,6,7,8,9,10,11,12\n");
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + "0.1," + junk + ",2,3,4,5,6,7,8,9,10,11,12\n");
   LogReader reader(path);
-  EXPECT_EQ(ReadAll(reader).size(), 0u);
+  EXPECT_EQ(ReadAllCsvLog(reader).size(), 0u);
   ASSERT_EQ(reader.errors().size(), 1u);
   EXPECT_EQ(reader.errors()[0].message, path + ":2:2: column 'fx': malformed number '" + std::string(64, 'z') + "...'");
 }
 
 TEST(CsvLogRows, LineLongerThanTheReadChunkIsRead) {
   // An unknown column holding 3 MB of text forces the read buffer to grow past one chunk.
-  const std::string path = WriteFile("note,t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n" + std::string(3'000'000, 'n') +
-                                     ",0.1,1,2,3,4,5,6,7,8,9,10,11,12\nshort,0.2,1,2,3,4,5,6,7,8,9,10,11,13\n");
-  EXPECT_THROW(ReadAll(*std::make_unique<LogReader>(path)), heft::LineTooLongError);  // beyond the default 1 MiB
+  const std::string path =
+      WriteFileCsvLog("note,t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n" + std::string(3'000'000, 'n') +
+                      ",0.1,1,2,3,4,5,6,7,8,9,10,11,12\nshort,0.2,1,2,3,4,5,6,7,8,9,10,11,13\n");
+  EXPECT_THROW(ReadAllCsvLog(*std::make_unique<LogReader>(path)), heft::LineTooLongError);  // beyond the default 1 MiB
   LogReaderOptions options;
   options.max_line_bytes = 4'000'000;
   LogReader reader(path, options);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadAllCsvLog(reader);
   ASSERT_EQ(samples.size(), 2u);
   EXPECT_EQ(samples[0].w_WS_S, Vec3(10, 11, 12));
   EXPECT_EQ(samples[1].t, 0.2);
@@ -717,9 +720,9 @@ TEST(CsvLogRows, LineLongerThanTheReadChunkIsRead) {
 // --- Strict mode --------------------------------------------------------------------------------------------------
 
 TEST(CsvLogStrict, FirstBadRowThrowsWithItsLocation) {
-  const std::string path =
-      WriteFile(std::string(kHeader) + Row(0.1, 1) + "# comment\n" + "0.2,1,2,3,4,5,6,7,8,oops,10,11,12\n" +  // line 4
-                "0.3,x,2,3,4,5,6,7,8,9,10,11,12\n");
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + Row(0.1, 1) + "# comment\n" +
+                                           "0.2,1,2,3,4,5,6,7,8,oops,10,11,12\n" +  // line 4
+                                           "0.3,x,2,3,4,5,6,7,8,9,10,11,12\n");
   LogReaderOptions options;
   options.strict = true;
   LogReader reader(path, options);
@@ -740,7 +743,7 @@ TEST(CsvLogStrict, FirstBadRowThrowsWithItsLocation) {
 }
 
 TEST(CsvLogStrict, BackwardsTimeThrows) {
-  const std::string path = WriteFile(std::string(kHeader) + Row(0.5, 1) + Row(0.25, 2));
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + Row(0.5, 1) + Row(0.25, 2));
   LogReaderOptions options;
   options.strict = true;
   LogReader reader(path, options);
@@ -761,7 +764,7 @@ TEST(CsvLogStrict, BackwardsTimeThrows) {
 }
 
 TEST(CsvLogStrict, TooManyFieldsThrows) {
-  const std::string path = WriteFile(std::string(kHeader) + "0.1,1,2,3,4,5,6,7,8,9,10,11,12,13\n");
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + "0.1,1,2,3,4,5,6,7,8,9,10,11,12,13\n");
   LogReaderOptions options;
   options.strict = true;
   LogReader reader(path, options);
@@ -778,9 +781,9 @@ TEST(CsvLogStrict, TooManyFieldsThrows) {
 }
 
 TEST(CsvLogStrict, GoodFileReadsCompletely) {
-  const std::string path = WriteFile(std::string(kHeader) + Row(0.1, 1) + "\n" + Row(0.2, 2));
+  const std::string path = WriteFileCsvLog(std::string(kHeader) + Row(0.1, 1) + "\n" + Row(0.2, 2));
   LogReaderOptions options;
   options.strict = true;
   LogReader reader(path, options);
-  EXPECT_EQ(ReadAll(reader).size(), 2u);
+  EXPECT_EQ(ReadAllCsvLog(reader).size(), 2u);
 }

@@ -42,26 +42,24 @@ using heft::TextLine;
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string TmpPath(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
-std::string WriteFile(const std::string& content, const std::string& name = "log.csv") {
-  const std::string path = TmpPath(name);
+std::string WriteText(const std::string& content, const std::string& name = "log.csv") {
+  const std::string path = TestTmpPath(name);
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out << content;
   return path;
 }
 
-constexpr const char* kHeader = "t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n";
+constexpr const char* kLogHeader = "t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n";
 
-std::string Row(double t, int k = 1) {
+std::string LogRow(double t, int k = 1) {
   char buf[256];
   std::snprintf(buf, sizeof buf, "%.17g,%d,2,3,4,5,6,7,8,9,10,11,12\n", t, k);
   return buf;
 }
 
-std::vector<LogSample> ReadAll(LogReader& reader) {
+std::vector<LogSample> ReadEverySample(LogReader& reader) {
   std::vector<LogSample> samples;
   LogSample s;
   while (reader.Next(s)) samples.push_back(s);
@@ -80,7 +78,7 @@ long PeakRssKib() {
 // --- the bounded line reader ----------------------------------------------------------------------------------------
 
 TEST(LineReader, LinesNumbersAndTheUnterminatedLast) {
-  const std::string path = WriteFile("a\r\n\nbb\nccc");
+  const std::string path = WriteText("a\r\n\nbb\nccc");
   LineReader in(path);
   TextLine l;
   ASSERT_TRUE(in.Next(l));
@@ -120,7 +118,7 @@ TEST(LineReader, DevZeroFailsAtTheLimitInBoundedMemory) {
 }
 
 TEST(LineReader, LimitIsOverridableAndNamesTheLine) {
-  const std::string path = WriteFile("short\n" + std::string(5000, 'x') + "\nnext\n");
+  const std::string path = WriteText("short\n" + std::string(5000, 'x') + "\nnext\n");
   heft::LineReaderOptions o;
   o.max_line_bytes = 4096;
   LineReader in(path, o);
@@ -142,7 +140,7 @@ TEST(LineReader, LimitIsOverridableAndNamesTheLine) {
 
 // A 2 GB file of one line (sparse: no disk used): refused at the first MiB.
 TEST(LineReader, TwoGigabyteOneLineFileFailsFast) {
-  const std::string path = TmpPath("sparse.csv");
+  const std::string path = TestTmpPath("sparse.csv");
   {
     const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     ASSERT_GE(fd, 0);
@@ -173,10 +171,12 @@ TEST(Utf8, ValidatorFollowsRfc3629) {
 // One 0xFF byte: that row is bad, counted like any other, and its message is UTF-8 (it goes into the
 // result JSON's row errors).
 TEST(HostileLog, NonUtf8RowIsABadRowWithAPrintableMessage) {
-  const std::string path = WriteFile(std::string(kHeader) + Row(0.1) + "0.2,1,2,\xFF" "3,4,5,6,7,8,9,10,11,12\n" +
-                                     Row(0.3));
+  const std::string path = WriteText(std::string(kLogHeader) + LogRow(0.1) +
+                                     "0.2,1,2,\xFF"
+                                     "3,4,5,6,7,8,9,10,11,12\n" +
+                                     LogRow(0.3));
   LogReader reader(path);
-  EXPECT_EQ(ReadAll(reader).size(), 2u);
+  EXPECT_EQ(ReadEverySample(reader).size(), 2u);
   EXPECT_EQ(reader.rows_skipped(), 1u);
   ASSERT_EQ(reader.errors().size(), 1u);
   const heft::RowError& e = reader.errors()[0];
@@ -188,7 +188,7 @@ TEST(HostileLog, NonUtf8RowIsABadRowWithAPrintableMessage) {
 }
 
 TEST(HostileLog, NonUtf8HeaderIsFatalAndPrintable) {
-  const std::string path = WriteFile("t,fx\xFE,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n" + Row(0.1));
+  const std::string path = WriteText("t,fx\xFE,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n" + LogRow(0.1));
   try {
     LogReader reader(path);
     FAIL() << "no error";
@@ -201,9 +201,10 @@ TEST(HostileLog, NonUtf8HeaderIsFatalAndPrintable) {
 
 // A row cut mid-number (no final newline) parses as a valid, wrong number: it is not used.
 TEST(HostileLog, LastRowWithoutNewlineIsNotUsed) {
-  const std::string path = WriteFile(std::string(kHeader) + Row(0.1) + Row(0.2) + "0.3,1,2,3,4,5,6,7,8,9,10,11,1");
+  const std::string path =
+      WriteText(std::string(kLogHeader) + LogRow(0.1) + LogRow(0.2) + "0.3,1,2,3,4,5,6,7,8,9,10,11,1");
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadEverySample(reader);
   ASSERT_EQ(samples.size(), 2u);
   EXPECT_EQ(samples.back().t, 0.2);
   EXPECT_EQ(reader.rows_skipped(), 1u);
@@ -212,18 +213,19 @@ TEST(HostileLog, LastRowWithoutNewlineIsNotUsed) {
   EXPECT_NE(reader.errors()[0].message.find(path + ":4: the last line does not end in a newline"), std::string::npos)
       << reader.errors()[0].message;
   // With its newline the same row is used.
-  LogReader whole(WriteFile(std::string(kHeader) + Row(0.1) + Row(0.2) + "0.3,1,2,3,4,5,6,7,8,9,10,11,1\n", "whole.csv"));
-  EXPECT_EQ(ReadAll(whole).size(), 3u);
+  LogReader whole(
+      WriteText(std::string(kLogHeader) + LogRow(0.1) + LogRow(0.2) + "0.3,1,2,3,4,5,6,7,8,9,10,11,1\n", "whole.csv"));
+  EXPECT_EQ(ReadEverySample(whole).size(), 3u);
 }
 
 // One t = 1e300 among 20 001 rows at 1 kHz: that row is dropped, counted and named; the 15 000 rows
 // after it are read.
 TEST(HostileLog, OneWildTimestampDropsOnlyThatRow) {
-  std::string text = kHeader;
-  for (int i = 0; i <= 20000; ++i) text += Row(i == 5000 ? 1e300 : 0.001 * i, i);
-  const std::string path = WriteFile(text);
+  std::string text = kLogHeader;
+  for (int i = 0; i <= 20000; ++i) text += LogRow(i == 5000 ? 1e300 : 0.001 * i, i);
+  const std::string path = WriteText(text);
   LogReader reader(path);
-  const auto samples = ReadAll(reader);
+  const auto samples = ReadEverySample(reader);
   EXPECT_EQ(samples.size(), 20000u);
   EXPECT_EQ(reader.rows_skipped(), 1u);
   EXPECT_EQ(reader.time_outliers(), 1u);
@@ -239,33 +241,33 @@ TEST(HostileLog, OneWildTimestampDropsOnlyThatRow) {
 
 // A real gap (a pause in recording) is held only until the next row shows it is in order: no row lost.
 TEST(HostileLog, GapInTimeIsNotAWildTimestamp) {
-  std::string text = kHeader;
-  for (int i = 0; i < 10; ++i) text += Row(0.001 * i, i);
-  for (int i = 0; i < 10; ++i) text += Row(100.0 + 0.001 * i, 100 + i);
-  text += Row(100.0095, 200);
-  LogReader reader(WriteFile(text));
-  EXPECT_EQ(ReadAll(reader).size(), 21u);
+  std::string text = kLogHeader;
+  for (int i = 0; i < 10; ++i) text += LogRow(0.001 * i, i);
+  for (int i = 0; i < 10; ++i) text += LogRow(100.0 + 0.001 * i, 100 + i);
+  text += LogRow(100.0095, 200);
+  LogReader reader(WriteText(text));
+  EXPECT_EQ(ReadEverySample(reader).size(), 21u);
   EXPECT_EQ(reader.rows_skipped(), 0u);
   EXPECT_EQ(reader.time_outliers(), 0u);
 }
 
 TEST(HostileLog, WildFirstTimestampIsDropped) {
-  std::string text = std::string(kHeader) + Row(1e300, 0);
-  for (int i = 1; i < 100; ++i) text += Row(0.001 * i, i);
-  LogReader reader(WriteFile(text));
-  EXPECT_EQ(ReadAll(reader).size(), 99u);
+  std::string text = std::string(kLogHeader) + LogRow(1e300, 0);
+  for (int i = 1; i < 100; ++i) text += LogRow(0.001 * i, i);
+  LogReader reader(WriteText(text));
+  EXPECT_EQ(ReadEverySample(reader).size(), 99u);
   EXPECT_EQ(reader.time_outliers(), 1u);
 }
 
 // Strict mode holds nothing back: the row after the wild one throws, naming the wild time.
 TEST(HostileLog, StrictModeThrowsAfterTheWildTimestamp) {
-  std::string text = kHeader;
-  for (int i = 0; i < 20; ++i) text += Row(i == 10 ? 1e300 : 0.001 * i, i);
+  std::string text = kLogHeader;
+  for (int i = 0; i < 20; ++i) text += LogRow(i == 10 ? 1e300 : 0.001 * i, i);
   LogReaderOptions o;
   o.strict = true;
-  LogReader reader(WriteFile(text), o);
+  LogReader reader(WriteText(text), o);
   try {
-    ReadAll(reader);
+    ReadEverySample(reader);
     FAIL() << "no error";
   } catch (const LogFormatError& e) {
     EXPECT_EQ(e.line(), 13u);
@@ -282,14 +284,14 @@ TEST(HostileLog, FifoGivesTheFileResult) {
   so.duration_s = 6.0;
   so.rate_hz = 500.0;
   so.noise_seed = 3;
-  const std::string file = TmpPath("log.csv");
+  const std::string file = TestTmpPath("log.csv");
   heft::WriteSyntheticLog(file, heft::MountedPayload(heft::FindWorkshopTool("hammer")), so);
   heft::LogEstimationOptions o;
   o.auto_cutoff_by_default = true;
   const heft::EstimationResult expected = heft::EstimateFromLog(file, o);
   ASSERT_TRUE(expected.auto_cutoff.has_value());
 
-  const std::string fifo = TmpPath("log.fifo");
+  const std::string fifo = TestTmpPath("log.fifo");
   std::filesystem::remove(fifo);
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
   std::thread feeder([&] {
@@ -309,7 +311,7 @@ TEST(HostileLog, FifoGivesTheFileResult) {
 // --- the other text readers -----------------------------------------------------------------------------------------
 
 TEST(HostileText, JoinReadersRefuseNonUtf8TruncatedAndEndlessInput) {
-  const std::string bad = WriteFile("t,fx,fy,fz,tx,ty,tz\n0.1,1,2,3,4,5,6\n0.2,1,\xFF,3,4,5,6\n", "w_bad.csv");
+  const std::string bad = WriteText("t,fx,fy,fz,tx,ty,tz\n0.1,1,2,3,4,5,6\n0.2,1,\xFF,3,4,5,6\n", "w_bad.csv");
   heft::WrenchCsvReader w(bad);
   double t = 0;
   heft::Vec6 f;
@@ -322,7 +324,7 @@ TEST(HostileText, JoinReadersRefuseNonUtf8TruncatedAndEndlessInput) {
     EXPECT_NE(std::string(e.what()).find("not UTF-8"), std::string::npos) << e.what();
     EXPECT_TRUE(heft::IsValidUtf8(e.what()));
   }
-  const std::string cut = WriteFile("t,fx,fy,fz,tx,ty,tz\n0.1,1,2,3,4,5,6\n0.2,1,2,3,4,5,6", "w_cut.csv");
+  const std::string cut = WriteText("t,fx,fy,fz,tx,ty,tz\n0.1,1,2,3,4,5,6\n0.2,1,2,3,4,5,6", "w_cut.csv");
   heft::WrenchCsvReader c(cut);
   ASSERT_TRUE(c.Next(t, f));
   try {
@@ -337,7 +339,7 @@ TEST(HostileText, JoinReadersRefuseNonUtf8TruncatedAndEndlessInput) {
 
 TEST(HostileText, TrajectoryFileRefusesEndlessAndTruncatedInput) {
   EXPECT_THROW(heft::FileTrajectory t("/dev/zero"), LineTooLongError);
-  const std::string cut = WriteFile("t,q1\n0,0\n1,0.5\n2,0.7", "traj.csv");
+  const std::string cut = WriteText("t,q1\n0,0\n1,0.5\n2,0.7", "traj.csv");
   try {
     heft::FileTrajectory t(cut);
     FAIL() << "no error";
@@ -353,7 +355,7 @@ TEST(HostileRobot, DeeplyNestedUrdfIsRefusedBeforeParsing) {
   for (int i = 0; i < 50000; ++i) xml += "<a>";
   for (int i = 0; i < 50000; ++i) xml += "</a>";
   xml += "</robot>\n";
-  const std::string path = WriteFile(xml, "deep.urdf");
+  const std::string path = WriteText(xml, "deep.urdf");
   try {
     heft::LoadRobotUrdf(path);
     FAIL() << "no error";
@@ -381,7 +383,7 @@ std::string UrdfWithMass(const std::string& mass, const std::string& where) {
 TEST(HostileRobot, NonFiniteUrdfMassIsRefused) {
   for (const std::string mass : {"nan", "1e999", "inf"}) {
     for (const std::string where : {"arm", "tool"}) {
-      const std::string path = WriteFile(UrdfWithMass(mass, where), "mass.urdf");
+      const std::string path = WriteText(UrdfWithMass(mass, where), "mass.urdf");
       try {
         const heft::RobotModel m = heft::LoadRobotUrdf(path);
         ADD_FAILURE() << "mass " << mass << " on " << where << " accepted: " << m.links[0].mass;
@@ -397,11 +399,11 @@ TEST(HostileRobot, NonFiniteUrdfMassIsRefused) {
       }
     }
   }
-  EXPECT_NO_THROW(heft::LoadRobotUrdf(WriteFile(UrdfWithMass("0.5", "tool"), "ok.urdf")));
+  EXPECT_NO_THROW(heft::LoadRobotUrdf(WriteText(UrdfWithMass("0.5", "tool"), "ok.urdf")));
 }
 
 TEST(HostileRobot, HugeYamlIsRefusedBeforeParsing) {
-  const std::string path = TmpPath("huge.yaml");
+  const std::string path = TestTmpPath("huge.yaml");
   {
     std::ofstream out(path);
     out << "name: big\ndh: standard\nlinks:\n";

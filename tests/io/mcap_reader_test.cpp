@@ -46,7 +46,7 @@ std::string Lz4(const std::string& s) {
 }
 
 /// Reads every message and decodes it as a WrenchStamped; returns the count.
-int ReadWrenches(const std::string& path) {
+int ReadWrenchesMcapReader(const std::string& path) {
   McapReader reader(path);
   McapMessage m;
   int n = 0;
@@ -61,9 +61,9 @@ int ReadWrenches(const std::string& path) {
   return n;
 }
 
-std::string ErrorOf(const std::string& path) {
+std::string ErrorOfMcapReader(const std::string& path) {
   try {
-    ReadWrenches(path);
+    ReadWrenchesMcapReader(path);
   } catch (const McapError& e) {
     return e.what();
   }
@@ -82,7 +82,7 @@ TEST(McapReader, ReadsUnchunkedUncompressedZstdAndLz4Chunks) {
     const std::string path = TmpPath(name + ".mcap");
     WriteFile(path, bytes);
     EXPECT_TRUE(HasMcapMagic(path)) << name;
-    EXPECT_EQ(ReadWrenches(path), 3) << name;
+    EXPECT_EQ(ReadWrenchesMcapReader(path), 3) << name;
     McapReader reader(path);
     ASSERT_EQ(reader.Channels().size(), 1u) << name;
     EXPECT_EQ(reader.Channels()[0].topic, "/ft");
@@ -98,7 +98,7 @@ TEST(McapReader, ChunkThatDecompressesToAnotherSizeThanDeclaredIsRefused) {
     for (const std::uint64_t declared : {records.size() - 7, records.size() + 7}) {
       const std::string path = TmpPath("size_" + c + ".mcap");
       WriteFile(path, McapFile(ChunkRecord(stored, c, declared)));
-      const std::string e = ErrorOf(path);
+      const std::string e = ErrorOfMcapReader(path);
       EXPECT_NE(e.find(path + ": byte "), std::string::npos) << e;
       EXPECT_NE(e.find("(Chunk): field 'uncompressed_size'"), std::string::npos) << e;
       EXPECT_NE(e.find(std::to_string(declared)), std::string::npos) << e;
@@ -110,7 +110,7 @@ TEST(McapReader, ChunkBeyondTheLimitIsRefusedBeforeItIsRead) {
   const std::string records = WrenchRecords();
   const std::string path = TmpPath("huge.mcap");
   WriteFile(path, McapFile(ChunkRecord(Zstd(records), "zstd", std::uint64_t{1} << 50)));
-  const std::string e = ErrorOf(path);
+  const std::string e = ErrorOfMcapReader(path);
   EXPECT_NE(e.find("field 'uncompressed_size': a chunk of 1125899906842624 bytes, more than"), std::string::npos) << e;
 }
 
@@ -118,7 +118,7 @@ TEST(McapReader, CorruptedChunkCrcIsRefused) {
   const std::string records = WrenchRecords();
   const std::string path = TmpPath("crc.mcap");
   WriteFile(path, McapFile(ChunkRecord(records, "", records.size(), 0x12345678u)));
-  EXPECT_NE(ErrorOf(path).find("field 'uncompressed_crc'"), std::string::npos) << ErrorOf(path);
+  EXPECT_NE(ErrorOfMcapReader(path).find("field 'uncompressed_crc'"), std::string::npos) << ErrorOfMcapReader(path);
 }
 
 TEST(McapReader, LengthsBeyondWhatRemainsAreRefusedNamingTheRecord) {
@@ -129,7 +129,7 @@ TEST(McapReader, LengthsBeyondWhatRemainsAreRefusedNamingTheRecord) {
   const std::size_t last = inner.size() - (1 + 8 + 22 + WrenchCdr(5, 2000000, kW).size());
   inner.replace(last + 1, 8, U64(1000));
   WriteFile(path, McapFile(ChunkRecord(inner, "", inner.size())));
-  std::string e = ErrorOf(path);
+  std::string e = ErrorOfMcapReader(path);
   EXPECT_NE(e.find("Chunk at byte "), std::string::npos) << e;
   EXPECT_NE(e.find("of its records (Message): field 'length': record length 1000 runs past the end of the chunk"),
             std::string::npos)
@@ -138,7 +138,7 @@ TEST(McapReader, LengthsBeyondWhatRemainsAreRefusedNamingTheRecord) {
   std::string file = McapFile(records);
   file.replace(8 + 1 + 8 + Str("ros2").size() + Str("heft test").size() + 1, 8, U64(1u << 30));
   WriteFile(path, file);
-  e = ErrorOf(path);
+  e = ErrorOfMcapReader(path);
   EXPECT_NE(e.find(path + ": byte 38 (Schema): field 'length': record length 1073741824 runs past the end"),
             std::string::npos)
       << e;
@@ -146,7 +146,7 @@ TEST(McapReader, LengthsBeyondWhatRemainsAreRefusedNamingTheRecord) {
   std::string schema = SchemaRecord(1, "x");
   schema.replace(1 + 8 + 2, 4, U32(999));
   WriteFile(path, McapFile(schema));
-  e = ErrorOf(path);
+  e = ErrorOfMcapReader(path);
   EXPECT_NE(e.find("(Schema): field 'name': needs 999 byte(s)"), std::string::npos) << e;
 }
 
@@ -154,14 +154,16 @@ TEST(McapReader, TruncatedAndForeignFilesAreRefused) {
   const std::string file = McapFile(ChunkRecord(Zstd(WrenchRecords()), "zstd", WrenchRecords().size()));
   const std::string path = TmpPath("cut.mcap");
   WriteFile(path, file.substr(0, file.size() - 20));
-  EXPECT_NE(ErrorOf(path).find("cut short"), std::string::npos) << ErrorOf(path);
+  EXPECT_NE(ErrorOfMcapReader(path).find("cut short"), std::string::npos) << ErrorOfMcapReader(path);
   WriteFile(path, "t,fx,fy\n1,2,3\n");
   EXPECT_FALSE(HasMcapMagic(path));
-  EXPECT_NE(ErrorOf(path).find("not an MCAP file: it starts with 74 2C 66 78"), std::string::npos) << ErrorOf(path);
+  EXPECT_NE(ErrorOfMcapReader(path).find("not an MCAP file: it starts with 74 2C 66 78"), std::string::npos)
+      << ErrorOfMcapReader(path);
   WriteFile(path, McapFile(MessageRecord(7, 0, 1, "")));
-  EXPECT_NE(ErrorOf(path).find("field 'channel_id': message on channel 7, which no Channel record before it defines"),
+  EXPECT_NE(ErrorOfMcapReader(path).find(
+                "field 'channel_id': message on channel 7, which no Channel record before it defines"),
             std::string::npos)
-      << ErrorOf(path);
+      << ErrorOfMcapReader(path);
 }
 
 TEST(CdrDecoding, LittleAndBigEndianAgreeAndAlignmentIsFromThePayload) {

@@ -66,7 +66,7 @@ std::vector<std::string> Others(const std::string& dir, const std::vector<std::s
   return names;
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
+std::string ErrorOfOutputFile(const std::function<void()>& f) {
   try {
     f();
   } catch (const std::exception& e) {
@@ -119,17 +119,17 @@ TEST(OutputFile, TheInputIsRefusedAsTheOutputAlsoThroughAHardLinkOrASymlink) {
       OutputOptions o;
       o.mode = mode;
       o.inputs = {"other.csv", log};
-      const std::string message = ErrorOf([&] { OutputFile out(target, o); });
+      const std::string message = ErrorOfOutputFile([&] { OutputFile out(target, o); });
       EXPECT_EQ(message, target + ": is the input " + log + " (the same file); write the output elsewhere");
       EXPECT_EQ(Read(log), "t,fx\n0,1\n");
-      EXPECT_EQ(ErrorOf([&] { RefuseInputAsOutput(target, {log}); }), message);
+      EXPECT_EQ(ErrorOfOutputFile([&] { RefuseInputAsOutput(target, {log}); }), message);
     }
   }
-  EXPECT_EQ(ErrorOf([&] { WriteFileAtomically(log, "{}", {log}); }).find("is the input"), log.size() + 2);
+  EXPECT_EQ(ErrorOfOutputFile([&] { WriteFileAtomically(log, "{}", {log}); }).find("is the input"), log.size() + 2);
   // Another file of the same content is not the input.
   Put(dir + "/copy.csv", "t,fx\n0,1\n");
-  EXPECT_EQ(ErrorOf([&] { RefuseInputAsOutput(dir + "/copy.csv", {log}); }), "");
-  EXPECT_EQ(ErrorOf([&] { RefuseInputAsOutput(dir + "/new.csv", {log}); }), "");
+  EXPECT_EQ(ErrorOfOutputFile([&] { RefuseInputAsOutput(dir + "/copy.csv", {log}); }), "");
+  EXPECT_EQ(ErrorOfOutputFile([&] { RefuseInputAsOutput(dir + "/new.csv", {log}); }), "");
 }
 
 // Issue 19, item 7: writers of one target at the same time each have their own temporary, so every
@@ -195,8 +195,9 @@ TEST(OutputFile, ASymlinkIsFollowedAndStaysALink) {
   EXPECT_EQ(Read(dir + "/real/new.json"), "created");
   fs::create_symlink("loop_b", dir + "/loop_a");
   fs::create_symlink("loop_a", dir + "/loop_b");
-  EXPECT_NE(ErrorOf([&] { WriteFileAtomically(dir + "/loop_a", "x"); }).find("Too many levels of symbolic links"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOfOutputFile([&] { WriteFileAtomically(dir + "/loop_a", "x"); }).find("Too many levels of symbolic links"),
+      std::string::npos);
 }
 
 // Issue 19, item 8: a FIFO is written in place and stays a FIFO (the atomic writers replaced it by a
@@ -206,7 +207,7 @@ TEST(OutputFile, AFifoIsWrittenInPlaceAndStaysAFifo) {
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0) << std::strerror(errno);
   std::string got;
   std::thread reader([&] { got = Read(fifo); });
-  std::string error = ErrorOf([&] { WriteFileAtomically(fifo, "through the fifo\n"); });
+  std::string error = ErrorOfOutputFile([&] { WriteFileAtomically(fifo, "through the fifo\n"); });
   reader.join();
   EXPECT_EQ(error, "");
   EXPECT_EQ(got, "through the fifo\n");
@@ -221,7 +222,7 @@ TEST(OutputFile, AFifoIsWrittenInPlaceAndStaysAFifo) {
 TEST(OutputFile, ACharacterDeviceIsWrittenInPlaceAndStaysADevice) {
   const std::string dir = Dir(), dev = dir + "/null";
   if (::mknod(dev.c_str(), S_IFCHR | 0666, makedev(1, 3)) != 0) GTEST_SKIP() << "mknod: " << std::strerror(errno);
-  EXPECT_EQ(ErrorOf([&] { WriteFileAtomically(dev, "into the null device\n"); }), "");
+  EXPECT_EQ(ErrorOfOutputFile([&] { WriteFileAtomically(dev, "into the null device\n"); }), "");
   OutputOptions o;
   o.mode = OutputMode::kAppend;
   OutputFile lines(dev, o);
@@ -233,10 +234,10 @@ TEST(OutputFile, ACharacterDeviceIsWrittenInPlaceAndStaysADevice) {
   EXPECT_TRUE(S_ISCHR(st.st_mode)) << "replaced by a regular file";
   EXPECT_TRUE(Others(dir, {"null"}).empty());
   // A directory and a block device are refused.
-  EXPECT_EQ(ErrorOf([&] { OutputFile out(dir); }), dir + ": is a directory");
+  EXPECT_EQ(ErrorOfOutputFile([&] { OutputFile out(dir); }), dir + ": is a directory");
   const std::string block = dir + "/block";
   if (::mknod(block.c_str(), S_IFBLK | 0600, makedev(7, 200)) == 0) {
-    EXPECT_NE(ErrorOf([&] { OutputFile out(block); }).find("is a block device"), std::string::npos);
+    EXPECT_NE(ErrorOfOutputFile([&] { OutputFile out(block); }).find("is a block device"), std::string::npos);
   }
 }
 
@@ -263,11 +264,13 @@ TEST(OutputFile, AWriteErrorIsReportedByCommit) {
   OutputFile out("/dev/full");
   EXPECT_EQ(out.kind(), OutputKind::kDevice);
   out.Write("lost\n");
-  EXPECT_EQ(ErrorOf([&] { out.Commit(); }), "/dev/full: write error: No space left on device");
+  EXPECT_EQ(ErrorOfOutputFile([&] { out.Commit(); }), "/dev/full: write error: No space left on device");
   EXPECT_TRUE(out.failed());
-  EXPECT_EQ(ErrorOf([&] { WriteOutputFile("/dev/full", "x"); }), "/dev/full: write error: No space left on device");
-  EXPECT_NE(ErrorOf([&] { WriteOutputFile(Dir() + "/no/such/dir.json", "x"); }).find("cannot create: No such file"),
-            std::string::npos);
+  EXPECT_EQ(ErrorOfOutputFile([&] { WriteOutputFile("/dev/full", "x"); }),
+            "/dev/full: write error: No space left on device");
+  EXPECT_NE(
+      ErrorOfOutputFile([&] { WriteOutputFile(Dir() + "/no/such/dir.json", "x"); }).find("cannot create: No such file"),
+      std::string::npos);
 }
 
 // Issue 19, item 9: appending cuts the partial line a killed run left, and only that.
@@ -326,8 +329,8 @@ TEST(OutputFile, UnderAFileSizeLimitAStreamKeepsWholeLinesAndTheErrorIsReported)
       out.Printf("{\"type\":\"contact\",\"i\":%d,\"wrench\":[1,2,3,4,5,6]}\n", i);
       if (i % 7 == 0) out.Flush();
     }
-    messages += ErrorOf([&] { out.Commit(); }) + "\n";
-    messages += ErrorOf([&] { WriteFileAtomically(result, std::string(20000, 'n')); }) + "\n";
+    messages += ErrorOfOutputFile([&] { out.Commit(); }) + "\n";
+    messages += ErrorOfOutputFile([&] { WriteFileAtomically(result, std::string(20000, 'n')); }) + "\n";
     (void)!::write(report[1], messages.data(), messages.size());
     ::_exit(0);
   }

@@ -23,7 +23,7 @@ std::string TempPath(const std::string& name) {
   return heft::test::TestTmpPath(name);
 }
 
-std::string Write(const std::string& name, const std::string& bytes) {
+std::string WriteShape(const std::string& name, const std::string& bytes) {
   const std::string p = TempPath(name);
   std::ofstream(p, std::ios::binary) << bytes;
   return p;
@@ -140,7 +140,7 @@ Mat4 BoxJ(const Vec3& lo, const Vec3& hi, const Mat3& R = Mat3::Identity()) {
   return J;
 }
 
-std::string ErrorOf(const std::string& path) {
+std::string ErrorOfShapeFile(const std::string& path) {
   try {
     LoadShape(path);
   } catch (const ShapeFormatError& e) {
@@ -159,7 +159,7 @@ TEST(ShapeFile, ClosedBoxInEveryFormatGivesItsUniformSolid) {
       {"box.obj", Obj(m)},           {"box.ply", PlyAscii(m)},      {"box_le.ply", PlyBinary(m, false)},
       {"box_be.ply", PlyBinary(m, true)}, {"box.stl", StlAscii(m)}, {"box_bin.stl", StlBinary(m)}};
   for (const auto& [name, bytes] : files) {
-    const ShapeSolid s = LoadShape(Write(name, bytes));
+    const ShapeSolid s = LoadShape(WriteShape(name, bytes));
     const double tol = name == "box_bin.stl" ? 1e-6 : 1e-12;  // binary STL holds floats
     EXPECT_TRUE(s.closed_mesh) << name << ": " << s.solid;
     EXPECT_EQ(s.solid, "closed mesh") << name;
@@ -205,14 +205,14 @@ TEST(ShapeFile, TetrahedronMatchesMonteCarloAndInwardFacesAreFlipped) {
     Eigen::Vector4d h(x.x(), x.y(), x.z(), 1.0);
     mc += h * h.transpose() / n;
   }
-  const ShapeSolid s = LoadShape(Write("tet.obj", Obj(m)));
+  const ShapeSolid s = LoadShape(WriteShape("tet.obj", Obj(m)));
   ASSERT_TRUE(s.closed_mesh) << s.solid;
   EXPECT_NEAR(s.volume, std::abs((m.v[1] - m.v[0]).dot((m.v[2] - m.v[0]).cross(m.v[3] - m.v[0]))) / 6.0, 1e-15);
   EXPECT_LT((s.unit_pseudo_inertia - mc).cwiseAbs().maxCoeff(), 2e-4 * mc.cwiseAbs().maxCoeff()) << s.unit_pseudo_inertia
                                                                                                    << "\n" << mc;
   TestMesh inward = m;
   for (auto& t : inward.f) std::swap(t[1], t[2]);
-  const ShapeSolid si = LoadShape(Write("tet_inward.obj", Obj(inward)));
+  const ShapeSolid si = LoadShape(WriteShape("tet_inward.obj", Obj(inward)));
   EXPECT_TRUE(si.closed_mesh);
   EXPECT_LT((si.unit_pseudo_inertia - s.unit_pseudo_inertia).cwiseAbs().maxCoeff(), 1e-15);
 }
@@ -225,19 +225,19 @@ TEST(ShapeFile, NonClosedShapesUseTheirBoundingBox) {
   const Mat4 box = BoxJ(lo, hi);
   TestMesh cloud = m;
   cloud.f.clear();
-  const ShapeSolid c = LoadShape(Write("cloud.ply", PlyAscii(cloud)));
+  const ShapeSolid c = LoadShape(WriteShape("cloud.ply", PlyAscii(cloud)));
   EXPECT_FALSE(c.closed_mesh);
   EXPECT_EQ(c.solid, "bounding box (a point cloud)");
   EXPECT_LT((c.unit_pseudo_inertia - box).cwiseAbs().maxCoeff(), 1e-15);
   TestMesh open = m;
   open.f.pop_back();
-  const ShapeSolid o = LoadShape(Write("open.obj", Obj(open)));
+  const ShapeSolid o = LoadShape(WriteShape("open.obj", Obj(open)));
   EXPECT_FALSE(o.closed_mesh);
   EXPECT_NE(o.solid.find("open mesh: 3 boundary"), std::string::npos) << o.solid;
   TestMesh flipped = m;
   std::swap(flipped.f[0][1], flipped.f[0][2]);
   std::swap(flipped.f[1][1], flipped.f[1][2]);
-  const ShapeSolid f = LoadShape(Write("flipped.stl", StlAscii(flipped)));
+  const ShapeSolid f = LoadShape(WriteShape("flipped.stl", StlAscii(flipped)));
   EXPECT_FALSE(f.closed_mesh);
   EXPECT_NE(f.solid.find("bounding box"), std::string::npos) << f.solid;
   EXPECT_LT((f.unit_pseudo_inertia - box).cwiseAbs().maxCoeff(), 1e-15);
@@ -246,27 +246,28 @@ TEST(ShapeFile, NonClosedShapesUseTheirBoundingBox) {
 /// Errors that concern the whole file.
 TEST(ShapeFile, WholeFileErrorsNameTheFile) {
   const TestMesh m = BoxMesh(Vec3(0, 0, 0), Vec3(0.1, 0.1, 0.1));
-  EXPECT_NE(ErrorOf(TempPath("missing.obj")).find("cannot open shape file"), std::string::npos);
-  EXPECT_NE(ErrorOf(Write("box.off", Obj(m))).find("unknown shape format '.off'"), std::string::npos);
-  EXPECT_NE(ErrorOf(Write("three.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")).find("has 3 points"),
+  EXPECT_NE(ErrorOfShapeFile(TempPath("missing.obj")).find("cannot open shape file"), std::string::npos);
+  EXPECT_NE(ErrorOfShapeFile(WriteShape("box.off", Obj(m))).find("unknown shape format '.off'"), std::string::npos);
+  EXPECT_NE(ErrorOfShapeFile(WriteShape("three.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")).find("has 3 points"),
             std::string::npos);
-  EXPECT_NE(ErrorOf(Write("flat.obj", "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0.1 0.1 0\n")).find("no extent along z"),
+  EXPECT_NE(ErrorOfShapeFile(WriteShape("flat.obj", "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0.1 0.1 0\n"))
+                .find("no extent along z"),
             std::string::npos);
-  const std::string mm = ErrorOf(Write("mm.obj", Obj(BoxMesh(Vec3(0, 0, 0), Vec3(100, 30, 30)))));
+  const std::string mm = ErrorOfShapeFile(WriteShape("mm.obj", Obj(BoxMesh(Vec3(0, 0, 0), Vec3(100, 30, 30)))));
   EXPECT_NE(mm.find("100 m across"), std::string::npos) << mm;
   EXPECT_NE(mm.find("millimetres"), std::string::npos) << mm;
 }
 
-struct Case {
+struct CaseShapeFile {
   const char* name;
   std::string bytes;
   const char* expected;  // "FILE:LINE: field 'F'" without the path, and the reason
 };
 
-void ExpectErrors(const std::vector<Case>& cases) {
-  for (const Case& c : cases) {
-    const std::string path = Write(c.name, c.bytes);
-    const std::string e = ErrorOf(path);
+void ExpectErrors(const std::vector<CaseShapeFile>& cases) {
+  for (const CaseShapeFile& c : cases) {
+    const std::string path = WriteShape(c.name, c.bytes);
+    const std::string e = ErrorOfShapeFile(path);
     EXPECT_EQ(e.rfind(path + ":", 0), 0u) << c.name << ": " << e;
     EXPECT_NE(e.find(c.expected), std::string::npos) << c.name << ": expected '" << c.expected << "' in\n" << e;
   }
@@ -291,7 +292,7 @@ TEST(ShapeFile, ObjNamesEveryMalformedField) {
       {"fneg.obj", v + "f -1 -2 -5\n", ":5: field 'f[3]': vertex index -5 out of range"},
   });
   // Negative indices count from the last vertex.
-  EXPECT_NO_THROW(LoadShape(Write("fneg_ok.obj", v + "f -4 -3 -2\nf -4 -2 -1\nf -4 -1 -3\nf -3 -1 -2\n")));
+  EXPECT_NO_THROW(LoadShape(WriteShape("fneg_ok.obj", v + "f -4 -3 -2\nf -4 -2 -1\nf -4 -1 -3\nf -3 -1 -2\n")));
 }
 
 const char* kPlyHead = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n"

@@ -117,7 +117,7 @@ RigidPayload PayloadB() {
 
 /// A sensor-frame log of payload A (noise at nadeau-low: 0.05 N, 0.0025 N·m, plus a small offset),
 /// with a gap of 30 missing samples after sample `gap_at` and one non-finite sample at `nan_at`.
-std::vector<LogSample> SensorLog(std::size_t n, std::size_t gap_at, std::size_t nan_at) {
+std::vector<LogSample> SensorLogStateArchive(std::size_t n, std::size_t gap_at, std::size_t nan_at) {
   Vec6 bias;
   bias << 0.3, -0.2, 0.1, 0.01, 0.02, -0.01;
   const auto samples = test::TrajectorySamples(PayloadA(), n + 30, 1000.0, 5, 0.05, 0.0025, 17, bias);
@@ -144,10 +144,10 @@ struct Regressed {
   Vec6 F;
 };
 
-/// (t, Y, F) of SensorLog's samples with logged α (no filter), the NaN sample included.
+/// (t, Y, F) of SensorLogStateArchive's samples with logged α (no filter), the NaN sample included.
 template <int N>
 std::vector<Regressed<N>> RegressedLog(std::size_t n) {
-  const auto log = SensorLog(n, n / 2, n / 3);
+  const auto log = SensorLogStateArchive(n, n / 2, n / 3);
   std::vector<Regressed<N>> out(log.size());
   for (std::size_t i = 0; i < log.size(); ++i) {
     out[i].t = log[i].t;
@@ -189,7 +189,7 @@ TEST(StateArchive, MovingAverageCascadeResumesBitIdenticallyInsideAndAfterItsFil
 
 TEST(StateArchive, SampleConditionerResumesBitIdenticallyThroughFillGapAndRejection) {
   const std::size_t n = 1200, gap_at = 600, nan_at = 400;
-  const auto log = SensorLog(n, gap_at, nan_at);
+  const auto log = SensorLogStateArchive(n, gap_at, nan_at);
   struct Case {
     std::string name;
     SampleConditionerOptions options;

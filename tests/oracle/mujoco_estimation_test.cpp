@@ -34,9 +34,7 @@ test::MujocoLogConfig NoisyConfig(const RigidPayload& payload, std::uint64_t see
 }
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string TempPath(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
 struct Errors {
   double mass_rel, com_m, inertia_rel;
@@ -59,7 +57,7 @@ TEST(MujocoEstimation, FullSensorLogMeetsHalfPercentOneMillimetreTwoPercent) {
   for (int trial = 0; trial < kTrials; ++trial) {
     const RigidPayload payload = test::GripperClassPayload(rng);
     const auto log = test::SimulateMujocoPayload(NoisyConfig(payload, 500 + trial));
-    const std::string path = TempPath("full.csv");
+    const std::string path = TestTmpPath("full.csv");
     test::WriteMujocoLog(path, log.noisy, /*specific_force_columns=*/false, /*angular_acceleration_columns=*/true);
     for (auto method : {EstimationMethod::kBatch, EstimationMethod::kRls}) {
       LogEstimationOptions o;
@@ -80,7 +78,7 @@ TEST(MujocoEstimation, ImuLogWithoutAngularAccelerationMeetsFourMillimetresTwelv
   for (int trial = 0; trial < kTrials; ++trial) {
     const RigidPayload payload = test::GripperClassPayload(rng);
     const auto log = test::SimulateMujocoPayload(NoisyConfig(payload, 600 + trial));
-    const std::string path = TempPath("imu.csv");
+    const std::string path = TestTmpPath("imu.csv");
     test::WriteMujocoLog(path, log.noisy, /*specific_force_columns=*/true, /*angular_acceleration_columns=*/false);
     const EstimationResult r = EstimateFromLog(path, {});
     ASSERT_TRUE(r.derived_angular_acceleration);
@@ -105,10 +103,10 @@ TEST(MujocoEstimation, NaiveFiniteDifferencesOfTheGyroWouldFail) {
   }
   samples.erase(samples.begin());
   samples.pop_back();
-  const std::string naive = TempPath("naive.csv");
+  const std::string naive = TestTmpPath("naive.csv");
   test::WriteMujocoLog(naive, samples, true, true);
   const Errors e_naive = ErrorsOf(EstimateFromLog(naive, {}), payload);
-  const std::string imu = TempPath("imu_ref.csv");
+  const std::string imu = TestTmpPath("imu_ref.csv");
   test::WriteMujocoLog(imu, log.noisy, true, false);
   const Errors e_heft = ErrorsOf(EstimateFromLog(imu, {}), payload);
   Report("naive differences", 0, e_naive);
@@ -127,7 +125,7 @@ TEST(MujocoEstimation, ConstantBiasIsRecoveredWithBiasOption) {
     config.bias = bias;
     const auto log = test::SimulateMujocoPayload(config);
     for (bool imu : {false, true}) {
-      const std::string path = TempPath("bias.csv");
+      const std::string path = TestTmpPath("bias.csv");
       test::WriteMujocoLog(path, log.noisy, imu, !imu);
       LogEstimationOptions o;
       o.bias = true;

@@ -20,9 +20,7 @@ namespace heft {
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string TempPath(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
 /// Writes t, fx..tz (MuJoCo's site sensors + noise), q1..q6 (+ noise) [, dq, ddq exact].
 void WriteMujocoJointLog(const std::string& path, test::MujocoRobot& sim, const test::JointTrajectory& trajectory,
@@ -64,7 +62,7 @@ TEST(MujocoJointLog, Ur5eCarryingAPayloadIsIdentifiedFromJointStates) {
     test::MujocoRobot sim(ur5e, &payload);
     const test::JointTrajectory trajectory(6, 300 + trial, 0.6, 0.6);
     for (bool derivatives : {true, false}) {
-      const std::string path = TempPath(derivatives ? "exact.csv" : "positions.csv");
+      const std::string path = TestTmpPath(derivatives ? "exact.csv" : "positions.csv");
       WriteMujocoJointLog(path, sim, trajectory, derivatives, derivatives ? 0.0 : 1e-5, 40 + trial);
       LogEstimationOptions o;
       o.robot = ur5e;

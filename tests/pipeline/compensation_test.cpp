@@ -30,9 +30,7 @@ namespace heft {
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string TempPath(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
 /// A known contact wrench in the reading's convention: smooth sines plus a step at t_step.
 Vec6 ContactWrench(double t, double t_step) {
@@ -144,21 +142,21 @@ TEST(Compensation, SensorFrameContactIsRecoveredAtTheSensorNoiseLevel) {
   a.motion.seed = 11;
   a.noise_seed = 7;
   a.sigma_accel = a.sigma_gyro = a.sigma_angular_accel = 0.0;  // wrench noise only: the sensor's noise level
-  const std::string free_log = TempPath("sf_free.csv");
+  const std::string free_log = TestTmpPath("sf_free.csv");
   WriteSyntheticLog(free_log, payload, a);
   const EstimationResult estimate = EstimateFromLog(free_log, LogEstimationOptions{});
-  const std::string payload_json = TempPath("sf_estimate.json");
+  const std::string payload_json = TestTmpPath("sf_estimate.json");
   WriteResultJson(payload_json, estimate);
 
   SyntheticLogOptions b = a;
   b.duration_s = 10.0;
   b.motion.seed = 12;  // a different motion
   b.noise_seed = 8;
-  const std::string base = TempPath("sf_base.csv"), contact_log = TempPath("sf_contact.csv");
+  const std::string base = TestTmpPath("sf_base.csv"), contact_log = TestTmpPath("sf_contact.csv");
   WriteSyntheticLog(base, payload, b);
   AddContact(base, contact_log, [](double t) { return ContactWrench(t, 5.0); });
 
-  const std::string out = TempPath("sf_out.csv");
+  const std::string out = TestTmpPath("sf_out.csv");
   const LogCompensationReport report = CompensateLog(contact_log, payload_json, LogCompensationOptions{}, out);
   EXPECT_FALSE(report.filtered);
   EXPECT_EQ(report.rows_skipped, 0u);
@@ -204,13 +202,13 @@ TEST(Compensation, BiasAndOppositeWrenchSign) {
   a.sigma_accel = a.sigma_gyro = a.sigma_angular_accel = 0.0;
   a.bias << 1.5, -2.0, 3.0, 0.12, -0.08, 0.05;
   a.wrench_sign = -1.0;
-  const std::string free_log = TempPath("bias_free.csv");
+  const std::string free_log = TestTmpPath("bias_free.csv");
   WriteSyntheticLog(free_log, payload, a);
   LogEstimationOptions eo;
   eo.bias = true;
   eo.wrench_sign = -1.0;
   const EstimationResult estimate = EstimateFromLog(free_log, eo);
-  const std::string payload_json = TempPath("bias_estimate.json");
+  const std::string payload_json = TestTmpPath("bias_estimate.json");
   WriteResultJson(payload_json, estimate);
   const CompensationPayload loaded = LoadCompensationPayload(payload_json);
   ASSERT_TRUE(loaded.bias.has_value());
@@ -221,14 +219,14 @@ TEST(Compensation, BiasAndOppositeWrenchSign) {
   b.duration_s = 10.0;
   b.motion.seed = 22;
   b.noise_seed = 9;
-  const std::string base = TempPath("bias_base.csv"), contact_log = TempPath("bias_contact.csv");
+  const std::string base = TestTmpPath("bias_base.csv"), contact_log = TestTmpPath("bias_contact.csv");
   WriteSyntheticLog(base, payload, b);
   AddContact(base, contact_log, [](double t) { return ContactWrench(t, 4.0); });
 
   LogCompensationOptions co;
   co.wrench_sign = -1.0;
   co.subtract_bias = true;
-  const std::string out = TempPath("bias_out.csv");
+  const std::string out = TestTmpPath("bias_out.csv");
   const LogCompensationReport report = CompensateLog(contact_log, loaded, co, out);
   EXPECT_TRUE(report.std_includes_bias);
   std::vector<Vec6> with_bias, without_bias;
@@ -259,9 +257,9 @@ TEST(Compensation, FilteredLogGivesTheLowPassedContactAtTheConditionedTimes) {
   a.rate_hz = 500.0;
   a.motion.seed = 31;
   a.sigma_accel = a.sigma_gyro = a.sigma_angular_accel = 0.0;
-  const std::string free_log = TempPath("imu_free.csv");
+  const std::string free_log = TestTmpPath("imu_free.csv");
   WriteSyntheticLog(free_log, payload, a);
-  const std::string payload_json = TempPath("imu_estimate.json");
+  const std::string payload_json = TestTmpPath("imu_estimate.json");
   WriteResultJson(payload_json, EstimateFromLog(free_log, LogEstimationOptions{}));
 
   SyntheticLogOptions b = a;
@@ -269,12 +267,12 @@ TEST(Compensation, FilteredLogGivesTheLowPassedContactAtTheConditionedTimes) {
   b.motion.seed = 32;
   b.noise_seed = 10;
   b.imu_style = true;
-  const std::string base = TempPath("imu_base.csv"), contact_log = TempPath("imu_contact.csv");
+  const std::string base = TestTmpPath("imu_base.csv"), contact_log = TestTmpPath("imu_contact.csv");
   WriteSyntheticLog(base, payload, b);
   AddContact(base, contact_log, [](double t) { return ContactWrench(t, 5.0); });
   LogCompensationOptions co;
   co.cutoff_hz = 8.0;
-  const std::string out = TempPath("imu_out.csv");
+  const std::string out = TestTmpPath("imu_out.csv");
   const LogCompensationReport report = CompensateLog(contact_log, payload_json, co, out);
   ASSERT_TRUE(report.filtered);
   EXPECT_NEAR(report.filter_cutoff_hz, 8.0, 1.0);
@@ -338,11 +336,11 @@ TEST(Compensation, JointSpaceLogsOfAUr5e) {
   a.sigma_force = sf;
   a.sigma_torque = st;
   a.seed = 41;
-  const std::string free_log = TempPath("ur5e_free.csv");
+  const std::string free_log = TestTmpPath("ur5e_free.csv");
   test::WriteJointLog(free_log, robot, payload, test::JointTrajectory(6, 41), a);
   LogEstimationOptions eo;
   eo.robot = model;
-  const std::string payload_json = TempPath("ur5e_estimate.json");
+  const std::string payload_json = TestTmpPath("ur5e_estimate.json");
   WriteResultJson(payload_json, EstimateFromLog(free_log, eo));
 
   for (const bool derivatives : {true, false}) {
@@ -350,12 +348,12 @@ TEST(Compensation, JointSpaceLogsOfAUr5e) {
     b.duration_s = 10.0;
     b.seed = 42;
     b.write_dq = b.write_ddq = derivatives;
-    const std::string base = TempPath("ur5e_base.csv"), contact_log = TempPath("ur5e_contact.csv");
+    const std::string base = TestTmpPath("ur5e_base.csv"), contact_log = TestTmpPath("ur5e_contact.csv");
     test::WriteJointLog(base, robot, payload, test::JointTrajectory(6, 43), b);
     AddContact(base, contact_log, [](double t) { return ContactWrench(t, 1e9); }, 6);  // smooth only
     LogCompensationOptions co;
     co.robot = model;
-    const std::string out = TempPath("ur5e_out.csv");
+    const std::string out = TestTmpPath("ur5e_out.csv");
     const LogCompensationReport report = CompensateLog(contact_log, payload_json, co, out);
     EXPECT_EQ(report.filtered, !derivatives);
     std::vector<Vec6> err;
@@ -387,7 +385,7 @@ TEST(Compensation, StdColumnsMatchTheSpreadOfTheErrorOverIndependentEstimates) {
   b.rate_hz = 250.0;
   b.motion.seed = 52;
   b.sigma_force = b.sigma_torque = b.sigma_accel = b.sigma_gyro = b.sigma_angular_accel = 0.0;
-  const std::string base = TempPath("z_base.csv"), contact_log = TempPath("z_contact.csv");
+  const std::string base = TestTmpPath("z_base.csv"), contact_log = TestTmpPath("z_contact.csv");
   WriteSyntheticLog(base, payload, b);
   AddContact(base, contact_log, [](double t) { return ContactWrench(t, 2.0); });
 
@@ -401,11 +399,11 @@ TEST(Compensation, StdColumnsMatchTheSpreadOfTheErrorOverIndependentEstimates) {
     a.motion.seed = 51;
     a.noise_seed = 1000 + static_cast<std::uint64_t>(k);
     a.sigma_accel = a.sigma_gyro = a.sigma_angular_accel = 0.0;
-    const std::string free_log = TempPath("z_free.csv");
+    const std::string free_log = TestTmpPath("z_free.csv");
     WriteSyntheticLog(free_log, payload, a);
-    const std::string payload_json = TempPath("z_estimate.json");
+    const std::string payload_json = TestTmpPath("z_estimate.json");
     WriteResultJson(payload_json, EstimateFromLog(free_log, LogEstimationOptions{}));
-    const std::string out = TempPath("z_out.csv");
+    const std::string out = TestTmpPath("z_out.csv");
     CompensateLog(contact_log, payload_json, LogCompensationOptions{}, out);
     const std::vector<ContactRow> rows = ReadContactCsv(out);
     for (std::size_t i = 0; i < rows.size(); i += 50) {  // 20 times per trial
@@ -494,7 +492,7 @@ TEST(PayloadCompensator, RecoversContactAndItsStdOnSingleSamples) {
 TEST(Compensation, PayloadJsonWithoutCovarianceIsAccepted) {
   std::mt19937_64 rng(8);
   const RigidPayload payload = test::GripperClassPayload(rng);
-  const std::string path = TempPath("payload.json");
+  const std::string path = TestTmpPath("payload.json");
   std::ofstream(path) << PayloadToJson(payload, "truth");
   const CompensationPayload p = LoadCompensationPayload(path);
   EXPECT_LT((p.phi.vector() - test::ParametersOf(payload).vector()).cwiseAbs().maxCoeff(), 1e-12);
@@ -505,10 +503,10 @@ TEST(Compensation, PayloadJsonWithoutCovarianceIsAccepted) {
   o.duration_s = 2.0;
   o.rate_hz = 200.0;
   o.sigma_force = o.sigma_torque = o.sigma_accel = o.sigma_gyro = o.sigma_angular_accel = 0.0;
-  const std::string base = TempPath("truth_base.csv"), contact_log = TempPath("truth_contact.csv");
+  const std::string base = TestTmpPath("truth_base.csv"), contact_log = TestTmpPath("truth_contact.csv");
   WriteSyntheticLog(base, payload, o);
   AddContact(base, contact_log, [](double t) { return ContactWrench(t, 1.0); });
-  const std::string out = TempPath("truth_out.csv");
+  const std::string out = TestTmpPath("truth_out.csv");
   const LogCompensationReport report = CompensateLog(contact_log, path, LogCompensationOptions{}, out);
   EXPECT_FALSE(report.std_written);
   bool has_std = true;
@@ -523,7 +521,7 @@ TEST(Compensation, PayloadJsonWithoutCovarianceIsAccepted) {
   EXPECT_THROW(CompensateLog(contact_log, path, with_bias, out), std::invalid_argument);
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
+std::string ErrorOfCompensation(const std::function<void()>& f) {
   try {
     f();
   } catch (const std::exception& e) {
@@ -535,10 +533,10 @@ std::string ErrorOf(const std::function<void()>& f) {
 TEST(Compensation, BadInputNamesFileLineAndField) {
   std::mt19937_64 rng(4);
   const RigidPayload payload = test::GripperClassPayload(rng);
-  const std::string payload_json = TempPath("bad_payload_ok.json");
+  const std::string payload_json = TestTmpPath("bad_payload_ok.json");
   std::ofstream(payload_json) << PayloadToJson(payload);
   // A log with a malformed number on its 4th line (header = line 1), column fy.
-  const std::string log = TempPath("bad_rows.csv");
+  const std::string log = TestTmpPath("bad_rows.csv");
   {
     std::ofstream f(log);
     f << "t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz,dwx,dwy,dwz\n";
@@ -546,7 +544,7 @@ TEST(Compensation, BadInputNamesFileLineAndField) {
       f << i * 0.01 << ",0," << (i == 2 ? "abc" : "0") << ",20,0,0,0,0,0,9.81,0,0,0,0,0,0\n";
     }
   }
-  const std::string out = TempPath("bad_out.csv");
+  const std::string out = TestTmpPath("bad_out.csv");
   const LogCompensationReport r = CompensateLog(log, payload_json, LogCompensationOptions{}, out);
   EXPECT_EQ(r.rows_skipped, 1u);
   EXPECT_EQ(r.rows_written, 5u);
@@ -563,7 +561,7 @@ TEST(Compensation, BadInputNamesFileLineAndField) {
     EXPECT_EQ(e.field(), "fy");
   }
   // Payload files: the message names the file and the field.
-  const std::string bad_cov = TempPath("bad_cov.json");
+  const std::string bad_cov = TestTmpPath("bad_cov.json");
   {
     std::ostringstream cov;
     cov << "[";
@@ -577,27 +575,28 @@ TEST(Compensation, BadInputNamesFileLineAndField) {
                            << ", \"covariance_order\": [\"m\",\"mcx\",\"mcy\",\"mcz\",\"Ixx\",\"Ixy\",\"Ixz\","
                               "\"Iyy\",\"Iyz\",\"Izz\"]}";
   }
-  const std::string cov_error = ErrorOf([&] { LoadCompensationPayload(bad_cov); });
+  const std::string cov_error = ErrorOfCompensation([&] { LoadCompensationPayload(bad_cov); });
   EXPECT_NE(cov_error.find(bad_cov + ": field 'covariance[2][3]'"), std::string::npos) << cov_error;
-  const std::string bad_bias = TempPath("bad_bias.json");
+  const std::string bad_bias = TestTmpPath("bad_bias.json");
   std::ofstream(bad_bias) << "{\"phi\": [1, 0, 0, 0.1, 0.02, 0, 0, 0.02, 0, 0.01], \"bias\": {\"force\": [1, 2]}}";
-  const std::string bias_error = ErrorOf([&] { LoadCompensationPayload(bad_bias); });
+  const std::string bias_error = ErrorOfCompensation([&] { LoadCompensationPayload(bad_bias); });
   EXPECT_NE(bias_error.find(bad_bias + ": field 'bias.force'"), std::string::npos) << bias_error;
-  const std::string no_mass = TempPath("no_mass.json");
+  const std::string no_mass = TestTmpPath("no_mass.json");
   std::ofstream(no_mass) << "{\"com\": [0, 0, 0.1]}";
-  const std::string mass_error = ErrorOf([&] { LoadCompensationPayload(no_mass); });
+  const std::string mass_error = ErrorOfCompensation([&] { LoadCompensationPayload(no_mass); });
   EXPECT_NE(mass_error.find(no_mass + ": field 'mass'"), std::string::npos) << mass_error;
   // A joint-space log without a robot.
-  const std::string joints = TempPath("bad_joints.csv");
+  const std::string joints = TestTmpPath("bad_joints.csv");
   std::ofstream(joints) << "t,fx,fy,fz,tx,ty,tz,q1,q2,q3,q4,q5,q6\n0,0,0,0,0,0,0,0,0,0,0,0,0\n";
-  const std::string robot_error = ErrorOf([&] { CompensateLog(joints, payload_json, LogCompensationOptions{}, out); });
+  const std::string robot_error =
+      ErrorOfCompensation([&] { CompensateLog(joints, payload_json, LogCompensationOptions{}, out); });
   EXPECT_NE(robot_error.find("--robot"), std::string::npos) << robot_error;
 }
 
 // A number beyond double's range (nlohmann::json's out_of_range 406, not a parse_error) is refused
 // with the file named, not let through as another exception type (found by fuzz/fuzz_payload_json).
 TEST(Compensation, NumberBeyondDoubleInThePayloadIsAnErrorNamingTheFile) {
-  const std::string path = TempPath("huge.json");
+  const std::string path = TestTmpPath("huge.json");
   std::ofstream(path) << R"({"phi": [1, 0, 0, 0, 1e-3, 0, 0, 1e-3, 0, 1e999]})";
   try {
     LoadCompensationPayload(path);

@@ -39,7 +39,7 @@ std::string Describe(const EstimationResult& r) {
   return s.empty() ? "(no diagnostics)" : s;
 }
 
-const Diagnostic* Find(const EstimationResult& r, std::string_view code) {
+const Diagnostic* FindDiagnostic(const EstimationResult& r, std::string_view code) {
   for (const Diagnostic& d : r.diagnostics) {
     if (d.code == code) return &d;
   }
@@ -51,13 +51,13 @@ bool Names(const Diagnostic& d, const std::string& channel) {
 }
 
 /// A log as text rows, to change before estimating.
-struct Csv {
+struct CsvDiagnostics {
   std::string header;
   std::vector<std::vector<double>> rows;
 };
 
-Csv ReadCsv(const std::string& path) {
-  Csv csv;
+CsvDiagnostics ReadCsvDiagnostics(const std::string& path) {
+  CsvDiagnostics csv;
   std::ifstream in(path);
   std::getline(in, csv.header);
   for (std::string line; std::getline(in, line);) {
@@ -69,7 +69,7 @@ Csv ReadCsv(const std::string& path) {
   return csv;
 }
 
-std::string WriteCsv(const Csv& csv, const std::string& name) {
+std::string WriteCsvDiagnostics(const CsvDiagnostics& csv, const std::string& name) {
   const std::string path = PerTestPath(name);
   std::FILE* f = std::fopen(path.c_str(), "w");
   std::fprintf(f, "%s\n", csv.header.c_str());
@@ -177,8 +177,8 @@ TEST(Diagnostics, NoneFiresOnTwoHundredFortyCleanSimulatedLogs) {
 
 // --- wrench_sign ----------------------------------------------------------------------------------
 
-Csv Negated(const std::string& path) {
-  Csv csv = ReadCsv(path);
+CsvDiagnostics Negated(const std::string& path) {
+  CsvDiagnostics csv = ReadCsvDiagnostics(path);
   for (auto& row : csv.rows) {
     for (int c = kWrench; c < kWrench + 6; ++c) row[static_cast<std::size_t>(c)] = -row[static_cast<std::size_t>(c)];
   }
@@ -193,10 +193,10 @@ TEST(Diagnostics, WrenchSignFiresOnNegatedSensorFrameAndJointSpaceLogs) {
     const std::string label = frame == LogFrame::kSensor ? "sensor-frame" : "joint-space";
     const std::string clean =
         Simulate("hammer", FtSensorPreset("nadeau-low"), Motion::kFourier, frame, 3, 10.0, "clean.csv");
-    const std::string negated = WriteCsv(Negated(clean), "negated.csv");
+    const std::string negated = WriteCsvDiagnostics(Negated(clean), "negated.csv");
     LogEstimationOptions o = EstimateOptions(frame);
     const EstimationResult r = EstimateFromLog(negated, o);
-    const Diagnostic* d = Find(r, kDiagnosticWrenchSign);
+    const Diagnostic* d = FindDiagnostic(r, kDiagnosticWrenchSign);
     ASSERT_NE(d, nullptr) << label << ": " << Describe(r);
     EXPECT_EQ(d->severity, DiagnosticSeverity::kError);
     EXPECT_NE(d->remedy.find("--wrench-sign -1"), std::string::npos) << d->remedy;
@@ -204,7 +204,7 @@ TEST(Diagnostics, WrenchSignFiresOnNegatedSensorFrameAndJointSpaceLogs) {
                 truth.mass, d->message.c_str());
     o.wrench_sign = -1.0;
     const EstimationResult fixed = EstimateFromLog(negated, o);
-    EXPECT_EQ(Find(fixed, kDiagnosticWrenchSign), nullptr) << Describe(fixed);
+    EXPECT_EQ(FindDiagnostic(fixed, kDiagnosticWrenchSign), nullptr) << Describe(fixed);
     EXPECT_FALSE(AnyWarningOrError(fixed)) << label << ": " << Describe(fixed);
     EXPECT_NEAR(fixed.consistent_phi.mass(), truth.mass, 0.01 * truth.mass) << label;
   }
@@ -219,16 +219,16 @@ TEST(Diagnostics, WrenchSignFiresWithOffsetsEstimated) {
   LogEstimationOptions o;
   o.bias = true;
   const EstimationResult r = EstimateFromLog(path, o);
-  const Diagnostic* d = Find(r, kDiagnosticWrenchSign);
+  const Diagnostic* d = FindDiagnostic(r, kDiagnosticWrenchSign);
   ASSERT_NE(d, nullptr) << Describe(r);
   EXPECT_NE(d->remedy.find("--wrench-sign -1"), std::string::npos);
   o.wrench_sign = -1.0;
-  EXPECT_EQ(Find(EstimateFromLog(path, o), kDiagnosticWrenchSign), nullptr);
+  EXPECT_EQ(FindDiagnostic(EstimateFromLog(path, o), kDiagnosticWrenchSign), nullptr);
 }
 
 /// The log with the named columns negated.
-Csv NegatedColumns(const std::string& path, const std::vector<std::string>& names) {
-  Csv csv = ReadCsv(path);
+CsvDiagnostics NegatedColumns(const std::string& path, const std::vector<std::string>& names) {
+  CsvDiagnostics csv = ReadCsvDiagnostics(path);
   std::vector<std::size_t> columns;
   std::stringstream hs(csv.header);
   std::size_t i = 0;
@@ -269,11 +269,11 @@ TEST(Diagnostics, WrenchSignFiresWhenGravityAndMotionDisagreeInSign) {
                         {"s and wrench negated", &s_and_wrench, 1.0, "--wrench-sign -1"},
                         {"s negated, --wrench-sign -1", &s_columns, -1.0, "--wrench-sign 1"}};
     for (const Run& run : runs) {
-      const std::string path = WriteCsv(NegatedColumns(clean, *run.columns), "flipped.csv");
+      const std::string path = WriteCsvDiagnostics(NegatedColumns(clean, *run.columns), "flipped.csv");
       LogEstimationOptions oo = o;
       oo.wrench_sign = run.wrench_sign;
       const EstimationResult r = EstimateFromLog(path, oo);
-      const Diagnostic* d = Find(r, kDiagnosticWrenchSign);
+      const Diagnostic* d = FindDiagnostic(r, kDiagnosticWrenchSign);
       ASSERT_NE(d, nullptr) << label << ", " << run.what << ": " << Describe(r);
       std::printf("  %s, %s: reported mass %.4f kg (true %.4f): %s | %s\n", label.c_str(), run.what,
                   r.consistent_phi.mass(), truth.mass, d->message.c_str(), d->remedy.c_str());
@@ -289,7 +289,7 @@ TEST(Diagnostics, WrenchSignFiresWhenGravityAndMotionDisagreeInSign) {
       for (const Diagnostic& x : r.diagnostics) sign_findings += x.code == kDiagnosticWrenchSign;
       EXPECT_EQ(sign_findings, 1) << Describe(r);
       // Offsets take a few per cent of the large residual; --bias is not the remedy.
-      EXPECT_EQ(Find(r, kDiagnosticOffsetMissing), nullptr) << Describe(r);
+      EXPECT_EQ(FindDiagnostic(r, kDiagnosticOffsetMissing), nullptr) << Describe(r);
     }
   }
   // Joint space: the robot model's gravity reversed gives s = a + g, not −s: with this motion's
@@ -300,15 +300,15 @@ TEST(Diagnostics, WrenchSignFiresWhenGravityAndMotionDisagreeInSign) {
   LogEstimationOptions oj = EstimateOptions(LogFrame::kJoint);
   oj.robot->gravity_B = -oj.robot->gravity_B;
   const EstimationResult r = EstimateFromLog(joint, oj);
-  const Diagnostic* d = Find(r, kDiagnosticWrenchSign);
+  const Diagnostic* d = FindDiagnostic(r, kDiagnosticWrenchSign);
   ASSERT_NE(d, nullptr) << "joint-space, gravity reversed: " << Describe(r);
   std::printf("  joint-space, gravity reversed: reported mass %.4f kg: %s\n", r.consistent_phi.mass(), d->message.c_str());
   oj.wrench_sign = -1.0;
   const EstimationResult followed = EstimateFromLog(joint, oj);
   std::printf("  ... with --wrench-sign -1: reported mass %.4f kg: %s\n", followed.consistent_phi.mass(),
               Describe(followed).c_str());
-  EXPECT_NE(Find(followed, kDiagnosticModelMisfit), nullptr) << Describe(followed);
-  EXPECT_EQ(Find(followed, kDiagnosticOffsetMissing), nullptr) << Describe(followed);
+  EXPECT_NE(FindDiagnostic(followed, kDiagnosticModelMisfit), nullptr) << Describe(followed);
+  EXPECT_EQ(FindDiagnostic(followed, kDiagnosticOffsetMissing), nullptr) << Describe(followed);
 }
 
 // --- offset_missing -------------------------------------------------------------------------------
@@ -323,7 +323,7 @@ TEST(Diagnostics, OffsetMissingFiresWithoutBiasAndNotWithIt) {
     const std::string path = Simulate("hammer", sensor, Motion::kFourier, frame, 5, 10.0, "offsets.csv");
     LogEstimationOptions o = EstimateOptions(frame);
     const EstimationResult r = EstimateFromLog(path, o);
-    const Diagnostic* d = Find(r, kDiagnosticOffsetMissing);
+    const Diagnostic* d = FindDiagnostic(r, kDiagnosticOffsetMissing);
     ASSERT_NE(d, nullptr) << label << ": " << Describe(r);
     EXPECT_EQ(d->severity, DiagnosticSeverity::kWarning);
     EXPECT_NE((d->message + d->remedy).find("--bias"), std::string::npos);
@@ -342,7 +342,7 @@ TEST(Diagnostics, OffsetMissingStaysQuietForOffsetsAtTheNoiseLevel) {
   SyntheticLogOptions s;
   s.bias << 0.005, 0.0, -0.005, 0.0001, 0.0, 0.0;
   const EstimationResult r = EstimateFromLog(SyntheticHammer("small_offsets.csv", s), LogEstimationOptions{});
-  EXPECT_EQ(Find(r, kDiagnosticOffsetMissing), nullptr) << Describe(r);
+  EXPECT_EQ(FindDiagnostic(r, kDiagnosticOffsetMissing), nullptr) << Describe(r);
 }
 
 // --- model_misfit ---------------------------------------------------------------------------------
@@ -352,11 +352,11 @@ TEST(Diagnostics, OffsetMissingStaysQuietForOffsetsAtTheNoiseLevel) {
 TEST(Diagnostics, ModelMisfitNamesTheChannelWithAnUnmodelledForce) {
   const std::string clean = SyntheticHammer("clean.csv");
   const EstimationResult c = EstimateFromLog(clean, LogEstimationOptions{});
-  EXPECT_EQ(Find(c, kDiagnosticModelMisfit), nullptr) << Describe(c);
-  Csv csv = ReadCsv(clean);
+  EXPECT_EQ(FindDiagnostic(c, kDiagnosticModelMisfit), nullptr) << Describe(c);
+  CsvDiagnostics csv = ReadCsvDiagnostics(clean);
   for (auto& row : csv.rows) row[kWrench + 1] += 0.5 * std::sin(2.0 * M_PI * 0.3 * row[0]);
-  const EstimationResult r = EstimateFromLog(WriteCsv(csv, "cable.csv"), LogEstimationOptions{});
-  const Diagnostic* d = Find(r, kDiagnosticModelMisfit);
+  const EstimationResult r = EstimateFromLog(WriteCsvDiagnostics(csv, "cable.csv"), LogEstimationOptions{});
+  const Diagnostic* d = FindDiagnostic(r, kDiagnosticModelMisfit);
   ASSERT_NE(d, nullptr) << Describe(r);
   EXPECT_TRUE(Names(*d, "fy")) << d->message;
   EXPECT_FALSE(Names(*d, "fz")) << d->message;
@@ -367,14 +367,14 @@ TEST(Diagnostics, ModelMisfitNamesTheChannelWithAnUnmodelledForce) {
 
 /// 10 s at 1 kHz of the hammer held still (s = −g, no rotation), the wrench with Nadeau et al.'s
 /// low noise and quantised to 0.1 N and 0.005 N·m, as a real sensor with coarse steps reads at rest.
-Csv QuantisedAtRest() {
+CsvDiagnostics QuantisedAtRest() {
   const RigidPayload p = MountedPayload(FindWorkshopTool("hammer"), Grasp());
   const Vec3 s(0.0, 0.0, 9.81);
   const Vec3 force = p.mass * s;
   const Vec3 torque = p.mass * p.p_SoCm_S.cross(s);
   std::mt19937_64 rng(17);
   std::normal_distribution<double> normal;
-  Csv csv;
+  CsvDiagnostics csv;
   csv.header = "t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz,dwx,dwy,dwz";
   for (int k = 0; k < 10000; ++k) {
     std::vector<double> row = {k * 1e-3};
@@ -390,16 +390,16 @@ Csv QuantisedAtRest() {
 // Must hold 5: a 0.1 N-quantised sensor at rest raises no `stuck` (nor the former warning); the
 // same sensor frozen for 2 s (its last reading repeated) does.
 TEST(Diagnostics, QuantisedSensorAtRestIsNotStuckAndAFrozenOneIs) {
-  Csv rest = QuantisedAtRest();
-  const EstimationResult r = EstimateFromLog(WriteCsv(rest, "rest.csv"), LogEstimationOptions{});
-  EXPECT_EQ(Find(r, kDiagnosticStuck), nullptr) << Describe(r);
-  EXPECT_EQ(Find(r, kDiagnosticSaturation), nullptr) << Describe(r);
+  CsvDiagnostics rest = QuantisedAtRest();
+  const EstimationResult r = EstimateFromLog(WriteCsvDiagnostics(rest, "rest.csv"), LogEstimationOptions{});
+  EXPECT_EQ(FindDiagnostic(r, kDiagnosticStuck), nullptr) << Describe(r);
+  EXPECT_EQ(FindDiagnostic(r, kDiagnosticSaturation), nullptr) << Describe(r);
   for (const std::string& w : r.warnings) EXPECT_EQ(w.find("stuck"), std::string::npos) << w;
   for (std::size_t i = 4000; i < 6000; ++i) {
     for (int c = kWrench; c < kWrench + 6; ++c) rest.rows[i][static_cast<std::size_t>(c)] = rest.rows[3999][static_cast<std::size_t>(c)];
   }
-  const EstimationResult f = EstimateFromLog(WriteCsv(rest, "frozen.csv"), LogEstimationOptions{});
-  const Diagnostic* d = Find(f, kDiagnosticStuck);
+  const EstimationResult f = EstimateFromLog(WriteCsvDiagnostics(rest, "frozen.csv"), LogEstimationOptions{});
+  const Diagnostic* d = FindDiagnostic(f, kDiagnosticStuck);
   ASSERT_NE(d, nullptr) << Describe(f);
   EXPECT_TRUE(Names(*d, "fz")) << d->message;
   std::printf("  frozen: %s\n", d->message.c_str());
@@ -411,14 +411,15 @@ TEST(Diagnostics, QuantisedSensorInStopAndGoIsNotStuckAndAFrozenOneIs) {
   sensor.resolution << 0.1, 0.1, 0.1, 0.005, 0.005, 0.005;
   const std::string path = Simulate("hammer", sensor, Motion::kStopAndGo, LogFrame::kSensor, 9, 10.0, "quantised.csv");
   const EstimationResult r = EstimateFromLog(path, EstimateOptions(LogFrame::kSensor));
-  EXPECT_EQ(Find(r, kDiagnosticStuck), nullptr) << Describe(r);
+  EXPECT_EQ(FindDiagnostic(r, kDiagnosticStuck), nullptr) << Describe(r);
   EXPECT_FALSE(AnyWarningOrError(r)) << Describe(r);
-  Csv csv = ReadCsv(path);
+  CsvDiagnostics csv = ReadCsvDiagnostics(path);
   for (std::size_t i = 3000; i < 4000; ++i) {
     for (int c = kWrench; c < kWrench + 6; ++c) csv.rows[i][static_cast<std::size_t>(c)] = csv.rows[2999][static_cast<std::size_t>(c)];
   }
-  const EstimationResult f = EstimateFromLog(WriteCsv(csv, "frozen.csv"), EstimateOptions(LogFrame::kSensor));
-  const Diagnostic* d = Find(f, kDiagnosticStuck);
+  const EstimationResult f =
+      EstimateFromLog(WriteCsvDiagnostics(csv, "frozen.csv"), EstimateOptions(LogFrame::kSensor));
+  const Diagnostic* d = FindDiagnostic(f, kDiagnosticStuck);
   ASSERT_NE(d, nullptr) << Describe(f);
   EXPECT_EQ(d->channels.size(), 6u) << d->message;
 }
@@ -431,19 +432,19 @@ TEST(Diagnostics, SaturationNamesTheClippedChannel) {
   FtSensorSpec sensor = FtSensorPreset("nadeau-low");
   const std::string free_path = Simulate("hammer", sensor, Motion::kFourier, LogFrame::kSensor, 4, 10.0, "free.csv");
   const EstimationResult clean = EstimateFromLog(free_path, EstimateOptions(LogFrame::kSensor));
-  EXPECT_EQ(Find(clean, kDiagnosticSaturation), nullptr) << Describe(clean);
+  EXPECT_EQ(FindDiagnostic(clean, kDiagnosticSaturation), nullptr) << Describe(clean);
   // The range: the 90th percentile of |fz| in the unclipped log.
   std::vector<double> fz;
-  for (const auto& row : ReadCsv(free_path).rows) fz.push_back(std::abs(row[kWrench + 2]));
+  for (const auto& row : ReadCsvDiagnostics(free_path).rows) fz.push_back(std::abs(row[kWrench + 2]));
   std::sort(fz.begin(), fz.end());
   sensor.range[2] = fz[fz.size() * 9 / 10];
   const std::string path = Simulate("hammer", sensor, Motion::kFourier, LogFrame::kSensor, 4, 10.0, "clipped.csv");
   const EstimationResult r = EstimateFromLog(path, EstimateOptions(LogFrame::kSensor));
-  const Diagnostic* d = Find(r, kDiagnosticSaturation);
+  const Diagnostic* d = FindDiagnostic(r, kDiagnosticSaturation);
   ASSERT_NE(d, nullptr) << Describe(r);
   EXPECT_TRUE(Names(*d, "fz")) << d->message;
   EXPECT_EQ(d->channels.size(), 1u) << d->message;
-  EXPECT_EQ(Find(r, kDiagnosticStuck), nullptr) << Describe(r);
+  EXPECT_EQ(FindDiagnostic(r, kDiagnosticStuck), nullptr) << Describe(r);
   std::printf("  %s\n", d->message.c_str());
 }
 
@@ -453,15 +454,16 @@ TEST(Diagnostics, SaturationNamesTheClippedChannel) {
 TEST(Diagnostics, TimeFiresOnLeapsRepeatsAndAWildTimestamp) {
   const std::string clean = SyntheticHammer("clean.csv");
   const EstimationResult c = EstimateFromLog(clean, LogEstimationOptions{});
-  EXPECT_EQ(Find(c, kDiagnosticTime), nullptr) << Describe(c);
-  const Csv csv = ReadCsv(clean);
-  Csv gap = csv, repeated = csv, wild = csv;
+  EXPECT_EQ(FindDiagnostic(c, kDiagnosticTime), nullptr) << Describe(c);
+  const CsvDiagnostics csv = ReadCsvDiagnostics(clean);
+  CsvDiagnostics gap = csv, repeated = csv, wild = csv;
   gap.rows.erase(gap.rows.begin() + 4000, gap.rows.begin() + 4500);
   for (std::size_t i = 5000; i < 5010; ++i) repeated.rows[i][0] = repeated.rows[i - 1][0];
   wild.rows[5000][0] += 1000.0;
-  for (const auto& [name, log] : {std::pair<std::string, const Csv*>{"gap", &gap}, {"repeated", &repeated}, {"wild", &wild}}) {
-    const EstimationResult r = EstimateFromLog(WriteCsv(*log, name + ".csv"), LogEstimationOptions{});
-    const Diagnostic* d = Find(r, kDiagnosticTime);
+  for (const auto& [name, log] :
+       {std::pair<std::string, const CsvDiagnostics*>{"gap", &gap}, {"repeated", &repeated}, {"wild", &wild}}) {
+    const EstimationResult r = EstimateFromLog(WriteCsvDiagnostics(*log, name + ".csv"), LogEstimationOptions{});
+    const Diagnostic* d = FindDiagnostic(r, kDiagnosticTime);
     ASSERT_NE(d, nullptr) << name << ": " << Describe(r);
     std::printf("  %s: %s\n", name.c_str(), d->message.c_str());
   }
@@ -491,8 +493,8 @@ TEST(Diagnostics, HalvesDisagreeFiresWhenThePayloadChangesHalfwayAndWidensTheStd
     WriteSyntheticLog(pa, a, so);
     so.noise_seed = 4;
     WriteSyntheticLog(pb, second, so);
-    Csv csv = ReadCsv(pa);
-    const Csv tail = ReadCsv(pb);
+    CsvDiagnostics csv = ReadCsvDiagnostics(pa);
+    const CsvDiagnostics tail = ReadCsvDiagnostics(pb);
     const double t_end = csv.rows.back()[0];
     for (std::vector<double> row : tail.rows) {
       row[0] += t_end + 1e-3;
@@ -500,12 +502,12 @@ TEST(Diagnostics, HalvesDisagreeFiresWhenThePayloadChangesHalfwayAndWidensTheStd
     }
     LogEstimationOptions o;
     o.cutoff_hz = 2.0;  // blocks of four filter lengths: too few for the block sandwich (model covariance)
-    return EstimateFromLog(WriteCsv(csv, name + ".csv"), o);
+    return EstimateFromLog(WriteCsvDiagnostics(csv, name + ".csv"), o);
   };
   const EstimationResult same = joined(a, "one_payload");
-  EXPECT_EQ(Find(same, kDiagnosticHalvesDisagree), nullptr) << Describe(same);
+  EXPECT_EQ(FindDiagnostic(same, kDiagnosticHalvesDisagree), nullptr) << Describe(same);
   const EstimationResult r = joined(b, "two_payloads");
-  const Diagnostic* d = Find(r, kDiagnosticHalvesDisagree);
+  const Diagnostic* d = FindDiagnostic(r, kDiagnosticHalvesDisagree);
   ASSERT_NE(d, nullptr) << Describe(r);
   EXPECT_EQ(d->severity, DiagnosticSeverity::kWarning);
   EXPECT_FALSE(d->remedy.empty());
@@ -526,7 +528,7 @@ TEST(Diagnostics, HalvesDisagreeFiresWhenThePayloadChangesHalfwayAndWidensTheStd
     LogEstimationOptions o;
     if (cutoff > 0.0) o.cutoff_hz = cutoff;
     const EstimationResult t = EstimateFromLog(path, o);
-    EXPECT_EQ(Find(t, kDiagnosticHalvesDisagree), nullptr) << Describe(t);
+    EXPECT_EQ(FindDiagnostic(t, kDiagnosticHalvesDisagree), nullptr) << Describe(t);
     EXPECT_TRUE(std::isfinite(t.uncertainty.mass)) << t.uncertainty.source;
     EXPECT_NEAR(t.consistent_phi.mass(), a.mass, 0.01 * a.mass);
   }
@@ -536,12 +538,12 @@ TEST(Diagnostics, ProjectionLargeFiresWhenTheProjectionMovesFar) {
   SyntheticLogOptions s;
   s.wrench_sign = -1.0;
   const EstimationResult r = EstimateFromLog(SyntheticHammer("negated.csv", s), LogEstimationOptions{});
-  const Diagnostic* d = Find(r, kDiagnosticProjectionLarge);
+  const Diagnostic* d = FindDiagnostic(r, kDiagnosticProjectionLarge);
   ASSERT_NE(d, nullptr) << Describe(r);
   EXPECT_NE(d->remedy.find("--wrench-sign"), std::string::npos);
   EXPECT_NE(d->remedy.find("--bias"), std::string::npos);
   const EstimationResult c = EstimateFromLog(SyntheticHammer("clean.csv"), LogEstimationOptions{});
-  EXPECT_EQ(Find(c, kDiagnosticProjectionLarge), nullptr) << Describe(c);
+  EXPECT_EQ(FindDiagnostic(c, kDiagnosticProjectionLarge), nullptr) << Describe(c);
 }
 
 // Every method ends with the same diagnostics from the batch accumulators beside it.
@@ -553,7 +555,7 @@ TEST(Diagnostics, RecursiveMethodsReportTheSameFindings) {
     LogEstimationOptions o;
     o.method = method;
     const EstimationResult r = EstimateFromLog(path, o);
-    EXPECT_NE(Find(r, kDiagnosticWrenchSign), nullptr) << ToString(method) << ": " << Describe(r);
+    EXPECT_NE(FindDiagnostic(r, kDiagnosticWrenchSign), nullptr) << ToString(method) << ": " << Describe(r);
   }
 }
 

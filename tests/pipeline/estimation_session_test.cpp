@@ -35,7 +35,7 @@ struct Log {
   StreamCounts counts;
 };
 
-Log ReadAll(const std::string& path, int joints = 0) {
+Log ReadText(const std::string& path, int joints = 0) {
   LogReaderOptions o;
   o.joint_count = joints;
   LogReader reader(path, o);
@@ -123,7 +123,7 @@ void CheckResume(const Log& log, const LogEstimationOptions& options, const std:
 
 TEST(EstimationSession, SampleBySampleEqualsEstimateFromLog) {
   const std::string path = SensorLog("log.csv", false);
-  const Log log = ReadAll(path);
+  const Log log = ReadText(path);
   for (EstimationMethod method : {EstimationMethod::kBatch, EstimationMethod::kRls, EstimationMethod::kKf}) {
     LogEstimationOptions o;
     o.method = method;
@@ -139,7 +139,7 @@ TEST(EstimationSession, SampleBySampleEqualsEstimateFromLog) {
 }
 
 TEST(EstimationSession, ResultBeforeTheEstimatorStartsUsesTheHeldSamples) {
-  const Log log = ReadAll(SensorLog("log.csv", false));
+  const Log log = ReadText(SensorLog("log.csv", false));
   LogEstimationOptions o;
   EstimationSession session(o, log.layout, "stream");
   for (std::size_t i = 0; i < 100; ++i) session.Push(log.samples[i]);
@@ -151,7 +151,7 @@ TEST(EstimationSession, ResultBeforeTheEstimatorStartsUsesTheHeldSamples) {
 }
 
 TEST(EstimationSession, ResumeIsBitIdenticalForEveryMethod) {
-  const Log log = ReadAll(SensorLog("log.csv", false));
+  const Log log = ReadText(SensorLog("log.csv", false));
   const std::vector<std::size_t> ks = {0, 10, EstimationSession::kRateSamples, 1234, log.samples.size() - 1};
   for (EstimationMethod method :
        {EstimationMethod::kBatch, EstimationMethod::kRls, EstimationMethod::kRtls, EstimationMethod::kKf}) {
@@ -169,7 +169,7 @@ TEST(EstimationSession, ResumeIsBitIdenticalForEveryMethod) {
 }
 
 TEST(EstimationSession, ResumeIsBitIdenticalWithTheOffsetDriftModel) {
-  const Log log = ReadAll(SensorLog("log.csv", false));
+  const Log log = ReadText(SensorLog("log.csv", false));
   LogEstimationOptions o;
   o.bias = o.bias_drift = true;
   CheckResume(log, o, {0, EstimationSession::kRateSamples, 1234, log.samples.size() - 1}, "drift");
@@ -182,7 +182,7 @@ TEST(EstimationSession, ResumeIsBitIdenticalWithTheOffsetDriftModel) {
 
 TEST(EstimationSession, ResumeIsBitIdenticalThroughTheFilterAndAGap) {
   // An IMU-style log (no dw*): α comes from the filtered gyro; a gap restarts the filter.
-  Log log = ReadAll(SensorLog("imu.csv", true));
+  Log log = ReadText(SensorLog("imu.csv", true));
   for (std::size_t i = 2000; i < log.samples.size(); ++i) log.samples[i].t += 0.5;  // a gap at 2 s
   LogEstimationOptions o;
   o.method = EstimationMethod::kRls;
@@ -201,8 +201,8 @@ Log TwoPayloadLog() {
   WriteSyntheticLog(pa, a, so);
   so.noise_seed = 8;
   WriteSyntheticLog(pb, b, so);
-  Log log = ReadAll(pa);
-  const Log second = ReadAll(pb);
+  Log log = ReadText(pa);
+  const Log second = ReadText(pb);
   const double t_end = log.samples.back().t;
   for (LogSample s : second.samples) {
     s.t += t_end + 0.001;
@@ -285,7 +285,7 @@ TEST(EstimationSession, ResumeIsBitIdenticalOnAJointSpaceLog) {
   jo.sigma_torque = 0.0025;
   const std::string path = TmpPath("joint.csv");
   test::WriteJointLog(path, robot, payload, test::JointTrajectory(model.dof(), 4), jo);  // q only: filtered
-  const Log log = ReadAll(path, model.dof());
+  const Log log = ReadText(path, model.dof());
   LogEstimationOptions o;
   o.robot = model;
   o.method = EstimationMethod::kKf;
@@ -367,7 +367,7 @@ TEST(EstimationSession, FingerprintHoldsTheRobotsGeometryNotOnlyItsName) {
 }
 
 TEST(EstimationSession, ARestoredStateFromOtherOptionsIsRefused) {
-  const Log log = ReadAll(SensorLog("log.csv", false));
+  const Log log = ReadText(SensorLog("log.csv", false));
   LogEstimationOptions rls;
   rls.method = EstimationMethod::kRls;
   EstimationSession first(rls, log.layout, "first");

@@ -17,9 +17,7 @@ namespace heft {
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string TempPath(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
 /// A UR5e-like 6-joint arm in standard DH with rough link masses (the presets are tested elsewhere).
 RobotModel SixJointArm() {
@@ -44,7 +42,7 @@ RobotModel SixJointArm() {
   return m;
 }
 
-RigidPayload Payload() {
+RigidPayload PayloadJointLogEstimation() {
   RigidPayload p;
   p.mass = 1.4;
   p.p_SoCm_S = Vec3(0.01, -0.02, 0.06);
@@ -70,12 +68,12 @@ LogEstimationOptions WithRobot(const RobotModel& m) {
 
 TEST(JointLogEstimation, ExactDerivativesRecoverTheParametersTo1e8) {
   const Robot robot(SixJointArm());
-  const RigidPayload payload = Payload();
+  const RigidPayload payload = PayloadJointLogEstimation();
   test::JointLogOptions lo;
   lo.duration_s = 10;
   lo.rate_hz = 500;
   lo.write_dq = lo.write_ddq = true;
-  const std::string path = TempPath("exact.csv");
+  const std::string path = TestTmpPath("exact.csv");
   test::WriteJointLog(path, robot, payload, test::JointTrajectory(6, 1), lo);
   const EstimationResult r = EstimateFromLog(path, WithRobot(robot.model()));
   EXPECT_FALSE(r.filtered);
@@ -85,13 +83,13 @@ TEST(JointLogEstimation, ExactDerivativesRecoverTheParametersTo1e8) {
 
 TEST(JointLogEstimation, PositionsOnlyWithEncoderNoise) {
   const Robot robot(SixJointArm());
-  const RigidPayload payload = Payload();
+  const RigidPayload payload = PayloadJointLogEstimation();
   for (double sigma_q : {0.0, 1e-5}) {
     test::JointLogOptions lo;
     lo.sigma_q = sigma_q;
     lo.sigma_force = 0.05;
     lo.sigma_torque = 0.0025;
-    const std::string path = TempPath("positions.csv");
+    const std::string path = TestTmpPath("positions.csv");
     test::WriteJointLog(path, robot, payload, test::JointTrajectory(6, 2), lo);
     const EstimationResult r = EstimateFromLog(path, WithRobot(robot.model()));
     EXPECT_TRUE(r.derived_joint_velocity);
@@ -107,7 +105,7 @@ TEST(JointLogEstimation, PositionsOnlyWithEncoderNoise) {
 
 TEST(JointLogEstimation, JointCountMustMatchTheRobot) {
   const Robot robot(SixJointArm());
-  const std::string path = TempPath("count.csv");
+  const std::string path = TestTmpPath("count.csv");
   std::ofstream(path) << "t,fx,fy,fz,tx,ty,tz,q1,q2,q3,q4,q5\n0,0,0,0,0,0,0,0,0,0,0,0\n";
   try {
     (void)EstimateFromLog(path, WithRobot(robot.model()));

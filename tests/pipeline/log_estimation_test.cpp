@@ -35,9 +35,7 @@ namespace heft {
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string TempPath(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
 SyntheticLogOptions NoiseFree() {
   SyntheticLogOptions o;
@@ -54,7 +52,7 @@ double RelativeInertiaError(const InertialParameters& p, const RigidPayload& tru
 TEST(LogEstimation, NoiseFreeLogIsRecoveredTo1e8ByBothMethods) {
   std::mt19937_64 rng(61);
   const RigidPayload payload = test::RandomPayload(rng);
-  const std::string log = TempPath("noise_free.csv");
+  const std::string log = TestTmpPath("noise_free.csv");
   WriteSyntheticLog(log, payload, NoiseFree());
   const Vector10d truth = test::ParametersOf(payload).vector();
   for (auto method : {EstimationMethod::kBatch, EstimationMethod::kRls}) {
@@ -75,7 +73,7 @@ TEST(LogEstimation, NoiseFreeImuLogNeedsNoAngularAcceleration) {
   const RigidPayload payload = test::RandomPayload(rng);
   SyntheticLogOptions so = NoiseFree();
   so.imu_style = true;
-  const std::string log = TempPath("noise_free_imu.csv");
+  const std::string log = TestTmpPath("noise_free_imu.csv");
   WriteSyntheticLog(log, payload, so);
   const EstimationResult r = EstimateFromLog(log, {});
   EXPECT_TRUE(r.filtered);
@@ -96,7 +94,7 @@ TEST(LogEstimation, BiasIsEstimatedInTheLogsSignConvention) {
   so.bias << 2.0, -1.0, 0.5, 0.04, -0.02, 0.03;
   for (double sign : {1.0, -1.0}) {
     so.wrench_sign = sign;
-    const std::string log = TempPath("bias.csv");
+    const std::string log = TestTmpPath("bias.csv");
     WriteSyntheticLog(log, payload, so);
     LogEstimationOptions o;
     o.bias = true;
@@ -113,7 +111,7 @@ TEST(LogEstimation, WrongWrenchSignGivesANegativeMass) {
   const RigidPayload payload = test::RandomPayload(rng);
   SyntheticLogOptions so = NoiseFree();
   so.wrench_sign = -1.0;
-  const std::string log = TempPath("negative.csv");
+  const std::string log = TestTmpPath("negative.csv");
   WriteSyntheticLog(log, payload, so);
   const EstimationResult wrong = EstimateFromLog(log, {});
   EXPECT_NEAR(wrong.phi.mass(), -payload.mass, 1e-8);
@@ -129,11 +127,11 @@ TEST(LogEstimation, SkippedRowsChangeNoEstimate) {
   const RigidPayload payload = test::RandomPayload(rng);
   SyntheticLogOptions so;  // noisy
   so.duration_s = 4.0;
-  const std::string clean = TempPath("clean.csv");
+  const std::string clean = TestTmpPath("clean.csv");
   WriteSyntheticLog(clean, payload, so);
   // Insert bad rows: a text value, NaN, Inf, a duplicated and a backwards timestamp, too few fields.
   std::ifstream in(clean);
-  const std::string dirty = TempPath("dirty.csv");
+  const std::string dirty = TestTmpPath("dirty.csv");
   std::ofstream out(dirty);
   std::string line, previous;
   int n = 0, inserted = 0;
@@ -174,12 +172,12 @@ TEST(LogEstimation, SkippedRowsChangeNoEstimate) {
 TEST(LogEstimation, TraceRecordsTheEstimateOverTime) {
   std::mt19937_64 rng(66);
   const RigidPayload payload = test::RandomPayload(rng);
-  const std::string log = TempPath("trace_in.csv");
+  const std::string log = TestTmpPath("trace_in.csv");
   WriteSyntheticLog(log, payload, NoiseFree());
   for (auto method : {EstimationMethod::kBatch, EstimationMethod::kRls}) {
     LogEstimationOptions o;
     o.method = method;
-    o.trace_path = TempPath("trace.csv");
+    o.trace_path = TestTmpPath("trace.csv");
     o.trace_interval_s = 0.1;
     (void)EstimateFromLog(log, o);
     std::ifstream trace(o.trace_path);
@@ -219,7 +217,7 @@ TEST(LogEstimation, TraceRecordsTheEstimateOverTime) {
 }
 
 TEST(LogEstimation, HeaderOnlyAndMissingFilesAreErrors) {
-  const std::string header_only = TempPath("header_only.csv");
+  const std::string header_only = TestTmpPath("header_only.csv");
   std::ofstream(header_only) << "t,fx,fy,fz,tx,ty,tz,sx,sy,sz,wx,wy,wz\n";
   try {
     (void)EstimateFromLog(header_only, {});
@@ -227,7 +225,7 @@ TEST(LogEstimation, HeaderOnlyAndMissingFilesAreErrors) {
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("no usable data rows"), std::string::npos) << e.what();
   }
-  EXPECT_THROW(EstimateFromLog(TempPath("does_not_exist.csv"), {}), LogFormatError);
+  EXPECT_THROW(EstimateFromLog(TestTmpPath("does_not_exist.csv"), {}), LogFormatError);
   LogEstimationOptions bad;
   bad.forgetting = 0.0;
   EXPECT_THROW(EstimateFromLog(header_only, bad), std::invalid_argument);
@@ -425,7 +423,7 @@ TEST(LogEstimation, EveryMethodReportsAConsistentEstimateWithStd) {
     so.motion.seed = 600 + static_cast<std::uint64_t>(trial);
     so.sigma_force = 0.5;
     so.sigma_torque = 0.02;
-    const std::string log = TempPath("thin_" + std::to_string(trial) + ".csv");
+    const std::string log = TestTmpPath("thin_" + std::to_string(trial) + ".csv");
     WriteSyntheticLog(log, payload, so);
     for (const auto method : {EstimationMethod::kBatch, EstimationMethod::kRls, EstimationMethod::kRtls,
                               EstimationMethod::kKf}) {
@@ -460,7 +458,7 @@ TEST(LogEstimation, WrongWrenchSignIsReportedAsAConsistentProjection) {
   const RigidPayload payload = test::RandomPayload(rng);
   SyntheticLogOptions so = NoiseFree();
   so.wrench_sign = -1.0;
-  const std::string log = TempPath("negative_projected.csv");
+  const std::string log = TestTmpPath("negative_projected.csv");
   WriteSyntheticLog(log, payload, so);
   const EstimationResult r = EstimateFromLog(log, {});
   EXPECT_LT(r.phi.mass(), 0.0);
@@ -534,7 +532,7 @@ TEST(LogEstimation, MonteCarloCoverageOf95PercentIntervals) {
       // errors of 2–4 std after 2 s; coverage 2–95 %); RTLS, told the motion noise, covers 94–97.5 %
       // (tests/estimation/rtls_test.cpp).
       so.sigma_accel = so.sigma_gyro = so.sigma_angular_accel = 0.0;
-      const std::string log = TempPath("coverage.csv");
+      const std::string log = TestTmpPath("coverage.csv");
       WriteSyntheticLog(log, payload, so);
       LogEstimationOptions o;
       o.bias = bias;
@@ -571,7 +569,7 @@ TEST(LogEstimation, MonteCarloCoverageBehindTheLowPassWithoutTheBlockSandwich) {
       so.motion.seed = 5;
       so.noise_seed = 3000 + static_cast<std::uint64_t>(run);
       so.sigma_accel = so.sigma_gyro = so.sigma_angular_accel = 0.0;
-      const std::string log = TempPath("coverage_lp.csv");
+      const std::string log = TestTmpPath("coverage_lp.csv");
       WriteSyntheticLog(log, payload, so);
       LogEstimationOptions o;
       o.method = method;
@@ -610,7 +608,7 @@ RigidPayload Pliers() {
 /// `name` prefixed with the running test's name: CTest runs tests in parallel processes, and two
 /// tests writing the same file would race.
 std::string PerTestPath(const std::string& name) {
-  return TempPath(std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" + name);
+  return TestTmpPath(std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + "_" + name);
 }
 
 /// Simulates 8 s of `payload` (seed `seed`) to `name`; `positions_only` drops dq and ddq.
@@ -672,7 +670,7 @@ std::string MovingThenStillLog(const std::string& name, const RigidPayload& payl
                                const Vec3& contact, std::uint64_t seed, std::uint64_t noise_seed = 0) {
   const double sf = 0.05, st = 0.0025;
   const auto moving = test::TrajectorySamples(payload, 5000, 500.0, seed, sf, st, noise_seed ? noise_seed : seed + 1);
-  const std::string path = TempPath(name);
+  const std::string path = TestTmpPath(name);
   LogWriter w(path);
   const Vec3 g(0.0, 0.0, -9.81);
   int k = 0;
@@ -790,7 +788,7 @@ TEST(LogEstimation, HuberMonteCarloCoverageOf95PercentIntervals) {
 }
 
 TEST(LogEstimation, DirectionalForgettingAndHuberAreForRlsOnly) {
-  const std::string log = TempPath("rls_only.csv");
+  const std::string log = TestTmpPath("rls_only.csv");
   std::mt19937_64 rng(83);
   WriteSyntheticLog(log, test::RandomPayload(rng), NoiseFree());
   for (const auto method : {EstimationMethod::kBatch, EstimationMethod::kRtls, EstimationMethod::kKf}) {
@@ -904,7 +902,7 @@ TEST(LogEstimationChangeDetection, FilteredLogsAreRefusedWithTheReason) {
   std::mt19937_64 rng(64);
   SyntheticLogOptions so = NoiseFree();
   so.imu_style = true;
-  const std::string imu = TempPath("cd_imu.csv");
+  const std::string imu = TestTmpPath("cd_imu.csv");
   WriteSyntheticLog(imu, test::RandomPayload(rng), so);
   LogEstimationOptions io;
   io.detect_changes = true;

@@ -18,12 +18,10 @@ namespace heft {
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string TempPath(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
 std::string Write(const std::string& name, const std::string& text) {
-  const std::string p = TempPath(name);
+  const std::string p = TestTmpPath(name);
   std::ofstream(p) << text;
   return p;
 }
@@ -163,7 +161,7 @@ TEST(PayloadPrior, EveryMalformedFieldIsNamedWithItsLine) {
   const std::string path = Write("covpsd.json", sym);
   const std::string e = ErrorOf(path);
   EXPECT_NE(e.find(":6: field 'covariance': not positive semidefinite"), std::string::npos) << e;
-  EXPECT_NE(ErrorOf(TempPath("absent.json")).find("cannot open"), std::string::npos);
+  EXPECT_NE(ErrorOf(TestTmpPath("absent.json")).find("cannot open"), std::string::npos);
 }
 
 }  // namespace

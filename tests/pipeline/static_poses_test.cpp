@@ -30,11 +30,9 @@ namespace heft {
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string TempPath(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
-RigidPayload Payload() {
+RigidPayload PosedPayload() {
   RigidPayload p;
   p.mass = 1.8;
   p.p_SoCm_S = Vec3(0.012, -0.021, 0.064);
@@ -73,11 +71,11 @@ struct StaticLogOptions {
   int cycles = 1;              ///< the poses held this many times over, one after the other
 };
 
-/// Writes the log and returns nothing; the truth is Payload() and Offsets().
+/// Writes the log and returns nothing; the truth is PosedPayload() and Offsets().
 void WriteStaticLog(const std::string& path, const StaticLogOptions& o) {
   const Robot robot(RobotPreset("ur5e"));
   RobotData data;
-  const RigidPayload payload = Payload();
+  const RigidPayload payload = PosedPayload();
   std::mt19937_64 rng(o.seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   const double sigma_force = 0.05, sigma_torque = 0.0025, sigma_accel = 0.025;  // nadeau-low
@@ -146,7 +144,7 @@ LogEstimationOptions Options(const StaticLogOptions& o) {
   return options;
 }
 
-const Diagnostic* Find(const EstimationResult& r, std::string_view code) {
+const Diagnostic* FindCode(const EstimationResult& r, std::string_view code) {
   for (const Diagnostic& d : r.diagnostics) {
     if (d.code == code) return &d;
   }
@@ -178,7 +176,7 @@ std::string Name(const Case& c) {
 // ddq (w and dw) exact zeros or at noise level: mass within 0.5 %, COM within 1 mm, offsets
 // recovered, inertia reported as not determined; detected as static without any option.
 TEST(StaticPoses, FourToSixPosesGiveMassComAndOffsetsAndLeaveTheInertiaUndetermined) {
-  const RigidPayload truth = Payload();
+  const RigidPayload truth = PosedPayload();
   const Vec6 offsets = Offsets();
   std::vector<Case> cases;
   for (LogFrame frame : {LogFrame::kJoint, LogFrame::kSensor}) {
@@ -196,7 +194,7 @@ TEST(StaticPoses, FourToSixPosesGiveMassComAndOffsetsAndLeaveTheInertiaUndetermi
     o.poses = c.poses;
     o.rows_per_pose = c.rows_per_pose;
     o.noisy_derivatives = c.noisy;
-    const std::string path = TempPath(Name(c) + ".csv");
+    const std::string path = TestTmpPath(Name(c) + ".csv");
     WriteStaticLog(path, o);
     const EstimationResult r = EstimateFromLog(path, Options(o));
     ASSERT_TRUE(r.static_poses.enabled) << r.static_poses.reason;
@@ -242,7 +240,7 @@ TEST(StaticPoses, FourToSixPosesGiveMassComAndOffsetsAndLeaveTheInertiaUndetermi
     }
     // The inertia's not_excited is information; nothing else is said.
     EXPECT_EQ(Alarms(r), "");
-    const Diagnostic* inertia = Find(r, kDiagnosticNotExcited);
+    const Diagnostic* inertia = FindCode(r, kDiagnosticNotExcited);
     ASSERT_NE(inertia, nullptr);
     EXPECT_EQ(inertia->severity, DiagnosticSeverity::kInfo);
   }
@@ -255,7 +253,7 @@ TEST(StaticPoses, FourToSixPosesGiveMassComAndOffsetsAndLeaveTheInertiaUndetermi
 // from the pose means' residuals, few degrees of freedom: Student-t) and one second per pose
 // (noise from the scatter within the poses).
 TEST(StaticPoses, MonteCarloCoverageOfTheIntervals) {
-  const RigidPayload truth = Payload();
+  const RigidPayload truth = PosedPayload();
   const Vec6 offsets = Offsets();
   for (int rows : {1, 200}) {
     for (LogFrame frame : {LogFrame::kSensor, LogFrame::kJoint}) {
@@ -268,7 +266,7 @@ TEST(StaticPoses, MonteCarloCoverageOfTheIntervals) {
         o.rows_per_pose = rows;
         o.noisy_derivatives = seed % 2 == 1;
         o.seed = 1000 + static_cast<std::uint64_t>(seed);
-        const std::string path = TempPath("coverage.csv");
+        const std::string path = TestTmpPath("coverage.csv");
         WriteStaticLog(path, o);
         const EstimationResult r = EstimateFromLog(path, Options(o));
         ASSERT_TRUE(r.static_poses.enabled);
@@ -302,8 +300,8 @@ TEST(StaticPoses, MovingLogsAreNotDetectedAsStatic) {
   jo.write_ddq = true;
   jo.sigma_force = 0.05;
   jo.sigma_torque = 0.0025;
-  const std::string path = TempPath("moving_joint.csv");
-  test::WriteJointLog(path, robot, Payload(), trajectory, jo);
+  const std::string path = TestTmpPath("moving_joint.csv");
+  test::WriteJointLog(path, robot, PosedPayload(), trajectory, jo);
   LogEstimationOptions options;
   options.robot = model;
   const EstimationResult r = EstimateFromLog(path, options);
@@ -318,8 +316,8 @@ TEST(StaticPoses, MovingLogsAreNotDetectedAsStatic) {
   EXPECT_LT(check.rows, 2000u) << check.reason;  // stops at the first moving row
   // Without dq: judged from the steps of q.
   jo.write_dq = jo.write_ddq = false;
-  const std::string no_dq = TempPath("moving_joint_no_dq.csv");
-  test::WriteJointLog(no_dq, robot, Payload(), trajectory, jo);
+  const std::string no_dq = TestTmpPath("moving_joint_no_dq.csv");
+  test::WriteJointLog(no_dq, robot, PosedPayload(), trajectory, jo);
   EXPECT_FALSE(EstimateFromLog(no_dq, options).static_poses.enabled);
 }
 
@@ -328,7 +326,7 @@ TEST(StaticPoses, MovingLogsAreNotDetectedAsStatic) {
 TEST(StaticPoses, TooFewPosesWarn) {
   StaticLogOptions o;
   o.poses = 2;
-  const std::string path = TempPath("two_poses.csv");
+  const std::string path = TestTmpPath("two_poses.csv");
   WriteStaticLog(path, o);
   const EstimationResult r = EstimateFromLog(path, Options(o));
   ASSERT_TRUE(r.static_poses.enabled);
@@ -356,7 +354,7 @@ TEST(StaticPoses, SessionWithStaticOption) {
   o.poses = 5;
   o.rows_per_pose = 1;
   o.write_dw = false;  // as a real sensor's static log: s and w only
-  const std::string path = TempPath("session.csv");
+  const std::string path = TestTmpPath("session.csv");
   WriteStaticLog(path, o);
   LogReader reader(path);
   LogEstimationOptions options = Options(o);
@@ -368,7 +366,7 @@ TEST(StaticPoses, SessionWithStaticOption) {
   EXPECT_TRUE(r.static_poses.enabled);
   EXPECT_FALSE(r.static_poses.detected);
   EXPECT_EQ(r.static_poses.poses, 5u);
-  EXPECT_LT(std::abs(r.consistent_phi.mass() - Payload().mass) / Payload().mass, 0.005);
+  EXPECT_LT(std::abs(r.consistent_phi.mass() - PosedPayload().mass) / PosedPayload().mass, 0.005);
   // Without --static the session (a stream is not detected) derives alpha through the filter, and
   // five rows are too few for it.
   options.static_poses = false;
@@ -408,12 +406,12 @@ TEST(StaticPoses, DesignedPosesDetermineMassComAndOffsets) {
     lo.frame = LogFrame::kJoint;
     lo.joint_poses = d.poses;
     lo.noisy_derivatives = true;
-    const std::string path = TempPath("designed_" + std::to_string(count) + ".csv");
+    const std::string path = TestTmpPath("designed_" + std::to_string(count) + ".csv");
     WriteStaticLog(path, lo);
     const EstimationResult r = EstimateFromLog(path, Options(lo));
     ASSERT_TRUE(r.static_poses.enabled);
-    const double mass_error = std::abs(r.consistent_phi.mass() - Payload().mass) / Payload().mass;
-    const double com_error = (r.consistent_phi.com() - Payload().p_SoCm_S).norm();
+    const double mass_error = std::abs(r.consistent_phi.mass() - PosedPayload().mass) / PosedPayload().mass;
+    const double com_error = (r.consistent_phi.com() - PosedPayload().p_SoCm_S).norm();
     const double force_error = (r.bias->head<3>() - Offsets().head<3>()).cwiseAbs().maxCoeff();
     const double torque_error = (r.bias->tail<3>() - Offsets().tail<3>()).cwiseAbs().maxCoeff();
     std::printf("  %d designed poses: mass %.3f %%, COM %.3f mm, offsets %.4f N %.5f N m; min eigenvalues %.3f %.3f\n",
@@ -433,7 +431,7 @@ TEST(StaticPoses, DesignedPosesDetermineMassComAndOffsets) {
 TEST(StaticPoses, OffsetFitEqualsTheEstimatorWithOffsets) {
   std::mt19937_64 rng(5);
   std::normal_distribution<double> normal(0.0, 1.0);
-  const RigidPayload payload = Payload();
+  const RigidPayload payload = PosedPayload();
   for (int rows : {1, 50}) {
     StaticPoseEstimator<kNumInertialParams> plain;
     StaticPoseEstimator<kNumBiasedParams> biased;
@@ -485,25 +483,25 @@ TEST(StaticPoses, OffsetMissingFiresWithoutBiasAndNotOnCleanPoses) {
     o.poses = c.poses;
     o.rows_per_pose = c.rows_per_pose;
     o.noisy_derivatives = c.noisy;
-    const std::string path = TempPath("offsets_" + Name(c) + ".csv");
+    const std::string path = TestTmpPath("offsets_" + Name(c) + ".csv");
     WriteStaticLog(path, o);
     LogEstimationOptions options = Options(o);
     options.bias = false;
     const EstimationResult r = EstimateFromLog(path, options);
     ASSERT_TRUE(r.static_poses.enabled);
-    const Diagnostic* d = Find(r, kDiagnosticOffsetMissing);
+    const Diagnostic* d = FindCode(r, kDiagnosticOffsetMissing);
     ASSERT_NE(d, nullptr) << Alarms(r);
     std::printf("  %-26s %s\n", Name(c).c_str(), d->message.c_str());
     EXPECT_EQ(d->severity, DiagnosticSeverity::kWarning);
     EXPECT_EQ(d->channels.size(), 6u) << d->message;
     EXPECT_NE(d->remedy.find("--bias"), std::string::npos);
-    EXPECT_EQ(Find(r, kDiagnosticWrenchSign), nullptr);
+    EXPECT_EQ(FindCode(r, kDiagnosticWrenchSign), nullptr);
     // With --bias: nothing.
     const EstimationResult with = EstimateFromLog(path, Options(o));
     EXPECT_EQ(Alarms(with), "");
     // No offsets in the sensor, estimated without --bias: nothing.
     o.bias = false;
-    const std::string clean = TempPath("no_offsets_" + Name(c) + ".csv");
+    const std::string clean = TestTmpPath("no_offsets_" + Name(c) + ".csv");
     WriteStaticLog(clean, o);
     const EstimationResult without = EstimateFromLog(clean, Options(o));
     ASSERT_TRUE(without.static_poses.enabled);
@@ -538,7 +536,7 @@ TEST(StaticPoses, NoOffsetOrMisfitAlarmOnCleanPosesOverManySeeds) {
           o.bias = bias;
           o.noisy_derivatives = seed % 2 == 1;
           o.seed = 5000 + static_cast<std::uint64_t>(seed);
-          const std::string path = TempPath("clean_sweep.csv");
+          const std::string path = TestTmpPath("clean_sweep.csv");
           WriteStaticLog(path, o);
           const EstimationResult r = EstimateFromLog(path, Options(o));
           ASSERT_TRUE(r.static_poses.enabled);
@@ -585,11 +583,11 @@ TEST(StaticPoses, OffsetDriftNamesAWarmingFz) {
       o.rows_per_pose = rows;
       o.cycles = rows == 1 ? 4 : 1;
       o.drift_fz = 2.0;
-      const std::string path = TempPath("drift.csv");
+      const std::string path = TestTmpPath("drift.csv");
       WriteStaticLog(path, o);
       const EstimationResult r = EstimateFromLog(path, Options(o));
       ASSERT_TRUE(r.static_poses.enabled);
-      const Diagnostic* d = Find(r, kDiagnosticOffsetDrift);
+      const Diagnostic* d = FindCode(r, kDiagnosticOffsetDrift);
       ASSERT_NE(d, nullptr) << Alarms(r);
       std::printf("  %s, %d row(s) per pose: %s\n", frame == LogFrame::kJoint ? "joint" : "sensor", rows,
                   d->message.c_str());
@@ -622,20 +620,20 @@ TEST(StaticPoses, WrenchSignFiresOnNegatedPoses) {
         o.rows_per_pose = rows;
         o.bias = bias;
         o.wrench_sign = -1.0;
-        const std::string path = TempPath("negated.csv");
+        const std::string path = TestTmpPath("negated.csv");
         WriteStaticLog(path, o);
         LogEstimationOptions options = Options(o);
         const EstimationResult r = EstimateFromLog(path, options);
         ASSERT_TRUE(r.static_poses.enabled);
-        const Diagnostic* d = Find(r, kDiagnosticWrenchSign);
+        const Diagnostic* d = FindCode(r, kDiagnosticWrenchSign);
         ASSERT_NE(d, nullptr) << Alarms(r);
         EXPECT_EQ(d->severity, DiagnosticSeverity::kError);
         EXPECT_NE(d->remedy.find("--wrench-sign -1"), std::string::npos) << d->remedy;
-        EXPECT_EQ(Find(r, kDiagnosticOffsetMissing), nullptr) << Alarms(r);
+        EXPECT_EQ(FindCode(r, kDiagnosticOffsetMissing), nullptr) << Alarms(r);
         options.wrench_sign = -1.0;
         const EstimationResult fixed = EstimateFromLog(path, options);
         EXPECT_EQ(Alarms(fixed), "");
-        EXPECT_LT(std::abs(fixed.consistent_phi.mass() - Payload().mass) / Payload().mass, 0.005);
+        EXPECT_LT(std::abs(fixed.consistent_phi.mass() - PosedPayload().mass) / PosedPayload().mass, 0.005);
       }
     }
   }
@@ -651,16 +649,16 @@ TEST(StaticPoses, ModelMisfitNamesAForceThePosesDoNotExplain) {
     o.frame = frame;
     o.rows_per_pose = 1000;
     o.extra_fy = 0.5;
-    const std::string path = TempPath("misfit.csv");
+    const std::string path = TestTmpPath("misfit.csv");
     WriteStaticLog(path, o);
     const EstimationResult r = EstimateFromLog(path, Options(o));
     ASSERT_TRUE(r.static_poses.enabled);
-    const Diagnostic* d = Find(r, kDiagnosticModelMisfit);
+    const Diagnostic* d = FindCode(r, kDiagnosticModelMisfit);
     ASSERT_NE(d, nullptr) << Alarms(r);
     std::printf("  %s\n", d->message.c_str());
     ASSERT_EQ(d->channels.size(), 1u) << d->message;
     EXPECT_EQ(d->channels[0], "fy");
-    EXPECT_EQ(Find(r, kDiagnosticOffsetMissing), nullptr);
+    EXPECT_EQ(FindCode(r, kDiagnosticOffsetMissing), nullptr);
   }
 }
 

@@ -22,9 +22,7 @@ namespace heft {
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string TempPath(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
 JointVector Vec(std::initializer_list<double> v) {
   JointVector x(static_cast<int>(v.size()));
@@ -211,7 +209,7 @@ void WriteText(const std::string& path, const std::string& text) {
 }
 
 TEST(StreamCsv, ErrorsNameFileLineColumnAndField) {
-  const std::string j = TempPath("bad_joints.csv");
+  const std::string j = TestTmpPath("bad_joints.csv");
   WriteText(j, "t,q1,q2\n0,0.1,0.2\n\n0.002,0.1,abc\n");
   JointCsvReader reader(j);
   EXPECT_EQ(reader.joint_count(), 2);
@@ -228,7 +226,7 @@ TEST(StreamCsv, ErrorsNameFileLineColumnAndField) {
     EXPECT_EQ(e.column(), 3u);
     EXPECT_EQ(e.field(), "q2");
   }
-  const std::string w = TempPath("bad_wrench.csv");
+  const std::string w = TestTmpPath("bad_wrench.csv");
   WriteText(w, "t,fx,fy,fz,tx,ty\n");
   try {
     WrenchCsvReader r(w);
@@ -346,13 +344,14 @@ TEST_P(SplitUr5e, JoinedWithTheTrueOffsetEstimatesTheTruthAndTheOffsetIsFound) {
   SplitOptions so;
   so.latency_s = latency;
   const std::string tag = std::to_string(static_cast<int>(latency * 1000 + 0.5));
-  const std::string wrench = TempPath("ur5e_wrench_" + tag + ".csv"), joints = TempPath("ur5e_joints_" + tag + ".csv");
+  const std::string wrench = TestTmpPath("ur5e_wrench_" + tag + ".csv"),
+                    joints = TestTmpPath("ur5e_joints_" + tag + ".csv");
   WriteSplitStreams(wrench, joints, robot, payload, trajectory, so);
 
   JoinReport report;
-  const Errors right = JoinAndEstimate(wrench, joints, model, latency, payload, TempPath("ur5e_log_" + tag + ".csv"),
-                                       &report);
-  const Errors zero = JoinAndEstimate(wrench, joints, model, 0.0, payload, TempPath("ur5e_log0_" + tag + ".csv"));
+  const Errors right =
+      JoinAndEstimate(wrench, joints, model, latency, payload, TestTmpPath("ur5e_log_" + tag + ".csv"), &report);
+  const Errors zero = JoinAndEstimate(wrench, joints, model, 0.0, payload, TestTmpPath("ur5e_log0_" + tag + ".csv"));
   std::printf("latency %.0f ms, joined with it: mass %.4f %%, COM %.4f mm, inertia %.3f %%; joined with 0: "
               "mass %.4f %%, COM %.4f mm, inertia %.3f %% (%zu of %zu wrench samples joined, %zu stale, %zu unmatched)\n",
               latency * 1e3, 100 * right.mass, 1e3 * right.com, 100 * right.inertia, 100 * zero.mass, 1e3 * zero.com,
@@ -391,10 +390,10 @@ TEST(SplitUr5e, PositionsOnlyJointStreamIsJoinedLinearlyAndTheOffsetFound) {
   SplitOptions so;
   so.latency_s = 0.017;
   so.write_dq = so.write_ddq = false;
-  const std::string wrench = TempPath("ur5e_q_wrench.csv"), joints = TempPath("ur5e_q_joints.csv");
+  const std::string wrench = TestTmpPath("ur5e_q_wrench.csv"), joints = TestTmpPath("ur5e_q_joints.csv");
   WriteSplitStreams(wrench, joints, robot, payload, trajectory, so);
-  const Errors right = JoinAndEstimate(wrench, joints, model, so.latency_s, payload, TempPath("ur5e_q_log.csv"));
-  const Errors zero = JoinAndEstimate(wrench, joints, model, 0.0, payload, TempPath("ur5e_q_log0.csv"));
+  const Errors right = JoinAndEstimate(wrench, joints, model, so.latency_s, payload, TestTmpPath("ur5e_q_log.csv"));
+  const Errors zero = JoinAndEstimate(wrench, joints, model, 0.0, payload, TestTmpPath("ur5e_q_log0.csv"));
   const OffsetEstimate e = EstimateTimeOffset(wrench, joints, model);
   std::printf("positions only, latency 17 ms: joined with it mass %.4f %%, COM %.4f mm, inertia %.3f %%; with 0: "
               "mass %.4f %%, COM %.4f mm, inertia %.3f %%; estimated offset %.4f ms\n",

@@ -62,10 +62,10 @@
 namespace heft::test {
 namespace {
 
-constexpr double kTol = 1e-9;
-constexpr int kStatesPerChain = 40;
-constexpr int kChainsPerConvention = 6;
-constexpr double kPi = std::numbers::pi;
+constexpr double kKdlTol = 1e-9;
+constexpr int kKdlStatesPerChain = 40;
+constexpr int kKdlChainsPerConvention = 6;
+constexpr double kHalfTurn = std::numbers::pi;
 
 // ---------------------------------------------------------------------------------------------
 // heft → KDL.
@@ -158,13 +158,13 @@ KDL::JntArray ToKdlJoints(const JointVector& q) {
 // ---------------------------------------------------------------------------------------------
 // Discrepancies: RelErr (support/test_robots.hpp), the worst per quantity printed at a test's end.
 
-class WorstLog : public WorstDiscrepancyLog {
+class KdlWorstLog : public WorstDiscrepancyLog {
  public:
-  explicit WorstLog(std::string test) : WorstDiscrepancyLog(std::move(test), kTol, /*quantity_width=*/28) {}
+  explicit KdlWorstLog(std::string test) : WorstDiscrepancyLog(std::move(test), kKdlTol, /*quantity_width=*/28) {}
 };
 
-// Compares everything heft computes for `model` with KDL over kStatesPerChain random states.
-void CompareWithKdl(const RobotModel& model, std::mt19937_64& rng, WorstLog& log,
+// Compares everything heft computes for `model` with KDL over kKdlStatesPerChain random states.
+void CompareWithKdl(const RobotModel& model, std::mt19937_64& rng, KdlWorstLog& log,
                     ModifiedForm modified_form = ModifiedForm::kFixedThenJoint) {
   const Robot robot(model);
   RobotData data;
@@ -184,7 +184,7 @@ void CompareWithKdl(const RobotModel& model, std::mt19937_64& rng, WorstLog& log
   const KDL::Chain chain_with_payload = KdlChain(model, &payload, modified_form);
   KDL::ChainIdSolver_RNE rne_with_payload(chain_with_payload, gravity);
 
-  for (int s = 0; s < kStatesPerChain; ++s) {
+  for (int s = 0; s < kKdlStatesPerChain; ++s) {
     const std::string where = model.name + " state " + std::to_string(s);
     const JointState x = RandomState(rng, model);
     const KDL::JntArray q = ToKdlJoints(x.q), dq = ToKdlJoints(x.dq), ddq = ToKdlJoints(x.ddq);
@@ -274,8 +274,8 @@ TEST(KdlOracleConventions, DhFramesAreTheTextbookProducts) {
   auto rz = [](double t) { return Eigen::AngleAxisd(t, Vec3::UnitZ()).toRotationMatrix(); };
   auto rx = [](double t) { return Eigen::AngleAxisd(t, Vec3::UnitX()).toRotationMatrix(); };
   for (int i = 0; i < 20; ++i) {
-    const double a = Uniform(rng, -1, 1), alpha = Uniform(rng, -kPi, kPi), d = Uniform(rng, -1, 1),
-                 theta = Uniform(rng, -kPi, kPi);
+    const double a = Uniform(rng, -1, 1), alpha = Uniform(rng, -kHalfTurn, kHalfTurn), d = Uniform(rng, -1, 1),
+                 theta = Uniform(rng, -kHalfTurn, kHalfTurn);
     // Standard: Rz(θ)·Tz(d)·Tx(a)·Rx(α).
     const KDL::Frame s = KDL::Frame::DH(a, alpha, d, theta);
     EXPECT_LE(RelErr(FromKdl(s.M), Mat3(rz(theta) * rx(alpha))), 1e-15);
@@ -286,7 +286,7 @@ TEST(KdlOracleConventions, DhFramesAreTheTextbookProducts) {
     EXPECT_LE(RelErr(FromKdl(c.p), Vec3(Vec3(a, 0, 0) + rx(alpha) * Vec3(0, 0, d))), 1e-15);
     // Axis joints: RotAxis is Trans(origin)·Rot(axis, q + offset), TransAxis is Trans(origin + axis·(q + offset)).
     const Vec3 o = RandomVec3(rng, 1.0), axis = RandomUnit(rng);
-    const double q = Uniform(rng, -kPi, kPi), offset = Uniform(rng, -1, 1);
+    const double q = Uniform(rng, -kHalfTurn, kHalfTurn), offset = Uniform(rng, -1, 1);
     const KDL::Frame r = KDL::Joint(ToKdl(o), ToKdl(axis), KDL::Joint::RotAxis, 1.0, offset).pose(q);
     EXPECT_LE(RelErr(FromKdl(r.M), Mat3(Eigen::AngleAxisd(q + offset, axis).toRotationMatrix())), 1e-14);
     EXPECT_LE(RelErr(FromKdl(r.p), o), 1e-15);
@@ -301,7 +301,7 @@ TEST(KdlOracleConventions, SegmentTipIsThePoseAtZero) {
   std::mt19937_64 rng(14);
   for (int i = 0; i < 20; ++i) {
     const Vec3 o = RandomVec3(rng, 1.0), axis = RandomUnit(rng);
-    const double q = Uniform(rng, -kPi, kPi), offset = Uniform(rng, -1, 1);
+    const double q = Uniform(rng, -kHalfTurn, kHalfTurn), offset = Uniform(rng, -1, 1);
     const Pose F = RandomPose(rng, 1.0);
     for (const auto type : {KDL::Joint::RotAxis, KDL::Joint::TransAxis}) {
       const KDL::Joint joint(ToKdl(o), ToKdl(axis), type, 1.0, offset);
@@ -359,9 +359,9 @@ TEST(KdlOracleConventions, ExternalWrenchIsAppliedOnTheSegment) {
 // heft against KDL.
 
 TEST(KdlOracleRandomChain, StandardDh) {
-  WorstLog log("StandardDh");
+  KdlWorstLog log("StandardDh");
   std::mt19937_64 rng(101);
-  for (int c = 0; c < kChainsPerConvention; ++c) {
+  for (int c = 0; c < kKdlChainsPerConvention; ++c) {
     RobotModel m = RandomChain(rng, DhConvention::kStandard);
     m.name += "_" + std::to_string(c);
     CompareWithKdl(m, rng, log);
@@ -369,9 +369,9 @@ TEST(KdlOracleRandomChain, StandardDh) {
 }
 
 TEST(KdlOracleRandomChain, ModifiedDh) {
-  WorstLog log("ModifiedDh");
+  KdlWorstLog log("ModifiedDh");
   std::mt19937_64 rng(102);
-  for (int c = 0; c < kChainsPerConvention; ++c) {
+  for (int c = 0; c < kKdlChainsPerConvention; ++c) {
     RobotModel m = RandomChain(rng, DhConvention::kModified);
     m.name += "_" + std::to_string(c);
     CompareWithKdl(m, rng, log);
@@ -379,9 +379,9 @@ TEST(KdlOracleRandomChain, ModifiedDh) {
 }
 
 TEST(KdlOracleRandomChain, ModifiedDhOneSegmentPerJoint) {
-  WorstLog log("ModifiedDhAxisJoints");
+  KdlWorstLog log("ModifiedDhAxisJoints");
   std::mt19937_64 rng(106);
-  for (int c = 0; c < kChainsPerConvention; ++c) {
+  for (int c = 0; c < kKdlChainsPerConvention; ++c) {
     RobotModel m = RandomChain(rng, DhConvention::kModified);
     m.name += "_" + std::to_string(c);
     CompareWithKdl(m, rng, log, ModifiedForm::kAxisJoint);
@@ -390,9 +390,9 @@ TEST(KdlOracleRandomChain, ModifiedDhOneSegmentPerJoint) {
 }
 
 TEST(KdlOracleRandomChain, JointOrigins) {
-  WorstLog log("JointOrigins");
+  KdlWorstLog log("JointOrigins");
   std::mt19937_64 rng(103);
-  for (int c = 0; c < kChainsPerConvention; ++c) {
+  for (int c = 0; c < kKdlChainsPerConvention; ++c) {
     RobotModel m = RandomChain(rng, DhConvention::kJointOrigins);
     m.name += "_" + std::to_string(c);
     CompareWithKdl(m, rng, log);
@@ -401,14 +401,14 @@ TEST(KdlOracleRandomChain, JointOrigins) {
 
 // Twelve joints: heft's capacity, all revolute but for a prismatic pair.
 TEST(KdlOracleRandomChain, TwelveJointsStandardDh) {
-  WorstLog log("TwelveJoints");
+  KdlWorstLog log("TwelveJoints");
   std::mt19937_64 rng(104);
   RobotModel m = RandomChain(rng, DhConvention::kStandard, kMaxJoints);
   CompareWithKdl(m, rng, log);
 }
 
 TEST(KdlOraclePresets, EveryPreset) {
-  WorstLog log("Presets");
+  KdlWorstLog log("Presets");
   std::mt19937_64 rng(105);
   for (const RobotModel& m : PresetModels()) {
     SCOPED_TRACE(m.name);
@@ -453,8 +453,8 @@ TEST(KdlOracleAngles, MultiplesOfHalfPiAndLargeAnglesAgreeWithKdl) {
       worst_M = std::max(worst_M, RelErr(M, M_kdl.data));
     }
     std::printf("[ angles ] %s: worst RNEA %.2g, mass matrix %.2g relative to KDL\n", name, worst_tau, worst_M);
-    EXPECT_LT(worst_tau, kTol) << name;
-    EXPECT_LT(worst_M, kTol) << name;
+    EXPECT_LT(worst_tau, kKdlTol) << name;
+    EXPECT_LT(worst_M, kKdlTol) << name;
   }
 }
 
@@ -520,7 +520,7 @@ constexpr int kMakerUrdfStates = 300;
 
 // FK (pose, Jacobian) and, where the preset carries link dynamics, the RNEA torques against KDL on
 // the maker's URDF; and the preset's joint limits against the URDF's <limit> elements, exactly.
-void CompareWithMakerUrdf(const MakerUrdf& maker, std::mt19937_64& rng, WorstLog& log) {
+void CompareWithMakerUrdf(const MakerUrdf& maker, std::mt19937_64& rng, KdlWorstLog& log) {
   SCOPED_TRACE(maker.preset);
   const std::string path = std::string(HEFT_SOURCE_DIR) + "/tests/data/robots/" + maker.file;
   const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDFFile(path);
@@ -574,7 +574,8 @@ void CompareWithMakerUrdf(const MakerUrdf& maker, std::mt19937_64& rng, WorstLog
     JointVector q(n), dq(n), ddq(n);
     for (int k = 0; k < n; ++k) {
       const JointLimits& l = urdf_limits[static_cast<std::size_t>(k)];
-      q[k] = Uniform(rng, std::isfinite(l.q_min) ? l.q_min : -2 * kPi, std::isfinite(l.q_max) ? l.q_max : 2 * kPi);
+      q[k] = Uniform(rng, std::isfinite(l.q_min) ? l.q_min : -2 * kHalfTurn,
+                     std::isfinite(l.q_max) ? l.q_max : 2 * kHalfTurn);
       dq[k] = Uniform(rng, -2.0, 2.0);
       ddq[k] = Uniform(rng, -5.0, 5.0);
     }
@@ -600,7 +601,7 @@ void CompareWithMakerUrdf(const MakerUrdf& maker, std::mt19937_64& rng, WorstLog
 }
 
 TEST(KdlOracleMakerUrdf, UniversalRobotsESeries) {
-  WorstLog log("MakerUrdf UR e-Series");
+  KdlWorstLog log("MakerUrdf UR e-Series");
   std::mt19937_64 rng(301);
   for (const char* name : {"ur3e", "ur10e", "ur16e"}) {
     CompareWithMakerUrdf({name, std::string(name) + ".urdf", "base_link_inertia", "tool0"}, rng, log);
@@ -608,14 +609,14 @@ TEST(KdlOracleMakerUrdf, UniversalRobotsESeries) {
 }
 
 TEST(KdlOracleMakerUrdf, FrankaResearch3) {
-  WorstLog log("MakerUrdf FR3");
+  KdlWorstLog log("MakerUrdf FR3");
   std::mt19937_64 rng(303);
   CompareWithMakerUrdf({"fr3", "fr3.urdf", "fr3_link0", "fr3_link8"}, rng, log);
 }
 
 // A community description (KUKA publishes none) whose 200 N·m efforts are not KUKA's: see docs/robot_models.md.
 TEST(KdlOracleMakerUrdf, KukaLbrIiwa) {
-  WorstLog log("MakerUrdf iiwa");
+  KdlWorstLog log("MakerUrdf iiwa");
   std::mt19937_64 rng(304);
   for (const char* name : {"iiwa7", "iiwa14"}) {
     CompareWithMakerUrdf({name, std::string(name) + ".urdf", "lbr_link_0", "lbr_link_ee", false}, rng, log);
@@ -623,13 +624,13 @@ TEST(KdlOracleMakerUrdf, KukaLbrIiwa) {
 }
 
 TEST(KdlOracleMakerUrdf, KinovaGen3) {
-  WorstLog log("MakerUrdf Gen3");
+  KdlWorstLog log("MakerUrdf Gen3");
   std::mt19937_64 rng(305);
   CompareWithMakerUrdf({"gen3", "gen3.urdf", "base_link", "end_effector_link"}, rng, log);
 }
 
 TEST(KdlOracleMakerUrdf, UfactoryXarm) {
-  WorstLog log("MakerUrdf xArm");
+  KdlWorstLog log("MakerUrdf xArm");
   std::mt19937_64 rng(306);
   for (const char* name : {"xarm6", "xarm7"}) {
     CompareWithMakerUrdf({name, std::string(name) + ".urdf", "link_base", name == std::string("xarm6") ? "link6" : "link7"}, rng, log);
@@ -648,8 +649,8 @@ TEST(KdlOracleMakerUrdf, UniversalRobotsPresetsAreTheirPublishedDhTables) {
       {"ur10e", {0, -0.6127, -0.57155, 0, 0, 0}, {0.1807, 0, 0, 0.17415, 0.11985, 0.11655}},
       {"ur16e", {0, -0.4784, -0.36, 0, 0, 0}, {0.1807, 0, 0, 0.17415, 0.11985, 0.11655}},
   }};
-  const std::array<double, 6> alpha{kPi / 2, 0, 0, kPi / 2, -kPi / 2, 0};
-  WorstLog log("UR DH tables");
+  const std::array<double, 6> alpha{kHalfTurn / 2, 0, 0, kHalfTurn / 2, -kHalfTurn / 2, 0};
+  KdlWorstLog log("UR DH tables");
   std::mt19937_64 rng(302);
   for (const Table& t : tables) {
     RobotModel dh;
@@ -666,7 +667,7 @@ TEST(KdlOracleMakerUrdf, UniversalRobotsPresetsAreTheirPublishedDhTables) {
     RobotData d1, d2;
     for (int s = 0; s < kMakerUrdfStates; ++s) {
       JointVector q(6);
-      for (int k = 0; k < 6; ++k) q[k] = Uniform(rng, -2 * kPi, 2 * kPi);
+      for (int k = 0; k < 6; ++k) q[k] = Uniform(rng, -2 * kHalfTurn, 2 * kHalfTurn);
       const Pose A = table.SensorPose(q, d1), B = preset.SensorPose(q, d2);
       const std::string where = std::string(t.name) + " state " + std::to_string(s);
       log.Check("flange position (m)", RelErr(Vec3(B.translation()), Vec3(A.translation())), where);

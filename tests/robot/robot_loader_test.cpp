@@ -27,7 +27,7 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = std::numbers::pi;
 
-std::string WriteFile(const std::string& name, const std::string& text) {
+std::string WriteModel(const std::string& name, const std::string& text) {
   const std::string path = heft::test::TestTmpPath(name);
   std::ofstream(path) << text;
   return path;
@@ -55,7 +55,7 @@ void ExpectError(const std::function<void()>& load, const std::string& path, std
 
 void ExpectYamlError(const std::string& name, const std::string& yaml, std::size_t line, const std::string& field,
                      const std::string& problem) {
-  const std::string path = WriteFile(name, yaml);
+  const std::string path = WriteModel(name, yaml);
   ExpectError([&] { LoadRobotYaml(path); }, path, line, field, problem);
 }
 
@@ -113,7 +113,7 @@ sensor:
 )";
 
 TEST(RobotLoaderYaml, ReadsEveryField) {
-  const std::string path = WriteFile("full.yaml", kFullYaml);
+  const std::string path = WriteModel("full.yaml", kFullYaml);
   const RobotModel m = LoadRobotYaml(path);
   EXPECT_EQ(m.name, "test_arm");
   EXPECT_EQ(m.convention, DhConvention::kModified);
@@ -163,7 +163,7 @@ TEST(RobotLoaderYaml, ReadsEveryField) {
 }
 
 TEST(RobotLoaderYaml, MinimalFileGetsTheDocumentedDefaults) {
-  const std::string path = WriteFile("minimal_arm.yml", "dh: standard\nlinks:\n  - {a: 0.5, alpha: 0, d: 0}\n");
+  const std::string path = WriteModel("minimal_arm.yml", "dh: standard\nlinks:\n  - {a: 0.5, alpha: 0, d: 0}\n");
   const RobotModel m = LoadRobotYaml(path);
   EXPECT_EQ(m.name, "minimal_arm");  // the file's stem
   EXPECT_EQ(m.convention, DhConvention::kStandard);
@@ -178,7 +178,7 @@ TEST(RobotLoaderYaml, MinimalFileGetsTheDocumentedDefaults) {
 }
 
 TEST(RobotLoaderYaml, RoundTripsThroughRobotModelToYaml) {
-  std::vector<RobotModel> models{LoadRobotYaml(WriteFile("full_again.yaml", kFullYaml))};
+  std::vector<RobotModel> models{LoadRobotYaml(WriteModel("full_again.yaml", kFullYaml))};
   for (const auto& name : RobotPresetNames()) {
     RobotModel preset = RobotPreset(name);
     if (preset.convention != DhConvention::kJointOrigins) {
@@ -195,7 +195,7 @@ TEST(RobotLoaderYaml, RoundTripsThroughRobotModelToYaml) {
   }
   for (const RobotModel& original : models) {
     SCOPED_TRACE(original.name);
-    const std::string path = WriteFile("roundtrip_" + original.name + ".yaml", RobotModelToYaml(original));
+    const std::string path = WriteModel("roundtrip_" + original.name + ".yaml", RobotModelToYaml(original));
     const RobotModel back = LoadRobotYaml(path);
     EXPECT_EQ(back.source, path);
     ExpectSameModel(back, original);
@@ -279,8 +279,8 @@ TEST(RobotLoaderYaml, NonPhysicalLinkInertiaIsLocated) {
                   std::string(kGoodHead) + "  - {a: 0, alpha: 0, d: 0, mass: 1.71, inertia: " + kNonPhysicalInertia +
                       "}\n",
                   5, "links[1].inertia", "break the triangle inequality A + B >= C");
-  const std::string rod = WriteFile("rod.yaml", std::string(kGoodHead) +
-                                                    "  - {a: 0, alpha: 0, d: 0, mass: 1, inertia: [0, 0, 0, 0.1, 0, 0.1]}\n");
+  const std::string rod = WriteModel(
+      "rod.yaml", std::string(kGoodHead) + "  - {a: 0, alpha: 0, d: 0, mass: 1, inertia: [0, 0, 0, 0.1, 0, 0.1]}\n");
   EXPECT_NO_THROW(LoadRobotYaml(rod));
 }
 
@@ -454,7 +454,7 @@ const Pose kOFlange = Origin({0, 0, 0.08}, {0, 0, kPi / 4});
 const Vec3 kAxis3 = Vec3(1, 1, 0).normalized();
 
 TEST(RobotLoaderUrdf, ToyArmLoadsWithFixedJointsFolded) {
-  const std::string path = WriteFile("toy_arm.urdf", kToyUrdf);
+  const std::string path = WriteModel("toy_arm.urdf", kToyUrdf);
   UrdfOptions options;
   options.tip = "tool0";
   options.X_tip_S = Origin({0.001, 0.002, 0.03}, {0.1, 0.2, -0.3});
@@ -533,7 +533,7 @@ TEST(RobotLoaderUrdf, ToyArmLoadsWithFixedJointsFolded) {
 }
 
 TEST(RobotLoaderUrdf, TipMayBeAJointAndBaseAnyLink) {
-  const std::string path = WriteFile("toy_arm_tips.urdf", kToyUrdf);
+  const std::string path = WriteModel("toy_arm_tips.urdf", kToyUrdf);
   UrdfOptions by_link;
   by_link.tip = "tool0";
   UrdfOptions by_joint;
@@ -605,7 +605,7 @@ TEST(RobotLoaderUrdf, PresetsWrittenAsUrdfHaveTheSameKinematicsAndDynamics) {
     // Joint-origin presets are URDF chains already, checked against KDL on the maker's URDF
     // (KdlOracleMakerUrdf.*, heft_oracle_tests).
     if (dh.convention == DhConvention::kJointOrigins) continue;
-    const RobotModel urdf = LoadRobotUrdf(WriteFile(name + "_as.urdf", DhAsUrdf(dh)));
+    const RobotModel urdf = LoadRobotUrdf(WriteModel(name + "_as.urdf", DhAsUrdf(dh)));
     ASSERT_EQ(urdf.dof(), dh.dof());
     const Robot a(dh), b(urdf);
     RobotData da, db;
@@ -645,7 +645,7 @@ void ExpectUrdfError(const std::string& path, const UrdfOptions& options, const 
 }
 
 TEST(RobotLoaderUrdf, ErrorsNameTheFileAndTheElement) {
-  const std::string path = WriteFile("toy_arm_errors.urdf", kToyUrdf);
+  const std::string path = WriteModel("toy_arm_errors.urdf", kToyUrdf);
   ExpectUrdfError(path, {}, "link 'base_link'", "3 leaves ('camera', 'finger', 'payload')");
   UrdfOptions o;
   o.tip = "nope";
@@ -665,7 +665,7 @@ TEST(RobotLoaderUrdf, ErrorsNameTheFileAndTheElement) {
   o.base_link = "link2";  // only a fixed joint in between
   ExpectUrdfError(path, o, "", "no revolute, continuous or prismatic joint");
 
-  const std::string floating = WriteFile("floating.urdf", R"(<robot name="f">
+  const std::string floating = WriteModel("floating.urdf", R"(<robot name="f">
   <link name="world"/><link name="body"/><link name="arm"/>
   <joint name="free_flyer" type="floating"><parent link="world"/><child link="body"/></joint>
   <joint name="j" type="revolute"><parent link="body"/><child link="arm"/>
@@ -673,7 +673,7 @@ TEST(RobotLoaderUrdf, ErrorsNameTheFileAndTheElement) {
 </robot>)");
   ExpectUrdfError(floating, {}, "joint 'free_flyer'", "floating joints are not supported");
 
-  const std::string negative = WriteFile("negative_mass.urdf", R"(<robot name="n">
+  const std::string negative = WriteModel("negative_mass.urdf", R"(<robot name="n">
   <link name="base"/>
   <joint name="j" type="revolute"><parent link="base"/><child link="arm"/>
     <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
@@ -682,7 +682,7 @@ TEST(RobotLoaderUrdf, ErrorsNameTheFileAndTheElement) {
 </robot>)");
   ExpectUrdfError(negative, {}, "joint 'j' (child link 'arm')", "mass': is negative");
 
-  const std::string triangle = WriteFile("triangle.urdf", R"(<robot name="t">
+  const std::string triangle = WriteModel("triangle.urdf", R"(<robot name="t">
   <link name="base"/>
   <joint name="j" type="revolute"><parent link="base"/><child link="arm"/>
     <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
@@ -692,7 +692,7 @@ TEST(RobotLoaderUrdf, ErrorsNameTheFileAndTheElement) {
 </robot>)");
   ExpectUrdfError(triangle, {}, "joint 'j' (child link 'arm')", "inertia': is not a rigid body's");
 
-  const std::string broken = WriteFile("broken.urdf", "<robot name=\"b\"><link name=\"a\"></robot>");
+  const std::string broken = WriteModel("broken.urdf", "<robot name=\"b\"><link name=\"a\"></robot>");
   ExpectUrdfError(broken, {}, "", "could not parse");
   ExpectUrdfError(heft::test::TestTmpPath("missing.urdf"), {}, "", "cannot open the file");
 }
@@ -780,9 +780,9 @@ TEST(RobotLoaderPresets, GravityTorquesAreFinite) {
 
 TEST(RobotLoaderDispatch, PresetsYamlAndUrdf) {
   ExpectSameModel(LoadRobotModel("ur5e"), RobotPreset("ur5e"));
-  const std::string yaml = WriteFile("dispatch.YAML", kFullYaml);
+  const std::string yaml = WriteModel("dispatch.YAML", kFullYaml);
   EXPECT_EQ(LoadRobotModel(yaml).name, "test_arm");
-  const std::string urdf = WriteFile("dispatch.urdf", R"(<robot name="one">
+  const std::string urdf = WriteModel("dispatch.urdf", R"(<robot name="one">
   <link name="base"/><link name="arm"/>
   <joint name="j" type="revolute"><parent link="base"/><child link="arm"/>
     <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>

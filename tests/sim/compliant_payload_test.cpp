@@ -22,7 +22,7 @@
 namespace heft {
 namespace {
 
-constexpr double kG = 9.81;
+using test::kG;
 
 Mat3 BoxInertia(double m, double a, double b, double c) {
   return (m / 12.0) * Vec3(b * b + c * c, a * a + c * c, a * a + b * b).asDiagonal().toDenseMatrix();

@@ -17,13 +17,13 @@ namespace heft {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr double kG = 9.80665;
+constexpr double kStandardGravity = 9.80665;
 constexpr double kDeg = kPi / 180.0;
 // Statistical checks at 4.5 standard deviations of the estimate (two-sided p ≈ 7e-6 each); for n
 // draws with known mean, n·s²/σ² is χ²(n), so s²/σ² ≈ N(1, 2/n).
 constexpr double kZ = 4.5;
 
-double OffGrid(double x, double step) { return std::abs(x / step - std::round(x / step)); }
+double OffStep(double x, double step) { return std::abs(x / step - std::round(x / step)); }
 
 template <typename F>
 std::string ErrorOf(F&& f) {
@@ -51,7 +51,7 @@ TEST(Encoder, QuantizationErrorIsUniformOverOneStep) {
     ASSERT_TRUE(enc.Sample(q, out));
     const double e = out[k % 6] - q[k % 6];
     EXPECT_LE(std::abs(e), 0.5 * step * (1 + 1e-12));
-    EXPECT_LT(OffGrid(out[k % 6], step), 1e-9);
+    EXPECT_LT(OffStep(out[k % 6], step), 1e-9);
     sum += e;
     sum_sq += e * e;
   }
@@ -97,7 +97,7 @@ TEST(Encoder, PresetsHaveTheirStepAndJitter) {
     double sum_sq = 0;
     for (int k = 0; k < n; ++k) {
       ASSERT_TRUE(enc.Sample(q, out));
-      for (int i = 0; i < 6; ++i) EXPECT_LT(OffGrid(out[i], step), 1e-6);
+      for (int i = 0; i < 6; ++i) EXPECT_LT(OffStep(out[i], step), 1e-6);
       sum_sq += (out - q).squaredNorm();
     }
     const double var = step * step * (1 + 1.0 / 12);
@@ -221,15 +221,15 @@ TEST(Imu, Bmi088PresetMatchesItsDatasheetClipsAndQuantizes) {
   // offsets ±20 mg, ±1 °/s; gyro bias stability 2 °/h.
   const ImuSpec s = ImuPreset("bmi088");
   EXPECT_EQ(s.rate_hz, 1000.0);
-  EXPECT_DOUBLE_EQ(s.accel_noise_density[0], 175e-6 * kG);
+  EXPECT_DOUBLE_EQ(s.accel_noise_density[0], 175e-6 * kStandardGravity);
   EXPECT_DOUBLE_EQ(s.gyro_noise_density[2], 0.014 * kDeg);
   EXPECT_EQ(s.accel_noise_bandwidth_hz, 280.0);
   EXPECT_EQ(s.gyro_noise_bandwidth_hz, 116.0);
-  EXPECT_DOUBLE_EQ(s.accel_range, 6 * kG);
+  EXPECT_DOUBLE_EQ(s.accel_range, 6 * kStandardGravity);
   EXPECT_DOUBLE_EQ(s.gyro_range, 1000 * kDeg);
-  EXPECT_DOUBLE_EQ(s.accel_resolution, kG / 5460);
+  EXPECT_DOUBLE_EQ(s.accel_resolution, kStandardGravity / 5460);
   EXPECT_DOUBLE_EQ(s.gyro_resolution, kDeg / 32.768);
-  EXPECT_DOUBLE_EQ(s.accel_turn_on_bias_sigma[1], 0.020 * kG);
+  EXPECT_DOUBLE_EQ(s.accel_turn_on_bias_sigma[1], 0.020 * kStandardGravity);
   EXPECT_DOUBLE_EQ(s.gyro_turn_on_bias_sigma[1], 1.0 * kDeg);
   EXPECT_DOUBLE_EQ(s.gyro_bias_random_walk[0] * std::sqrt(3600.0), 2.0 * kDeg / 3600);  // 2 °/h after 1 h
   EXPECT_TRUE(s.accel_bias_random_walk.isZero());
@@ -238,7 +238,7 @@ TEST(Imu, Bmi088PresetMatchesItsDatasheetClipsAndQuantizes) {
   EXPECT_EQ(cal.accel_noise_density, s.accel_noise_density);
 
   ImuModel imu(s, 5);
-  EXPECT_NEAR(imu.accel_sigma()[0], 175e-6 * kG * std::sqrt(280.0), 1e-15);
+  EXPECT_NEAR(imu.accel_sigma()[0], 175e-6 * kStandardGravity * std::sqrt(280.0), 1e-15);
   EXPECT_NEAR(imu.gyro_sigma()[0], 0.014 * kDeg * std::sqrt(116.0), 1e-15);
   // Beyond the range on every axis, both signs: clipped to the range (a whole number of LSBs:
   // 6·5460 and 1000·32.768), counted.
@@ -248,7 +248,7 @@ TEST(Imu, Bmi088PresetMatchesItsDatasheetClipsAndQuantizes) {
     SensorMotion m{Vec3::Constant(sign * 100.0), Vec3::Constant(sign * 30.0), Vec3::Zero()};
     ASSERT_TRUE(imu.Sample(k * 1e-3, m, r));
     for (int i = 0; i < 3; ++i) {
-      EXPECT_NEAR(r.specific_force_I[i], sign * 6 * kG, 1e-12);
+      EXPECT_NEAR(r.specific_force_I[i], sign * 6 * kStandardGravity, 1e-12);
       EXPECT_NEAR(r.w_WI_I[i], sign * 1000 * kDeg, 1e-12);
     }
   }
@@ -259,8 +259,8 @@ TEST(Imu, Bmi088PresetMatchesItsDatasheetClipsAndQuantizes) {
     const MotionState st = motion.Evaluate(k * 1e-3);
     ASSERT_TRUE(imu.Sample(st.t, st.motion(), r));
     for (int i = 0; i < 3; ++i) {
-      EXPECT_LT(OffGrid(r.specific_force_I[i], s.accel_resolution), 1e-6);
-      EXPECT_LT(OffGrid(r.w_WI_I[i], s.gyro_resolution), 1e-6);
+      EXPECT_LT(OffStep(r.specific_force_I[i], s.accel_resolution), 1e-6);
+      EXPECT_LT(OffStep(r.w_WI_I[i], s.gyro_resolution), 1e-6);
     }
   }
   EXPECT_EQ(imu.saturated_readings(), 10u);
@@ -284,7 +284,7 @@ TEST(Imu, WhiteNoiseHasTheDatasheetSigma) {
   }
   for (int i = 0; i < 3; ++i) {
     // Sheppard: + q²/12 (σ/q = 16 for the accelerometer, 4.9 for the gyro).
-    const double va = std::pow(175e-6 * kG, 2) * 280 + std::pow(s.accel_resolution, 2) / 12;
+    const double va = std::pow(175e-6 * kStandardGravity, 2) * 280 + std::pow(s.accel_resolution, 2) / 12;
     const double vg = std::pow(0.014 * kDeg, 2) * 116 + std::pow(s.gyro_resolution, 2) / 12;
     EXPECT_NEAR(ds2[i] / n / va, 1.0, kZ * std::sqrt(2.0 / n)) << "accel axis " << i;
     EXPECT_NEAR(dw2[i] / n / vg, 1.0, kZ * std::sqrt(2.0 / n)) << "gyro axis " << i;
@@ -310,7 +310,7 @@ TEST(Imu, TurnOnBiasIsDrawnPerSeedAndStaysConstant) {
     sg += imu.gyro_offset().squaredNorm();
   }
   const double n = 3.0 * sensors;
-  EXPECT_NEAR(sa / n / std::pow(0.020 * kG, 2), 1.0, kZ * std::sqrt(2.0 / n));
+  EXPECT_NEAR(sa / n / std::pow(0.020 * kStandardGravity, 2), 1.0, kZ * std::sqrt(2.0 / n));
   EXPECT_NEAR(sg / n / std::pow(1.0 * kDeg, 2), 1.0, kZ * std::sqrt(2.0 / n));
 }
 

@@ -14,11 +14,9 @@ namespace heft {
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string Tmp(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
-void Write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+void WritePayloadSource(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
 TEST(WorkshopTools, EmbeddedTableMatchesTheDataFile) {
   std::ifstream in(HEFT_SOURCE_DIR "/data/workshop_tools.json");
@@ -77,8 +75,8 @@ TEST(WorkshopTools, UnknownNameListsTheTools) {
 
 TEST(PayloadJson, RoundTripsExactly) {
   const RigidPayload p = MountedPayload(FindWorkshopTool("Hammer"));
-  const std::string path = Tmp("hammer.json");
-  Write(path, PayloadToJson(p, "Hammer"));
+  const std::string path = TestTmpPath("hammer.json");
+  WritePayloadSource(path, PayloadToJson(p, "Hammer"));
   const RigidPayload back = LoadPayloadJson(path);
   EXPECT_EQ(back.mass, p.mass);
   EXPECT_EQ(back.p_SoCm_S, p.p_SoCm_S);
@@ -88,8 +86,8 @@ TEST(PayloadJson, RoundTripsExactly) {
 }
 
 TEST(PayloadJson, AcceptsTheSixElementInertia) {
-  const std::string path = Tmp("six.json");
-  Write(path, R"({"mass": 1.5, "com": [0, 0, 0.05], "inertia_com": [0.01, 0, 0, 0.02, 0, 0.015]})");
+  const std::string path = TestTmpPath("six.json");
+  WritePayloadSource(path, R"({"mass": 1.5, "com": [0, 0, 0.05], "inertia_com": [0.01, 0, 0, 0.02, 0, 0.015]})");
   const RigidPayload p = LoadPayloadJson(path);
   EXPECT_EQ(p.I_Cm_S(1, 1), 0.02);
   EXPECT_EQ(p.I_Cm_S(2, 2), 0.015);
@@ -97,8 +95,8 @@ TEST(PayloadJson, AcceptsTheSixElementInertia) {
 
 TEST(PayloadJson, ErrorsNameTheFileAndTheField) {
   const auto message = [](const std::string& name, const std::string& text) {
-    const std::string path = Tmp(name);
-    Write(path, text);
+    const std::string path = TestTmpPath(name);
+    WritePayloadSource(path, text);
     try {
       LoadPayloadJson(path);
     } catch (const std::runtime_error& e) {
@@ -132,8 +130,8 @@ TEST(PayloadJson, ErrorsNameTheFileAndTheField) {
 // beyond double's range makes nlohmann::json throw out_of_range (406), not parse_error; it escaped
 // as an undocumented exception type instead of the runtime_error naming the file.
 TEST(PayloadJson, NumberBeyondDoubleIsAnErrorNamingTheFile) {
-  const std::string path = Tmp("huge.json");
-  Write(path, R"({"mass": 1e999, "com": [0, 0, 0], "inertia_com": [0.01, 0, 0, 0.01, 0, 0.01]})");
+  const std::string path = TestTmpPath("huge.json");
+  WritePayloadSource(path, R"({"mass": 1e999, "com": [0, 0, 0], "inertia_com": [0.01, 0, 0, 0.01, 0, 0.01]})");
   try {
     LoadPayloadJson(path);
     ADD_FAILURE() << "no error";

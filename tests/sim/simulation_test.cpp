@@ -20,9 +20,7 @@ namespace heft {
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string Tmp(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
 std::string Slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -51,11 +49,11 @@ TEST(Simulation, SameSeedSameLogByteForByteAndAnotherSeedDiffers) {
   o.sensor = FtSensorPreset("nadeau-moderate");
   o.encoder = EncoderPreset("abs-20bit", 6);
   o.seed = 11;
-  SimulateToLog(robot, Gripper(), trajectory, o, Tmp("a.csv"));
-  SimulateToLog(robot, Gripper(), trajectory, o, Tmp("b.csv"));
+  SimulateToLog(robot, Gripper(), trajectory, o, TestTmpPath("a.csv"));
+  SimulateToLog(robot, Gripper(), trajectory, o, TestTmpPath("b.csv"));
   o.seed = 12;
-  SimulateToLog(robot, Gripper(), trajectory, o, Tmp("c.csv"));
-  const std::string a = Slurp(Tmp("a.csv")), b = Slurp(Tmp("b.csv")), c = Slurp(Tmp("c.csv"));
+  SimulateToLog(robot, Gripper(), trajectory, o, TestTmpPath("c.csv"));
+  const std::string a = Slurp(TestTmpPath("a.csv")), b = Slurp(TestTmpPath("b.csv")), c = Slurp(TestTmpPath("c.csv"));
   EXPECT_GT(a.size(), 100000u);
   EXPECT_EQ(a, b);
   EXPECT_NE(a, c);
@@ -66,14 +64,15 @@ TEST(Simulation, IdealJointLogGivesThePayloadBack) {
   const RigidPayload truth = Gripper();
   SimulationOptions o;
   o.duration_s = 5.0;
-  const SimulationReport report = SimulateToLog(robot, truth, SinesTrajectory(6, 5, 5.0), o, Tmp("ideal_joint.csv"));
+  const SimulationReport report =
+      SimulateToLog(robot, truth, SinesTrajectory(6, 5, 5.0), o, TestTmpPath("ideal_joint.csv"));
   EXPECT_EQ(report.steps, 5000u);
   EXPECT_EQ(report.rows, 5001u);
   EXPECT_EQ(report.torque_limit_hits, 0u);
   EXPECT_LT(report.max_tracking_error, 1e-6);  // an exact controller model
   LogEstimationOptions e;
   e.robot = robot;
-  const EstimationResult r = EstimateFromLog(Tmp("ideal_joint.csv"), e);
+  const EstimationResult r = EstimateFromLog(TestTmpPath("ideal_joint.csv"), e);
   EXPECT_EQ(r.samples_used, 5001u);
   EXPECT_LT(MaxRelativeError(r.phi, truth), 1e-9);
 }
@@ -84,8 +83,8 @@ TEST(Simulation, IdealSensorFrameLogGivesThePayloadBack) {
   SimulationOptions o;
   o.duration_s = 5.0;
   o.frame = LogFrame::kSensor;
-  SimulateToLog(robot, truth, SinesTrajectory(7, 6, 5.0), o, Tmp("ideal_sensor.csv"));
-  const EstimationResult r = EstimateFromLog(Tmp("ideal_sensor.csv"), LogEstimationOptions{});
+  SimulateToLog(robot, truth, SinesTrajectory(7, 6, 5.0), o, TestTmpPath("ideal_sensor.csv"));
+  const EstimationResult r = EstimateFromLog(TestTmpPath("ideal_sensor.csv"), LogEstimationOptions{});
   EXPECT_LT(MaxRelativeError(r.phi, truth), 1e-9);
 }
 
@@ -95,12 +94,12 @@ TEST(Simulation, SensorBiasComesBackWithTheSixteenParameterEstimate) {
   SimulationOptions o;
   o.duration_s = 5.0;
   o.sensor.bias << 1.5, -0.7, 3.0, 0.05, -0.02, 0.1;
-  const SimulationReport report = SimulateToLog(robot, truth, SinesTrajectory(6, 7, 5.0), o, Tmp("bias.csv"));
+  const SimulationReport report = SimulateToLog(robot, truth, SinesTrajectory(6, 7, 5.0), o, TestTmpPath("bias.csv"));
   EXPECT_EQ(report.initial_offset, o.sensor.bias);
   LogEstimationOptions e;
   e.robot = robot;
   e.bias = true;
-  const EstimationResult r = EstimateFromLog(Tmp("bias.csv"), e);
+  const EstimationResult r = EstimateFromLog(TestTmpPath("bias.csv"), e);
   ASSERT_TRUE(r.bias.has_value());
   EXPECT_LT((*r.bias - o.sensor.bias).cwiseAbs().maxCoeff(), 1e-8);
   EXPECT_LT(MaxRelativeError(r.phi, truth), 1e-8);
@@ -112,7 +111,8 @@ TEST(Simulation, SensorRateSetsTheRowsAndAWrongControllerModelIsReported) {
   o.duration_s = 3.0;
   o.sensor.rate_hz = 100.0;
   o.controller_payload_error = 0.2;
-  const SimulationReport report = SimulateToLog(robot, Gripper(), SinesTrajectory(6, 8, 3.0), o, Tmp("rate.csv"));
+  const SimulationReport report =
+      SimulateToLog(robot, Gripper(), SinesTrajectory(6, 8, 3.0), o, TestTmpPath("rate.csv"));
   EXPECT_EQ(report.rows, 301u);
   EXPECT_GT(report.max_tracking_error, 1e-5);  // 20 % payload error: the arm lags, and it is reported
   EXPECT_LT(report.max_tracking_error, 0.1);
@@ -122,7 +122,7 @@ TEST(Simulation, TruthJsonIsThePayloadFileFormat) {
   const RigidPayload truth = MountedPayload(FindWorkshopTool("Pliers"));
   SimulationReport report;
   report.initial_offset << 1, 2, 3, 4, 5, 6;
-  const std::string path = Tmp("truth.json");
+  const std::string path = TestTmpPath("truth.json");
   std::ofstream(path) << TruthJson(truth, report, "Pliers");
   const RigidPayload back = LoadPayloadJson(path);
   EXPECT_EQ(back.mass, truth.mass);
@@ -133,12 +133,15 @@ TEST(Simulation, TruthJsonIsThePayloadFileFormat) {
 TEST(Simulation, BadOptionsAreRefused) {
   const RobotModel robot = RobotPreset("ur5e");
   SimulationOptions o;
-  EXPECT_THROW(SimulateToLog(robot, Gripper(), SinesTrajectory(7, 1, 1.0), o, Tmp("x.csv")), std::invalid_argument);
+  EXPECT_THROW(SimulateToLog(robot, Gripper(), SinesTrajectory(7, 1, 1.0), o, TestTmpPath("x.csv")),
+               std::invalid_argument);
   o.rate_hz = 20000;
-  EXPECT_THROW(SimulateToLog(robot, Gripper(), SinesTrajectory(6, 1, 1.0), o, Tmp("x.csv")), std::invalid_argument);
+  EXPECT_THROW(SimulateToLog(robot, Gripper(), SinesTrajectory(6, 1, 1.0), o, TestTmpPath("x.csv")),
+               std::invalid_argument);
   o.rate_hz = 1000;
   o.sensor.rate_hz = 7000;
-  EXPECT_THROW(SimulateToLog(robot, Gripper(), SinesTrajectory(6, 1, 1.0), o, Tmp("x.csv")), std::invalid_argument);
+  EXPECT_THROW(SimulateToLog(robot, Gripper(), SinesTrajectory(6, 1, 1.0), o, TestTmpPath("x.csv")),
+               std::invalid_argument);
 }
 
 }  // namespace

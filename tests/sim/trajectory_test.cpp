@@ -25,7 +25,7 @@ std::string TmpPath(const std::string& name) {
   return heft::test::TestTmpPath(name);
 }
 
-void Write(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
+void WriteTrajectory(const std::string& path, const std::string& text) { std::ofstream(path) << text; }
 
 /// Largest |q̇ − Dq| and |q̈ − D²q| over `times`, with central differences of q (step h), each relative
 /// to max(1, the largest |q̇| or |q̈| seen).
@@ -378,7 +378,7 @@ TEST(FileTrajectory, ErrorsNameFileLineAndField) {
   };
   for (const Bad& c : cases) {
     const std::string path = TmpPath("bad.csv");
-    Write(path, c.text);
+    WriteTrajectory(path, c.text);
     try {
       FileTrajectory traj(path);
       ADD_FAILURE() << "no error for: " << c.text;
@@ -394,11 +394,11 @@ TEST(FileTrajectory, ErrorsNameFileLineAndField) {
     }
   }
   const std::string path = TmpPath("dof.csv");
-  Write(path, "t,q1,q2\n0,0,0\n1,1,1\n");
+  WriteTrajectory(path, "t,q1,q2\n0,0,0\n1,1,1\n");
   EXPECT_THROW(FileTrajectory(path, 6), LogFormatError);
   EXPECT_THROW(FileTrajectory(TmpPath("does_not_exist.csv")), LogFormatError);
   // CRLF, a byte-order mark, spaces and comments are fine.
-  Write(path, "\xEF\xBB\xBF# written by hand\r\nt, q1\r\n0, 1\r\n0.5,+2\r\n1 ,3\r\n");
+  WriteTrajectory(path, "\xEF\xBB\xBF# written by hand\r\nt, q1\r\n0, 1\r\n0.5,+2\r\n1 ,3\r\n");
   const FileTrajectory ok(path, 1);
   EXPECT_EQ(ok.rows(), 3u);
 }

@@ -60,9 +60,7 @@ namespace heft {
 namespace {
 
 /// A file of this test's own (tests/support/test_tmp.hpp).
-std::string Tmp(const std::string& name) {
-  return heft::test::TestTmpPath(name);
-}
+using ::heft::test::TestTmpPath;
 
 struct Errors {
   double mass, com_mm, inertia;
@@ -175,7 +173,7 @@ TEST(WorkshopToolsRecovery, EveryToolFromAJointSpaceLogAtTheLowNoiseLevel) {
     o.duration_s = design.trajectory.duration();
     o.sensor = sensor;
     o.seed = ++seed;
-    const std::string path = Tmp("tool.csv");
+    const std::string path = TestTmpPath("tool.csv");
     const SimulationReport report = SimulateToLog(robot, truth, design.trajectory, o, path);
     EXPECT_EQ(report.torque_limit_hits, 0u) << tool.name;
     LogEstimationOptions e;

@@ -4,10 +4,27 @@
 
 #include "heft/core/types.hpp"
 #include "heft/inertia/inertial_parameters.hpp"
+#include "heft/model/regressor.hpp"
 #include "heft/model/rigid_payload.hpp"
 #include "heft/model/sensor_motion.hpp"
 
 namespace heft::test {
+
+/// The gravity the compliant-item and estimator tests simulate with (m/s²).
+inline constexpr double kG = 9.81;
+
+/// The inertia about its centre of a solid box of mass m and edges a, b, c along x, y, z.
+inline Mat3 BoxInertia(double m, double a, double b, double c) {
+  return (m / 12.0) * Vec3(b * b + c * c, a * a + c * c, a * a + b * b).asDiagonal().toDenseMatrix();
+}
+
+/// The regressor Y(m) of N parameters (10: inertial only, 16: with the sensor's offsets).
+template <int N>
+RegressorMatrix<N> Y(const SensorMotion& m) {
+  RegressorMatrix<N> y;
+  Regressor<N>(m, y);
+  return y;
+}
 
 /// A random rotation (uniform on SO(3)).
 Mat3 RandomRotation(std::mt19937_64& rng);
