@@ -93,6 +93,8 @@ constexpr std::size_t kBatches = 16, kRowsPerBatch = 256;
 /// --netft: the sleep between two batches of records while records arrive (the latency it adds,
 /// at most), and the longest wait for the socket when none came (docs/netft.md, "CPU and latency").
 constexpr double kNetFtBatchWaitS = 0.002, kNetFtIdleWaitS = 0.002;
+/// --netft: while the box stays silent, stderr says so again this often (after the first second).
+constexpr double kNetFtReminderS = 5.0;
 /// The diagnostic code heft live adds when input was lost before the estimator (docs/diagnostics.md,
 /// "input_dropped"); only heft live raises it.
 inline constexpr std::string_view kDiagnosticInputDropped = "input_dropped";
@@ -177,6 +179,8 @@ class LiveRun {
   int StoppedBeforeAnySample();
   /// --netft: tells on stderr that no record came for a second (none yet, or none any more).
   void ReportNetFtSilence(bool had_records) const;
+  /// --netft: tells on stderr that the silence goes on, `seconds` after the last record (or the start).
+  void ReportNetFtSilenceGoesOn(bool had_records, double seconds) const;
 
   const LiveArgs& args_;
   const CLI::App* cmd_;
@@ -545,6 +549,13 @@ void LiveRun::ReportNetFtSilence(bool had_records) const {
                static_cast<unsigned long long>(s.socket_errors), args_.netft_port);
 }
 
+void LiveRun::ReportNetFtSilenceGoesOn(bool had_records, double seconds) const {
+  std::fprintf(stderr,
+               "heft live: still no record from the Net F/T at %s:%d, %.0f s after %s (%llu datagrams received)\n",
+               args_.netft.c_str(), args_.netft_port, seconds, had_records ? "its last one" : "the start request",
+               static_cast<unsigned long long>(netft_->statistics().datagrams));
+}
+
 int LiveRun::StoppedBeforeAnySample() {
   // Stopping is not an error (exit 0, as after any SIGINT / SIGTERM), but a reader of the lines
   // must learn that nothing was estimated: the final line says so.
@@ -703,7 +714,9 @@ int LiveRun::Run() {
     rdt_clock_ = std::make_unique<RdtStampClock>(clock_options);
     netft_->Start();
     double last_data = SteadySeconds();
-    bool any_record = false, silence_reported = false;  // a silence is told once on stderr, and its end
+    // A silence is told on stderr after a second, again every kNetFtReminderS while it lasts, and its end.
+    bool any_record = false, silence_reported = false;
+    double silent_since = last_data, next_reminder = 0.0;
     NetFtSample ft;
     LogSample joined;
     std::vector<JointState> taken;
@@ -736,10 +749,17 @@ int LiveRun::Run() {
           silence_reported = false;
         }
         any_record = true;
-      } else if (SteadySeconds() - last_data > 1.0) {
+      } else if (const double now = SteadySeconds(); now - last_data > 1.0) {
         netft_->Start();  // the start request may have been lost
-        last_data = SteadySeconds();
-        if (!silence_reported) ReportNetFtSilence(any_record);
+        if (!silence_reported) {
+          ReportNetFtSilence(any_record);
+          silent_since = last_data;
+          next_reminder = now + kNetFtReminderS;
+        } else if (now >= next_reminder) {
+          ReportNetFtSilenceGoesOn(any_record, now - silent_since);
+          next_reminder += kNetFtReminderS;
+        }
+        last_data = now;
         silence_reported = true;
       }
       bool joints_left = false;

@@ -748,9 +748,9 @@ TEST(LiveCli, NetFtWrenchJoinedWithJointStatesFromStdin) {
 }
 
 // A box that does not answer (wrong address, RDT output off: here a bound UDP port that never
-// replies) is told on stderr after a second, while joint states keep coming, not only when the input
-// ends; the end then names the Net F/T as the reason nothing was estimated. A box that streams raises
-// no such message (NetFtWrenchJoinedWithJointStatesFromStdin).
+// replies) is told on stderr after a second and again every 5 s, while joint states keep coming, not only when the
+// input ends; the end then names the Net F/T as the reason nothing was estimated. A box that streams raises no such
+// message (NetFtWrenchJoinedWithJointStatesFromStdin).
 TEST(LiveCli, NetFtWithNoBoxAnsweringSaysSoWhileWaitingAndAtTheEnd) {
   const heft::test::SilentUdpPort silent;
   const int port = silent.port();
@@ -775,6 +775,22 @@ TEST(LiveCli, NetFtWithNoBoxAnsweringSaysSoWhileWaitingAndAtTheEnd) {
   std::printf("told after %.2f s of silence\n", told_after);
   ASSERT_GT(told_after, 0.0) << "no message on stderr in 30 s: " << ReadFile(err);
   EXPECT_GE(told_after, 0.9);  // not before the second of silence has passed
+  // And it keeps saying so: again 5 s later while the silence lasts.
+  double reminded_after = -1.0;
+  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(40)) {
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    std::snprintf(line, sizeof line, "%.9f,0.3,-1.2,1.4,-1.7,-1.5,0.4\n", t);
+    ASSERT_TRUE(live.Write(line));
+    if (ReadFile(err).find("still no record from the Net F/T at 127.0.0.1:" + std::to_string(port)) !=
+        std::string::npos) {
+      reminded_after = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::printf("told again after %.2f s of silence\n", reminded_after);
+  ASSERT_GT(reminded_after, 0.0) << "no second message on stderr in 40 s: " << ReadFile(err);
+  EXPECT_GE(reminded_after - told_after, 4.5);  // not more often than every 5 s
   live.CloseInput();
   EXPECT_EQ(live.Wait(), 1);
   const std::string e = ReadFile(err);
