@@ -4,8 +4,8 @@
 #   scripts/install_deps.sh          everything: build, tests, benchmarks, Python module, fuzzing
 #   scripts/install_deps.sh --core   only what the library and the heft CLI need to build and run
 #                                    (scripts/demo.sh; on a fresh Debian 12, debootstrap --variant=minbase
-#                                    bookworm with 88 packages, it installs 101 packages with their
-#                                    dependencies, against 765 for the whole set; README.md)
+#                                    bookworm with 88 packages, it installs 102 packages with their
+#                                    dependencies, against 766 for the whole set; README.md)
 set -euo pipefail
 
 # The library and the CLI (scripts/build.sh --core).
