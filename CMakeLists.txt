@@ -187,7 +187,7 @@ heft_layer(pipeline DEPENDS core io robot compliant LIBRARIES nlohmann_json::nlo
   src/pipeline/bag_input.cpp
 )
 # Every layer above core compiles as unity units (CMake's UNITY_BUILD: each unit #includes up to 8 of
-# its sources), which share the headers' parse and the templates' instantiation; units at another -O
+# its sources), which share the headers' parse and the templates' instantiation; sources at another -O
 # stay out of them (CMake leaves out sources with COMPILE_OPTIONS). core does not: its estimation sources
 # instantiate Eigen's decompositions at many fixed sizes, and as one unit g++ takes longer than one by
 # one. A layer's sources keep their file-local names distinct so that they can share a unit.
