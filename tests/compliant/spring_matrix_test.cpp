@@ -16,10 +16,12 @@
 #include <vector>
 
 #include "heft/compliant/spring_identification.hpp"
+#include "heft/pipeline/log_estimation.hpp"
 #include "heft/pipeline/spring_log.hpp"
 #include "heft/robot/robot.hpp"
 #include "heft/robot/robot_loader.hpp"
 #include "heft/sim/compliant_payload.hpp"
+#include "heft/sim/ft_sensor.hpp"
 #include "heft/sim/simulation.hpp"
 #include "heft/sim/trajectory.hpp"
 #include "support/test_tmp.hpp"
@@ -89,8 +91,9 @@ double TrueSwing(const heft::CompliantPayload& p, const std::vector<heft::Spring
   return swing;
 }
 
-TEST(SpringMatrix, EveryRobotMotionIsIdentifiedOrRefusedWithAReason) {
-  const std::vector<CaseSpringMatrix> cases = {
+/// The motions of the matrix: each UR5e and Panda joint alone, beside and above, Fourier, stop-and-go.
+std::vector<CaseSpringMatrix> MatrixCases() {
+  return {
       // UR5e, each joint alone, item below, alternating frequency ratio and log kind.
       {"ur5e", "sine", 0, 1.0, 0.05, Placement::kBelow, false},
       {"ur5e", "sine", 1, 0.5, 0.15, Placement::kBelow, true},
@@ -117,41 +120,59 @@ TEST(SpringMatrix, EveryRobotMotionIsIdentifiedOrRefusedWithAReason) {
       {"ur5e", "stop-and-go", 0, 0.0, 0.0, Placement::kBelow, true},
       {"panda", "stop-and-go", 0, 0.0, 0.0, Placement::kAbove, false},
   };
+}
+
+/// A case's robot and item; SimulateMatrixCase writes its log (200 Hz, 8–10 s, `sensor`'s noise) to a path.
+struct MatrixLog {
+  heft::RobotModel model;
+  heft::CompliantPayload item;
+};
+
+MatrixLog SimulateMatrixCase(const CaseSpringMatrix& k, std::size_t c, const heft::FtSensorSpec& sensor,
+                             const std::string& path) {
+  const heft::RobotModel model = heft::RobotPreset(k.robot);
+  const heft::Robot robot(model);
+  const heft::JointVector q0 = RestPose(model);
+  heft::RobotData data;
+  const heft::Pose X = robot.SensorPose(q0, data);
+  const Vec3 down_S = X.linear().transpose() * Vec3(0, 0, -1);
+  const heft::CompliantPayload item = ItemSpringMatrix(down_S, k.placement);
+  const double c_down = item.com_A.dot(down_S);
+  const double I = 1.1e-4 + item.mass * item.com_A.squaredNorm();
+  const double w0 = std::sqrt((0.5 + item.mass * kG * c_down) / I);
+  const double duration = 8.0;
+  std::unique_ptr<heft::Trajectory> trajectory;
+  if (std::string(k.motion) == "sine") {
+    trajectory =
+        std::make_unique<heft::SineTrajectory>(q0, k.joint, k.amplitude, k.ratio * w0 / (2 * M_PI), duration, 1.5);
+  } else if (std::string(k.motion) == "fourier") {
+    heft::FourierSpec spec;
+    spec.dof = static_cast<int>(q0.size());
+    spec.period = duration;
+    spec.periods = 1;
+    auto f = std::make_unique<heft::FourierTrajectory>(heft::FourierTrajectory::Random(spec, q0, 7 + c));
+    heft::ScaleToLimits(*f, model, 0.5);
+    trajectory = std::move(f);
+  } else {
+    trajectory = std::make_unique<heft::StopAndGoTrajectory>(heft::StopAndGoTrajectory::Random(model, 4, 11 + c));
+  }
+  heft::SimulationOptions o;
+  o.duration_s = std::min(trajectory->duration(), 10.0);
+  o.rate_hz = 200.0;
+  o.sensor = sensor;
+  o.frame = k.joint_space ? heft::LogFrame::kJoint : heft::LogFrame::kSensor;
+  heft::SimulateToLog(model, item, *trajectory, o, path);
+  return {model, item};
+}
+
+TEST(SpringMatrix, EveryRobotMotionIsIdentifiedOrRefusedWithAReason) {
+  const std::vector<CaseSpringMatrix> cases = MatrixCases();
   const std::filesystem::path dir = heft::test::TestTmpDir();
   int counted = 0, answered = 0, refused = 0;
   for (std::size_t c = 0; c < cases.size(); ++c) {
     const CaseSpringMatrix& k = cases[c];
-    const heft::RobotModel model = heft::RobotPreset(k.robot);
-    const heft::Robot robot(model);
-    const heft::JointVector q0 = RestPose(model);
-    heft::RobotData data;
-    const heft::Pose X = robot.SensorPose(q0, data);
-    const Vec3 down_S = X.linear().transpose() * Vec3(0, 0, -1);
-    const heft::CompliantPayload item = ItemSpringMatrix(down_S, k.placement);
-    const double c_down = item.com_A.dot(down_S);
-    const double I = 1.1e-4 + item.mass * item.com_A.squaredNorm();
-    const double w0 = std::sqrt((0.5 + item.mass * kG * c_down) / I);
-    const double duration = 8.0;
-    std::unique_ptr<heft::Trajectory> trajectory;
-    if (std::string(k.motion) == "sine") {
-      trajectory = std::make_unique<heft::SineTrajectory>(q0, k.joint, k.amplitude, k.ratio * w0 / (2 * M_PI), duration, 1.5);
-    } else if (std::string(k.motion) == "fourier") {
-      heft::FourierSpec spec;
-      spec.dof = static_cast<int>(q0.size());
-      spec.period = duration;
-      spec.periods = 1;
-      auto f = std::make_unique<heft::FourierTrajectory>(heft::FourierTrajectory::Random(spec, q0, 7 + c));
-      heft::ScaleToLimits(*f, model, 0.5);
-      trajectory = std::move(f);
-    } else {
-      trajectory = std::make_unique<heft::StopAndGoTrajectory>(heft::StopAndGoTrajectory::Random(model, 4, 11 + c));
-    }
-    heft::SimulationOptions o;
-    o.duration_s = std::min(trajectory->duration(), 10.0);
-    o.rate_hz = 200.0;
-    o.frame = k.joint_space ? heft::LogFrame::kJoint : heft::LogFrame::kSensor;
     const std::string path = (dir / ("case" + std::to_string(c) + ".csv")).string();
-    heft::SimulateToLog(model, item, *trajectory, o, path);
+    const auto [model, item] = SimulateMatrixCase(k, c, heft::FtSensorSpec{}, path);
     heft::SpringLogOptions lo;
     if (k.joint_space) lo.robot = model;
     const heft::SpringLog log = heft::ReadSpringSamples(path, lo);
@@ -192,6 +213,43 @@ TEST(SpringMatrix, EveryRobotMotionIsIdentifiedOrRefusedWithAReason) {
   std::printf("%d logs swing beyond 0.05 rad: %d answered, %d refused\n", counted, answered, refused);
   EXPECT_GE(counted, 18);
   EXPECT_GE(answered, (4 * counted) / 5);
+}
+
+/// Must-hold 4 over the same motions: `heft estimate`'s rigid fit of every log whose item swings by
+/// more than 0.05 rad, at Nadeau et al.'s low noise, raises a warning whose remedy names `heft spring`
+/// (`swinging`, or `model_misfit` / `projection_large`, which name it among their causes). The
+/// swing is the noise-free log's; the estimate is of the same motion with the sensor's noise.
+TEST(SpringMatrix, EstimateOnEverySwingingLogNamesHeftSpring) {
+  const std::vector<CaseSpringMatrix> cases = MatrixCases();
+  const std::filesystem::path dir = heft::test::TestTmpDir();
+  int swinging = 0;
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    const CaseSpringMatrix& k = cases[c];
+    const std::string exact = (dir / ("named" + std::to_string(c) + ".csv")).string();
+    const std::string noisy = (dir / ("named" + std::to_string(c) + "_noisy.csv")).string();
+    const auto [model, item] = SimulateMatrixCase(k, c, heft::FtSensorSpec{}, exact);
+    (void)SimulateMatrixCase(k, c, heft::FtSensorPreset("nadeau-low"), noisy);
+    heft::SpringLogOptions lo;
+    if (k.joint_space) lo.robot = model;
+    const double swing = TrueSwing(item, heft::ReadSpringSamples(exact, lo).samples);
+    heft::LogEstimationOptions eo;
+    if (k.joint_space) eo.robot = model;
+    const heft::EstimationResult r = heft::EstimateFromLog(noisy, eo);
+    std::string named, codes;
+    for (const heft::Diagnostic& d : r.diagnostics) {
+      codes += " " + d.code;
+      if (d.severity != heft::DiagnosticSeverity::kInfo && d.remedy.find("heft spring") != std::string::npos) {
+        named += " " + d.code;
+      }
+    }
+    std::printf("case %2zu %-5s %-11s j%d swing %.3f rad: diagnostics%s; naming heft spring:%s\n", c, k.robot, k.motion,
+                k.joint + 1, swing, codes.c_str(), named.empty() ? " none" : named.c_str());
+    if (swing > 0.05) {
+      ++swinging;
+      EXPECT_FALSE(named.empty()) << "case " << c << " (swing " << swing << " rad):" << codes;
+    }
+  }
+  EXPECT_GE(swinging, 18);
 }
 
 }  // namespace
