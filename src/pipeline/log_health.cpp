@@ -102,11 +102,8 @@ void SecondDifferenceNoise::Push(const NoiseSignal& u) noexcept {
       }
     }
     ++terms;
-    // sum += d·dᵀ on the lower triangle, mirrored (the matrix is symmetric).
+    // sum += d·dᵀ on the lower triangle (covariance() mirrors it: the matrix is symmetric).
     for (int j = 0; j < 12; ++j) sum.col(j).tail(12 - j) += d.tail(12 - j) * d[j];
-    for (int j = 0; j < 12; ++j) {
-      for (int i = j + 1; i < 12; ++i) sum(j, i) = sum(i, j);
-    }
   }
   prev[1] = prev[0];
   prev[0] = u;

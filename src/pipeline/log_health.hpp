@@ -36,12 +36,15 @@ struct SecondDifferenceNoise {
   NoiseSignal prev[2] = {NoiseSignal::Zero(), NoiseSignal::Zero()};
   int seen = 0;
   std::size_t terms = 0;
-  NoiseCovariance sum = NoiseCovariance::Zero();  ///< Σ Δ²u·Δ²uᵀ over the terms
+  /// Σ Δ²u·Δ²uᵀ over the terms, on and below the diagonal (what is above it is not kept up).
+  NoiseCovariance sum = NoiseCovariance::Zero();
 
   void Push(const NoiseSignal& u) noexcept;
-  /// E[Δ²u·Δ²uᵀ]/6; zero before the first term.
+  /// E[Δ²u·Δ²uᵀ]/6 (symmetric); zero before the first term.
   NoiseCovariance covariance() const noexcept {
-    return terms == 0 ? NoiseCovariance::Zero() : NoiseCovariance(sum / (6.0 * static_cast<double>(terms)));
+    if (terms == 0) return NoiseCovariance::Zero();
+    NoiseCovariance full = sum.selfadjointView<Eigen::Lower>();
+    return full / (6.0 * static_cast<double>(terms));
   }
 
   template <class Archive>
