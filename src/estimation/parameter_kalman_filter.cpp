@@ -7,6 +7,7 @@
 
 #include "heft/inertia/inertial_parameters.hpp"
 #include "option_checks.hpp"
+#include "row_products.hpp"
 
 namespace heft {
 
@@ -79,7 +80,7 @@ UpdateStatus ParameterKalmanFilter<N>::Update(const RegressorMatrix<N>& Y, const
     info = (0.5 * (info + info.transpose())).eval();
     ParamVector<N> eta;
     eta.noalias() = info * state_.theta();
-    info.noalias() += YtW * Y;
+    detail::AddProductInOrder(YtW, Y, info);  // info += YᵀW·Y
     eta.noalias() += YtW * F;
     return state_.CommitIfFinite(info, eta);
   }

@@ -12,6 +12,7 @@
 #include <string>
 
 #include "option_checks.hpp"
+#include "row_products.hpp"
 
 namespace heft {
 
@@ -97,7 +98,7 @@ UpdateStatus RecursiveLeastSquares<N>::UpdateWithWeights(const RegressorMatrix<N
     // Into temporaries: the state changes only if the result is finite.
     ParamMatrix<N> info = state_.current_info() - (1.0 - lambda) * seen;
     ParamVector<N> eta = state_.current_eta() - (1.0 - lambda) * (seen * theta);
-    info.noalias() += YtW * Y;
+    detail::AddProductInOrder(YtW, Y, info);  // info += YᵀW·Y
     eta.noalias() += YtW * F;
     return state_.CommitIfFinite(info, eta);
   }

@@ -14,6 +14,7 @@
 
 #include "heft/estimation/information_solve.hpp"
 #include "heft/inertia/inertial_parameters.hpp"
+#include "row_products.hpp"
 #include "heft/model/regressor.hpp"
 #include "option_checks.hpp"
 
@@ -311,7 +312,7 @@ UpdateStatus RecursiveTotalLeastSquares<N>::Update(const RegressorMatrix<N>& Y, 
   const Eigen::Matrix<double, N + 1, 6> MtW = M.transpose() * weight_.asDiagonal();
   Aug A = lambda * info_;
   if (lambda < 1.0) A += prior_forget_;
-  A.noalias() += MtW * M;
+  detail::AddProductInOrder(MtW, M, A);  // A += MtW·M
   const double count = lambda * count_ + 1.0;
   const Mat3 omega = lambda * omega_moments_ + OmegaOuterFromRegressor<N>(Y);
   Aug C;

@@ -1,5 +1,5 @@
-// Internal to the batch estimators: the per-channel sums Σ y_c·y_cᵀ and Σ y_c·F_c over the rows y_c
-// of a regressor. Not installed.
+// Internal to the estimators: the per-channel sums Σ y_c·y_cᵀ and Σ y_c·F_c over the rows y_c of a
+// regressor, and the small fixed-size product the recursive updates add. Not installed.
 #pragma once
 
 #include "heft/core/types.hpp"
@@ -36,6 +36,23 @@ void AddRowProducts(const RegressorMatrix<N>& Y, const Vec6& F, ParamMatrix<N> (
         rhs[c][j] += y[j] * F[c];
       }
     }
+  }
+}
+
+/// dst += a·b, each entry as Eigen's GEMM kernel computes it: the sum over k in order from zero,
+/// (((0 + a_i0·b_0j) + a_i1·b_1j) + …), then added to dst_ij — the same bits as
+/// `dst.noalias() += a * b` (test RowProducts.AddProductInOrderEqualsEigensProductBitForBit, for the
+/// sizes the estimators use), without the packing GEMM does first, which for a 6-deep product of a
+/// few rows costs more than the products. (Eigen's lazyProduct is not a substitute: where a packet
+/// straddles two columns of an odd-sized result it sums those entries in another order.)
+/// Allocation-free.
+template <int R, int K, int C>
+void AddProductInOrder(const Eigen::Matrix<double, R, K>& a, const Eigen::Matrix<double, K, C>& b,
+                       Eigen::Matrix<double, R, C>& dst) noexcept {
+  for (int j = 0; j < C; ++j) {
+    Eigen::Matrix<double, R, 1> s = Eigen::Matrix<double, R, 1>::Zero();
+    for (int k = 0; k < K; ++k) s += a.col(k) * b(k, j);
+    dst.col(j) += s;
   }
 }
 

@@ -56,6 +56,34 @@ TEST(RowProducts, EqualTheWholeOuterProductsBitForBitWhateverTheRowsSupport) {
   }
 }
 
+/// detail::AddProductInOrder(a, b, dst) against `dst.noalias() += a * b` (Eigen's GEMM for these
+/// sizes) on badly scaled entries with exact zeros among them, as regressors have, and signed zeros
+/// in dst: the same bits in every entry.
+template <int R, int C>
+void CheckProductInOrder(std::mt19937_64& rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int trial = 0; trial < 3000; ++trial) {
+    Eigen::Matrix<double, R, 6> a;
+    Eigen::Matrix<double, 6, C> b;
+    Eigen::Matrix<double, R, C> eigen, ours;
+    for (int i = 0; i < a.size(); ++i) a.data()[i] = i % 3 == trial % 3 ? 0.0 : normal(rng) * std::exp(4 * normal(rng));
+    for (int i = 0; i < b.size(); ++i) b.data()[i] = i % 4 == trial % 4 ? 0.0 : normal(rng) * std::exp(4 * normal(rng));
+    for (int i = 0; i < eigen.size(); ++i) eigen.data()[i] = i % 5 == 0 ? -0.0 : normal(rng);
+    ours = eigen;
+    eigen.noalias() += a * b;
+    detail::AddProductInOrder(a, b, ours);
+    ASSERT_EQ(0, std::memcmp(eigen.data(), ours.data(), sizeof(eigen))) << R << "x6x" << C << ", trial " << trial;
+  }
+}
+
+TEST(RowProducts, AddProductInOrderEqualsEigensProductBitForBit) {
+  std::mt19937_64 rng(17);
+  CheckProductInOrder<10, 10>(rng);  // Kalman filter, RLS: YᵀW·Y, N = 10
+  CheckProductInOrder<16, 16>(rng);  // N = 16
+  CheckProductInOrder<11, 11>(rng);  // RTLS: MᵀW·M with M = [Y F]
+  CheckProductInOrder<17, 17>(rng);
+}
+
 using test::Y;
 
 TEST(BatchLeastSquares, RecoversNoiseFreeParametersTo1e8) {
