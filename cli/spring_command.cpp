@@ -108,8 +108,8 @@ Runner AddSpringCommand(CLI::App& app) {
       o.tool = LoadPayloadJson(args->tool);
       o.estimate_pivot = args->pivot.empty() || args->pivot == "estimate";
       if (o.estimate_pivot) {
-        if (method->count() == 0) args->method = "time";
-        if (args->method != "time") {
+        if (method->count() == 0) args->method = ToString(SpringMethod::kTime);
+        if (ParseSpringMethod(args->method) != SpringMethod::kTime) {
           throw std::invalid_argument("--method " + args->method +
                                       " needs the pivot (--pivot x,y,z); only --method time estimates it");
         }
@@ -132,9 +132,7 @@ Runner AddSpringCommand(CLI::App& app) {
       const std::vector<SpringSample>& samples = log.samples;
       const auto identify = [&]() {
         try {
-          return args->method == "sine"    ? IdentifySpringSine(samples, o)
-                 : args->method == "sweep" ? IdentifySpringSweep(samples, o)
-                                           : IdentifySpringTime(samples, o);
+          return IdentifySpring(ParseSpringMethod(args->method), samples, o);
         } catch (const SpringIdentificationError& err) {
           if (!log.filtered) throw;
           char buf[320];
@@ -149,7 +147,7 @@ Runner AddSpringCommand(CLI::App& app) {
       if (!args->output.empty()) WriteFileAtomically(args->output, SpringEstimateJson(e, e.pivot_estimated ? e.pivot : o.pivot_S), {args->log, args->tool});
       if (!args->quiet) {
         FILE* const out = args->output == "-" ? stderr : stdout;  // the JSON on stdout
-        std::fprintf(out, "heft spring (%s): %zu samples used\n", e.method.c_str(), e.samples_used);
+        std::fprintf(out, "heft spring (%s): %zu samples used\n", ToString(e.method), e.samples_used);
         if (log.joint_space) {
           std::fprintf(out, "  joint-space log through %s's kinematics%s", lo.robot->name.c_str(),
                        log.filtered ? "" : " (no filter: dq and ddq logged)\n");
@@ -175,7 +173,7 @@ Runner AddSpringCommand(CLI::App& app) {
                       e.swing_axis.x(), e.swing_axis.y(), e.swing_axis.z(), e.inertia_swing_axis,
                       e.std_inertia_swing_axis);
         }
-        if (e.method == "sweep") {
+        if (e.method == SpringMethod::kSweep) {
           std::fprintf(out, "  steps used    %zu (", e.sweep_frequencies_hz.size());
           for (std::size_t k = 0; k < e.sweep_frequencies_hz.size(); ++k) {
             std::fprintf(out, "%s%.4g", k ? ", " : "", e.sweep_frequencies_hz[k]);

@@ -24,7 +24,7 @@ void PrintPlusMinus(std::FILE* out, const Vec3& sd, const char* unit) {
 
 void PrintSummary(std::FILE* out, const EstimationResult& r, const std::optional<RigidPayload>& truth,
                   const std::optional<Vec6>& true_bias) {
-  std::fprintf(out, "method %s, %zu samples used, %zu rejected", r.method.c_str(), r.samples_used,
+  std::fprintf(out, "method %s, %zu samples used, %zu rejected", ToString(r.method), r.samples_used,
                r.samples_rejected);
   std::fprintf(out, " (log: %zu rows at %.1f Hz over %.2f s", r.rows_read, r.sample_rate_hz, r.duration_s);
   if (r.filtered) {
@@ -34,12 +34,12 @@ void PrintSummary(std::FILE* out, const EstimationResult& r, const std::optional
       static const char* const kChannels[] = {"fx", "fy", "fz", "tx", "ty", "tz"};
       const char* const how = r.auto_cutoff->by_default ? "automatically (the default; --cutoff none: no filter)"
                                                         : "by --cutoff auto";
-      if (r.auto_cutoff->set_by == "band") {
+      if (r.auto_cutoff->set_by == CutoffSetBy::kBand) {
         std::fprintf(out, ", set %s: the wrench's band (%s 10 dB above its noise up to %.2f Hz)", how,
                      kChannels[std::clamp(r.auto_cutoff->channel, 0, 5)], r.auto_cutoff->band_hz);
       } else {
         std::fprintf(out, ", set %s (the wrench's band %.2f Hz; limited: %s)", how, r.auto_cutoff->band_hz,
-                     r.auto_cutoff->set_by.c_str());
+                     std::string(ToString(r.auto_cutoff->set_by)).c_str());
       }
     }
   }
@@ -162,9 +162,9 @@ void PrintSummary(std::FILE* out, const EstimationResult& r, const std::optional
       std::fprintf(out, "  %-22s %zu detected; the estimate above uses the samples from t = %.4f s on\n", "changes",
                    c.changes_detected, c.estimate_from_t);
       for (const DetectedChange& e : c.changes) {
-        std::fprintf(out, "  %-22s t %.4f s: %s (alarm at %.4f s), mass %.4f", "", e.t, e.change.c_str(), e.t_alarm,
-                     e.mass_before);
-        if (e.change == "pending") {
+        std::fprintf(out, "  %-22s t %.4f s: %s (alarm at %.4f s), mass %.4f", "", e.t,
+                     std::string(ToString(e.change)).c_str(), e.t_alarm, e.mass_before);
+        if (e.change == PayloadChange::kPending) {
           std::fprintf(out, " kg -> not converged yet\n");
         } else {
           std::fprintf(out, " -> %.4f kg\n", e.mass_after);

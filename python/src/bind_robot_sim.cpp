@@ -574,17 +574,15 @@ void InitRobotSimIo(py::module_& m) {
         o.max_relative_std = max_relative_std;
         o.settle_s = settle;
         o.max_frequency_hz = max_frequency_hz;
-        if (o.estimate_pivot && method != "time") {
+        const SpringMethod spring_method = ParseSpringMethod(method);
+        if (o.estimate_pivot && spring_method != SpringMethod::kTime) {
           throw py::value_error("method '" + method + "' needs the pivot; only method 'time' estimates it");
         }
         std::string json;
         {
           py::gil_scoped_release release;
           const SpringLog log = ReadSpringSamples(path, lo);
-          const SpringEstimate e = method == "sine"    ? IdentifySpringSine(log.samples, o)
-                                   : method == "sweep" ? IdentifySpringSweep(log.samples, o)
-                                   : method == "time"  ? IdentifySpringTime(log.samples, o)
-                                                       : throw std::invalid_argument("method: expected sine, sweep or time, got '" + method + "'");
+          const SpringEstimate e = IdentifySpring(spring_method, log.samples, o);
           json = SpringEstimateJson(e, e.pivot_estimated ? e.pivot : o.pivot_S);
         }
         return json;

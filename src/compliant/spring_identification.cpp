@@ -178,6 +178,26 @@ Mat3 SpringMatrixFrom(const Eigen::VectorXd& p, int at, bool diagonal) {
 
 using namespace spring_detail;  // the helpers the spring methods share (spring_identification_detail.hpp)
 
+SpringMethod ParseSpringMethod(const std::string& name) {
+  if (name == "sine") return SpringMethod::kSine;
+  if (name == "sweep") return SpringMethod::kSweep;
+  if (name == "time") return SpringMethod::kTime;
+  throw std::invalid_argument("unknown spring identification method '" + name + "' (expected sine, sweep or time)");
+}
+
+SpringEstimate IdentifySpring(SpringMethod method, const std::vector<SpringSample>& samples,
+                              const SpringOptions& options) {
+  switch (method) {
+    case SpringMethod::kSine:
+      return IdentifySpringSine(samples, options);
+    case SpringMethod::kSweep:
+      return IdentifySpringSweep(samples, options);
+    case SpringMethod::kTime:
+      return IdentifySpringTime(samples, options);
+  }
+  throw std::invalid_argument("IdentifySpring: unknown method");
+}
+
 SpringEstimate IdentifySpringSine(const std::vector<SpringSample>& samples, const SpringOptions& options) {
   CheckSamples(samples, options);
   const double t_first = samples.front().t, t_last = samples.back().t;
@@ -313,7 +333,7 @@ SpringEstimate IdentifySpringSine(const std::vector<SpringSample>& samples, cons
   }
 
   SpringEstimate e;
-  e.method = "sine";
+  e.method = SpringMethod::kSine;
   e.isotropic = true;
   e.stiffness = out.k * Mat3::Identity();
   e.damping = out.lambda * Mat3::Identity();
@@ -343,7 +363,8 @@ SpringEstimate IdentifySpringSine(const std::vector<SpringSample>& samples, cons
 
 CompliantPayload SpringEstimate::ToPayload(const RigidPayload& tool, const Vec3& pivot_S) const {
   if (!inertia_complete) {
-    throw SpringIdentificationError("the " + method + " method determines the item's inertia about the swing axis only");
+    throw SpringIdentificationError(std::string("the ") + ToString(method) +
+                                    " method determines the item's inertia about the swing axis only");
   }
   CompliantPayload p;
   p.tool = tool;
@@ -404,7 +425,7 @@ std::string SpringEstimateJson(const SpringEstimate& e, const Vec3& pivot_S) {
     return vec(d);
   };
   json j;
-  j["method"] = e.method;
+  j["method"] = ToString(e.method);
   j["pivot"] = vec(pivot_S);
   j["stiffness"] = spring(e.stiffness);
   j["damping"] = spring(e.damping);
@@ -441,13 +462,13 @@ std::string SpringEstimateJson(const SpringEstimate& e, const Vec3& pivot_S) {
   }
   sd["item"] = sd_item;
   j["std"] = sd;
-  if (e.method == "sine") j["excitation_frequency_hz"] = num(e.excitation_frequency_hz);
+  if (e.method == SpringMethod::kSine) j["excitation_frequency_hz"] = num(e.excitation_frequency_hz);
   j["swing_amplitude_rad"] = num(e.swing_amplitude);
   j["samples_used"] = e.samples_used;
   j["residual_rms"] = json::array();
   for (int k = 0; k < 6; ++k) j["residual_rms"].push_back(num(e.residual_rms[k]));
-  if (e.method == "time" || e.method == "sweep") j["iterations"] = e.iterations;
-  if (e.method == "sweep") {
+  if (e.method == SpringMethod::kTime || e.method == SpringMethod::kSweep) j["iterations"] = e.iterations;
+  if (e.method == SpringMethod::kSweep) {
     j["sweep_frequencies_hz"] = json::array();
     for (double f : e.sweep_frequencies_hz) j["sweep_frequencies_hz"].push_back(num(f));
     j["sweep_steps_rejected"] = e.sweep_steps_rejected;

@@ -337,7 +337,7 @@ SpringEstimate IdentifySpringSweep(const std::vector<SpringSample>& samples, con
   }
 
   SpringEstimate e;
-  e.method = "sweep";
+  e.method = SpringMethod::kSweep;
   e.isotropic = !pr.diagonal;
   e.stiffness = SpringMatrixFrom(p, 9, pr.diagonal);
   e.damping = SpringMatrixFrom(p, 9 + pr.nk(), pr.diagonal);

@@ -254,7 +254,7 @@ SpringEstimate FitSpringTime(const std::vector<SpringSample>& samples, const Spr
   const Eigen::VectorXd sd = cov.diagonal().cwiseMax(0.0).cwiseSqrt();
 
   SpringEstimate e;
-  e.method = "time";
+  e.method = SpringMethod::kTime;
   e.isotropic = !options.diagonal;
   const CompliantPayload fitted = PayloadFrom(pr, p);
   e.stiffness = fitted.stiffness;

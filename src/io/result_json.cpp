@@ -58,18 +58,19 @@ Json PhiJson(const InertialParameters& p) {
 Json ChangesJson(const ChangeDetectionReport& report) {
   Json changes = Json::array();
   for (const DetectedChange& c : report.changes) {
-    changes.push_back({{"t", c.t},
-                       {"change", c.change},
-                       {"t_alarm", c.t_alarm},
-                       {"t_run_start", c.t_run_start},
-                       {"t_classified", c.change == "pending" ? Json(nullptr) : Json(c.t_classified)},
-                       {"mass_before", c.mass_before},
-                       {"mass_after", c.change == "pending" ? Json(nullptr) : Json(c.mass_after)},
-                       {"std_mass_before", c.sigma_mass_before},
-                       {"std_mass_after", c.change == "pending" ? Json(nullptr) : Json(c.sigma_mass_after)},
-                       {"com_before", c.com_before ? Vector3Json(*c.com_before) : Json(nullptr)},
-                       {"com_after", c.com_after ? Vector3Json(*c.com_after) : Json(nullptr)},
-                       {"samples_replayed", c.samples_replayed}});
+    changes.push_back(
+        {{"t", c.t},
+         {"change", std::string(ToString(c.change))},
+         {"t_alarm", c.t_alarm},
+         {"t_run_start", c.t_run_start},
+         {"t_classified", c.change == PayloadChange::kPending ? Json(nullptr) : Json(c.t_classified)},
+         {"mass_before", c.mass_before},
+         {"mass_after", c.change == PayloadChange::kPending ? Json(nullptr) : Json(c.mass_after)},
+         {"std_mass_before", c.sigma_mass_before},
+         {"std_mass_after", c.change == PayloadChange::kPending ? Json(nullptr) : Json(c.sigma_mass_after)},
+         {"com_before", c.com_before ? Vector3Json(*c.com_before) : Json(nullptr)},
+         {"com_after", c.com_after ? Vector3Json(*c.com_after) : Json(nullptr)},
+         {"samples_replayed", c.samples_replayed}});
   }
   return changes;
 }
@@ -130,7 +131,7 @@ std::string ResultToJson(const EstimationResult& r, int indent) {
   // Everything heft reports is the physically consistent estimate (EstimationResult::consistent_phi).
   const InertialParameters& p = r.consistent_phi;
   const double m = p.mass();
-  j["method"] = r.method;
+  j["method"] = ToString(r.method);
   j["mass"] = m;
   if (m > 0.0) {
     j["com"] = Vector3Json(p.com());
@@ -258,7 +259,7 @@ std::string ResultToJson(const EstimationResult& r, int indent) {
                                            : nlohmann::json(nullptr)},
                            {"resolution_hz", r.auto_cutoff->resolution_hz},
                            {"segments", r.auto_cutoff->segments},
-                           {"set_by", r.auto_cutoff->set_by},
+                           {"set_by", std::string(ToString(r.auto_cutoff->set_by))},
                            {"by_default", r.auto_cutoff->by_default}};
   }
   if (!r.robot.empty()) {
@@ -266,7 +267,7 @@ std::string ResultToJson(const EstimationResult& r, int indent) {
                   {"derived_joint_velocity", r.derived_joint_velocity},
                   {"derived_joint_acceleration", r.derived_joint_acceleration}};
   }
-  if (r.method == "rls" || r.method == "rtls") j["forgetting"] = r.forgetting;
+  if (r.method == EstimationMethod::kRls || r.method == EstimationMethod::kRtls) j["forgetting"] = r.forgetting;
   if (!r.forgetting_mode.empty()) j["forgetting_mode"] = r.forgetting_mode;
   if (r.huber_threshold > 0.0) j["huber_threshold"] = r.huber_threshold;
   j["wrench_sign"] = r.wrench_sign;

@@ -55,14 +55,4 @@ void ValidateLogEstimationOptions(const LogEstimationOptions& options) {
   }
 }
 
-const char* ToString(EstimationMethod method) noexcept {
-  switch (method) {
-    case EstimationMethod::kBatch: return "batch";
-    case EstimationMethod::kRls: return "rls";
-    case EstimationMethod::kRtls: return "rtls";
-    case EstimationMethod::kKf: return "kf";
-  }
-  return "unknown";
-}
-
 }  // namespace heft

@@ -8,9 +8,11 @@
 #include <exception>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
+#include <variant>
 #include <vector>
 
 #include "heft/estimation/batch_least_squares.hpp"
@@ -21,6 +23,7 @@
 #include "heft/estimation/offset_drift.hpp"
 #include "heft/estimation/parameter_kalman_filter.hpp"
 #include "heft/estimation/parameter_uncertainty.hpp"
+#include "heft/estimation/recursive_estimator.hpp"
 #include "heft/estimation/recursive_least_squares.hpp"
 #include "heft/estimation/recursive_total_least_squares.hpp"
 #include "heft/estimation/static_poses.hpp"
@@ -107,6 +110,16 @@ class TraceWriter {
   std::unique_ptr<OutputFile> out_;  // without Close(), its temporary is removed
 };
 
+/// How Finish obtained the reported covariance, which decides what it still needs: a block sandwich
+/// measures the residuals' correlation behind the low-pass; the others treat the samples as
+/// independent, and are divided by the filter's Σh².
+enum class CovarianceKind {
+  kBlockSandwich,    ///< BlockCovariance's sandwich (batch; RLS without forgetting; the drift model)
+  kModel,            ///< the model's, too few samples for blocks
+  kRtlsSandwich,     ///< RecursiveTotalLeastSquares::covariance
+  kRecursiveScaled,  ///< the RLS / Kalman filter's P times the residuals' noise scale
+};
+
 template <int N>
 void ToParameterRegressor(const Regressor10& Y10, RegressorMatrix<N>& Y) noexcept {
   if constexpr (N == kNumInertialParams) {
@@ -124,7 +137,7 @@ DetectedChange ToDetectedChange(const ChangeEvent<N>& e) {
   c.t_run_start = e.t_run_start;
   c.t_alarm = e.t_alarm;
   c.t_classified = e.t_classified;
-  c.change = std::string(ToString(e.kind));
+  c.change = e.kind;
   c.mass_before = e.mass_before;
   c.mass_after = e.mass_after;
   c.sigma_mass_before = e.sigma_mass_before;
@@ -497,18 +510,18 @@ class CoreImpl final : public EstimationSession::Core {
       auto o = SampleModelOptions<RecursiveLeastSquaresOptions>(options);
       o.forgetting = options.forgetting;
       o.forgetting_mode = options.forgetting_mode;
-      rls_ = std::make_unique<RecursiveLeastSquares<N>>(o);
+      recursive_.emplace(std::in_place_type<RecursiveLeastSquares<N>>, o);
     } else if (options.method == EstimationMethod::kRtls) {
       auto o = SampleModelOptions<RecursiveTotalLeastSquaresOptions>(options);
       o.forgetting = options.forgetting;
       o.sigma_specific_force = options.sigma_specific_force;
       o.sigma_angular_velocity = options.sigma_angular_velocity;
       o.sigma_angular_acceleration = options.sigma_angular_acceleration;
-      rtls_ = std::make_unique<RecursiveTotalLeastSquares<N>>(o);
+      recursive_.emplace(std::in_place_type<RecursiveTotalLeastSquares<N>>, o);
     } else if (options.method == EstimationMethod::kKf) {
       auto o = SampleModelOptions<ParameterKalmanFilterOptions>(options);
       o.process_noise = options.process_noise;
-      kf_ = std::make_unique<ParameterKalmanFilter<N>>(o);
+      recursive_.emplace(std::in_place_type<ParameterKalmanFilter<N>>, o);
     }
     if (trace && !options.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(options.trace_path, N);
   }
@@ -586,18 +599,7 @@ class CoreImpl final : public EstimationSession::Core {
       }
     }
     if (recursive() && batch_status == UpdateStatus::kOk) {
-      UpdateStatus st;
-      // RLS and the Kalman filter solve θ when it is read; solved here, as the residual below reads
-      // it, so that a sample leaving Λ indefinite is rejected on its own (information_solve.hpp).
-      if (rls_) {
-        st = options_.huber_threshold > 0.0 ? rls_->UpdateHuber(Y, F, options_.huber_threshold) : rls_->Update(Y, F);
-        if (st == UpdateStatus::kOk) st = rls_->Solve();
-      } else if (rtls_) {
-        st = rtls_->Update(Y, F);
-      } else {
-        st = kf_->Update(Y, F, std::isnan(previous_t_) ? 0.0 : std::max(0.0, t - previous_t_));
-        if (st == UpdateStatus::kOk) st = kf_->Solve();
-      }
+      const UpdateStatus st = std::visit([&](auto& e) noexcept { return UpdateRecursive(e, t, Y, F); }, *recursive_);
       if (st == UpdateStatus::kOk) {
         const Vec6 residual = F - Y * recursive_theta();
         residual_sq_ += residual.cwiseAbs2();
@@ -625,9 +627,7 @@ class CoreImpl final : public EstimationSession::Core {
     sum_Y_.setZero();
     sum_F_.setZero();
     spectrum_.Reset();
-    if (rls_) rls_->Reset();
-    if (rtls_) rtls_->Reset();
-    if (kf_) kf_->Reset();
+    if (recursive_) std::visit([](auto& e) noexcept { e.Reset(); }, *recursive_);
     residual_sq_.setZero();
     huber_psi2_ = huber_dpsi_ = 0.0;
     previous_t_ = std::numeric_limits<double>::quiet_NaN();
@@ -653,7 +653,8 @@ class CoreImpl final : public EstimationSession::Core {
     const BatchSolution<N> solution = batch_.Solve();
     ParamMatrix<N> covariance;
     if (recursive()) {
-      covariance = rtls_ ? rtls_->covariance() : NoiseScale() * (rls_ ? rls_->covariance() : kf_->covariance());
+      covariance = Recursive<RecursiveTotalLeastSquares<N>>() ? recursive_covariance()
+                                                              : ParamMatrix<N>(NoiseScale() * recursive_covariance());
     } else {
       trace_theta_ = solution.theta;
       covariance = solution.covariance;
@@ -674,7 +675,7 @@ class CoreImpl final : public EstimationSession::Core {
   double NoiseScale() const noexcept {
     const double n = std::max<double>(1.0, static_cast<double>(samples_used()));
     const double dof = std::max(1.0, 6.0 * n - static_cast<double>(N));
-    if (rls_ && options_.huber_threshold > 0.0) {
+    if (Recursive<RecursiveLeastSquares<N>>() && options_.huber_threshold > 0.0) {
       const double inliers = std::max(huber_dpsi_, 1.0) / (6.0 * n);
       return huber_psi2_ / dof / (inliers * inliers);
     }
@@ -684,7 +685,8 @@ class CoreImpl final : public EstimationSession::Core {
   }
 
   std::size_t samples_used() const noexcept override {
-    return rls_ ? rls_->samples_used() : rtls_ ? rtls_->samples_used() : kf_ ? kf_->samples_used() : batch_.samples_used();
+    return recursive_ ? std::visit([](const auto& e) noexcept { return e.samples_used(); }, *recursive_)
+                      : batch_.samples_used();
   }
 
   EstimationResult Finish(EstimationResult result, std::size_t time_rows_skipped) const override;
@@ -706,9 +708,7 @@ class CoreImpl final : public EstimationSession::Core {
     ar.Value(blocks_);
     ar.Value(trend_);
     if (drift_) ar.Value(*drift_);  // only with bias_drift, which the fingerprint names
-    if (rls_) ar.Value(*rls_);
-    if (rtls_) ar.Value(*rtls_);
-    if (kf_) ar.Value(*kf_);
+    if (recursive_) std::visit([&ar](auto& e) { ar.Value(e); }, *recursive_);  // the method is in the fingerprint
     ar.Value(previous_t_);
     ar.Value(next_trace_t_);
     ar.Value(residual_sq_);
@@ -738,9 +738,36 @@ class CoreImpl final : public EstimationSession::Core {
   static BatchLeastSquaresOptions BatchOptions(const LogEstimationOptions& options) {
     return SampleModelOptions<BatchLeastSquaresOptions>(options);
   }
-  bool recursive() const noexcept { return rls_ || rtls_ || kf_; }
+  bool recursive() const noexcept { return recursive_.has_value(); }
+  /// The recursive estimator if it is an E, else null.
+  template <class E>
+  const E* Recursive() const noexcept {
+    return recursive_ ? std::get_if<E>(&*recursive_) : nullptr;
+  }
+  /// The recursive estimator's θ and covariance (recursive() must hold).
   const ParamVector<N>& recursive_theta() const noexcept {
-    return rls_ ? rls_->theta() : rtls_ ? rtls_->theta() : kf_->theta();
+    return std::visit([](const auto& e) noexcept -> const ParamVector<N>& { return e.theta(); }, *recursive_);
+  }
+  ParamMatrix<N> recursive_covariance() const noexcept {
+    return std::visit([](const auto& e) noexcept { return e.covariance(); }, *recursive_);
+  }
+  /// One sample into the recursive estimator. RLS and the Kalman filter solve θ when it is read;
+  /// solved here, as Estimate's residual reads it, so that a sample leaving Λ indefinite is
+  /// rejected on its own (information_solve.hpp).
+  UpdateStatus UpdateRecursive(RecursiveLeastSquares<N>& rls, double, const RegressorMatrix<N>& Y,
+                               const Vec6& F) noexcept {
+    const UpdateStatus st =
+        options_.huber_threshold > 0.0 ? rls.UpdateHuber(Y, F, options_.huber_threshold) : rls.Update(Y, F);
+    return st == UpdateStatus::kOk ? rls.Solve() : st;
+  }
+  UpdateStatus UpdateRecursive(RecursiveTotalLeastSquares<N>& rtls, double, const RegressorMatrix<N>& Y,
+                               const Vec6& F) noexcept {
+    return rtls.Update(Y, F);
+  }
+  UpdateStatus UpdateRecursive(ParameterKalmanFilter<N>& kf, double t, const RegressorMatrix<N>& Y,
+                               const Vec6& F) noexcept {
+    const UpdateStatus st = kf.Update(Y, F, std::isnan(previous_t_) ? 0.0 : std::max(0.0, t - previous_t_));
+    return st == UpdateStatus::kOk ? kf.Solve() : st;
   }
 
   LogEstimationOptions options_;
@@ -756,9 +783,9 @@ class CoreImpl final : public EstimationSession::Core {
   ResidualTrend<N> trend_;
   // --bias-drift (N = 16, batch): the 22-parameter model with the offsets linear in time.
   std::unique_ptr<LinearOffsetDrift> drift_;
-  std::unique_ptr<RecursiveLeastSquares<N>> rls_;
-  std::unique_ptr<RecursiveTotalLeastSquares<N>> rtls_;
-  std::unique_ptr<ParameterKalmanFilter<N>> kf_;
+  // --method rls, rtls or kf: the recursive estimator, beside the batch accumulator; none for batch.
+  std::optional<std::variant<RecursiveLeastSquares<N>, RecursiveTotalLeastSquares<N>, ParameterKalmanFilter<N>>>
+      recursive_;
   std::unique_ptr<TraceWriter> trace_;
   LogHealthMonitor health_;
   // Without offsets (N = 10): Σ Y and Σ F of the samples the batch took, which with its accumulators
@@ -802,10 +829,8 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
   }
   result.filter_restarts = conditioner_.restarts();
   result.samples_filter_edge = conditioner_.pending();
-  const std::size_t recursive_rejects = rls_    ? rls_->samples_rejected()
-                                       : rtls_ ? rtls_->samples_rejected()
-                                       : kf_   ? kf_->samples_rejected()
-                                               : 0;
+  const std::size_t recursive_rejects =
+      recursive_ ? std::visit([](const auto& e) noexcept { return e.samples_rejected(); }, *recursive_) : 0;
   const std::size_t estimator_rejects = batch_.samples_rejected() + recursive_rejects;
   result.samples_rejected = result.rows_skipped + conditioner_rejects_ + estimator_rejects;
 
@@ -814,12 +839,14 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
   ParamMatrix<N> covariance;    // of theta, for the standard deviations
   ParamMatrix<N> information;   // the metric of the consistency projection
   double information_unit = 1.0;  // information is in units of 1/information_unit²
-  std::string covariance_source;
+  std::string covariance_source;  // what the result says of it
+  CovarianceKind covariance_kind = CovarianceKind::kModel;
   Vec6 drift_rate = Vec6::Zero();  // --bias-drift: ḃ, heft's sign
   const bool enough_blocks = blocks_.blocks() >= BlockCovariance<N>::kMinBlocks;
   const auto block_sandwich = [&](const ParamVector<N>& th, const Vec6& sigma) {
     SandwichReport sandwich;
     covariance = blocks_.Covariance(th, sigma, batch_.options().rank_tolerance, &sandwich);
+    covariance_kind = CovarianceKind::kBlockSandwich;
     covariance_source = "block sandwich (" + std::to_string(blocks_.blocks()) + " blocks of " +
                         std::to_string(blocks_.block_samples()) + " samples" + sandwich.Describe() + ")";
   };
@@ -834,24 +861,29 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
     result.residual_rms = (residual_sq_ / n).cwiseSqrt();
     // The noise level relative to the prior sigmas (NoiseScale: reduced χ², or Huber's factor).
     const double scale = NoiseScale();
-    if (rls_ && options.forgetting == 1.0 && enough_blocks && options.huber_threshold == 0.0) {
+    const RecursiveLeastSquares<N>* rls = Recursive<RecursiveLeastSquares<N>>();
+    const ParameterKalmanFilter<N>* kf = Recursive<ParameterKalmanFilter<N>>();
+    if (rls && options.forgetting == 1.0 && enough_blocks && options.huber_threshold == 0.0) {
       // λ = 1: RLS is weighted least squares with the prior weights (and a negligible prior). Not
       // with --huber: the sandwich of the unweighted rows would count the down-weighted contacts
       // (measured: a mass std 36x its error).
       block_sandwich(theta, options.channel_sigma);
-      information = rls_->information();
-    } else if (rtls_) {
-      covariance = rtls_->covariance();  // rescaled to its residuals (recursive_total_least_squares.hpp)
+      information = rls->information();
+    } else if (Recursive<RecursiveTotalLeastSquares<N>>()) {
+      covariance = recursive_covariance();  // rescaled to its residuals (recursive_total_least_squares.hpp)
+      covariance_kind = CovarianceKind::kRtlsSandwich;
       covariance_source = "rtls sandwich (residual covariance across the wrench rows)";
       information = inverse_of(covariance);
     } else {
-      const ParamMatrix<N> P = rls_ ? rls_->covariance() : kf_->covariance();
+      const ParamMatrix<N> P = recursive_covariance();
       covariance = scale * P;
-      covariance_source = std::string(rls_ ? "rls" : "kf") +
-                          (rls_ && options.huber_threshold > 0.0
-                               ? " (Huber-weighted) covariance x Huber's factor sum(psi^2)/(sum psi')^2 of the residuals"
-                               : " covariance x reduced chi-square of the residuals");
-      information = rls_ ? rls_->information() : kf_->information();
+      covariance_kind = CovarianceKind::kRecursiveScaled;
+      covariance_source =
+          std::string(rls ? "rls" : "kf") +
+          (rls && options.huber_threshold > 0.0
+               ? " (Huber-weighted) covariance x Huber's factor sum(psi^2)/(sum psi')^2 of the residuals"
+               : " covariance x reduced chi-square of the residuals");
+      information = rls ? rls->information() : kf->information();
     }
   } else if (drift_) {
     if constexpr (N == kNumBiasedParams) {
@@ -859,6 +891,7 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
       theta = d.theta;
       covariance = d.covariance;
       covariance_source = d.covariance_source;
+      covariance_kind = d.sandwich ? CovarianceKind::kBlockSandwich : CovarianceKind::kModel;
       information = d.information;
       information_unit = d.information_unit;
       result.samples_used = d.samples;
@@ -881,6 +914,7 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
       block_sandwich(theta, relative_sigma);
     } else {
       covariance = solution.covariance;
+      covariance_kind = CovarianceKind::kModel;
       covariance_source = "model covariance (too few samples for blocks)";
     }
   }
@@ -890,7 +924,7 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
   // covariance is Σh² times too small (docs/accuracy.md, "Filtered configurations": coverage 10–30 %
   // before, 86–97 % after; batch at --cutoff auto's 1 Hz along stop-and-go: 8.5–11.5 % before).
   // The block sandwich measures the correlation instead.
-  if (covariance_source.rfind("block sandwich", 0) != 0 && conditioner_.filter_length() > 1) {
+  if (covariance_kind != CovarianceKind::kBlockSandwich && conditioner_.filter_length() > 1) {
     covariance /= MovingAverageCascadeNoiseGain(conditioner_.filter_length());
     covariance_source += ", / sum(h^2) of the low-pass for its correlated residuals";
   }
@@ -898,7 +932,8 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
   // whole log (batch, RLS without forgetting): where they disagree beyond the covariance, the
   // covariance is too small for this log, and their spread is added to it (halves_disagree).
   HalvesComparison<N> halves;
-  if (!drift_ && (!recursive() || (rls_ && options.forgetting == 1.0 && options.huber_threshold == 0.0))) {
+  if (!drift_ && (!recursive() || (Recursive<RecursiveLeastSquares<N>>() && options.forgetting == 1.0 &&
+                                   options.huber_threshold == 0.0))) {
     const Vec6 sigma = recursive() ? options.channel_sigma : result.channel_sigma;
     halves = blocks_.CompareHalves((sigma / sigma.maxCoeff()).cwiseMax(1e-150), covariance, batch_.options().rank_tolerance);
     if (halves.Disagree()) {
@@ -1330,7 +1365,7 @@ EstimationSession::~EstimationSession() = default;
 
 std::unique_ptr<EstimationSession::Core> EstimationSession::MakeCore(double measured_rate, bool trace) const {
   EstimationResult base;
-  base.method = ToString(options_.method);
+  base.method = options_.method;
   base.forgetting = options_.method == EstimationMethod::kRls || options_.method == EstimationMethod::kRtls
                         ? options_.forgetting
                         : 1.0;
@@ -1427,8 +1462,9 @@ EstimationResult EstimationSession::Result(const StreamCounts& counts) const {
     const double from = std::max(t_from_, result.change_detection.estimate_from_t);
     if (last.t > from) {
       char buf[160];
-      std::snprintf(buf, sizeof buf, " (the last: %s at t = %.6g s) but this estimate uses every sample from t = %.6g s",
-                    last.change.c_str(), last.t, from);
+      std::snprintf(buf, sizeof buf,
+                    " (the last: %s at t = %.6g s) but this estimate uses every sample from t = %.6g s",
+                    std::string(ToString(last.change)).c_str(), last.t, from);
       result.warnings.push_back(std::to_string(result.change_detection.changes_detected) + " payload change(s) detected" +
                                 buf + " on: it mixes the payloads before and after the change (the changes list "
                                 "each one's mass before and after it; heft estimate --detect-changes on the "

@@ -531,7 +531,7 @@ ResolvedCutoff ResolvedFrom(const LogEstimationOptions& given, AutoCutoffMode mo
   if (mode != AutoCutoffMode::kNone && automatic) {
     resolved.choice = std::move(automatic);
     options.cutoff_hz = resolved.choice->cutoff_hz;
-    if (resolved.choice->set_by == "no band") {
+    if (resolved.choice->set_by == CutoffSetBy::kNoBand) {
       resolved.warnings.push_back(std::string(resolved.choice->by_default ? "the automatic cutoff" : "--cutoff auto") +
                                   ": no wrench channel rises 10 dB above its noise floor; the cutoff is the lowest "
                                   "whose filter edges keep 90 % of the log");
@@ -608,16 +608,16 @@ AutoCutoffChoice AutoCutoffFromBand(const SignalBand& band, std::size_t rows, do
   const double nyquist_cutoff = 0.2 * rate_hz;
   if (band.band_hz <= 0.0) {
     choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
-    choice.set_by = "no band";
+    choice.set_by = CutoffSetBy::kNoBand;
   } else if (band.band_hz < edge_cutoff) {
     choice.cutoff_hz = std::min(edge_cutoff, nyquist_cutoff);
-    choice.set_by = "edge";
+    choice.set_by = CutoffSetBy::kEdge;
   } else if (band.band_hz > nyquist_cutoff) {
     choice.cutoff_hz = nyquist_cutoff;
-    choice.set_by = "nyquist";
+    choice.set_by = CutoffSetBy::kNyquist;
   } else {
     choice.cutoff_hz = band.band_hz;
-    choice.set_by = "band";
+    choice.set_by = CutoffSetBy::kBand;
   }
   return choice;
 }
@@ -795,7 +795,7 @@ EstimationResult EstimateWithPassesImpl(const LogEstimationOptions& given, const
                                  std::to_string(report.changes.size()) +
                                  " listed; the estimate starts at the last listed one, not at the last change");
     }
-    if (report.changes.back().change == "pending") {
+    if (report.changes.back().change == PayloadChange::kPending) {
       result->warnings.push_back("the last change (t = " + std::to_string(report.changes.back().t) +
                                  " s) is not classified: the restarted estimate had not converged by the end of the log");
     }

@@ -111,7 +111,7 @@ TEST(ExportCli, EveryTargetWritesItsForm) {
 
 TEST(ExportCli, ResultJsonWithCovarianceCarriesStdIntoTheYaml) {
   heft::EstimationResult result;
-  result.method = "batch";
+  result.method = heft::EstimationMethod::kBatch;
   result.phi = heft::InertialParameters::FromMassComInertia(kMass, kCom, Inertia());
   result.consistent_phi = result.phi;
   heft::Vector10d sd;
@@ -158,7 +158,7 @@ TEST(ExportCli, BadInputIsNamed) {
 // printed every std as 0); so is a negative std.
 TEST(ExportCli, ACovarianceWithANegativeVarianceIsRefused) {
   heft::EstimationResult result;
-  result.method = "batch";
+  result.method = heft::EstimationMethod::kBatch;
   result.phi = heft::InertialParameters::FromMassComInertia(kMass, kCom, Inertia());
   result.consistent_phi = result.phi;
   heft::Vector10d var;

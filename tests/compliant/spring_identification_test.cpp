@@ -188,7 +188,7 @@ TEST(SpringSweep, SteppedSineRecoversStiffnessDampingAndResonanceFromEveryChanne
               e.std_natural_frequency_hz, f0, e.quality_factor, f.quality_factor, e.mass, e.com.norm(),
               e.inertia_swing_axis, e.std_inertia_swing_axis, f.inertia, e.sweep_frequencies_hz.size(),
               e.sweep_steps_rejected, e.iterations, e.note.empty() ? "" : "; note: ", e.note.c_str());
-  EXPECT_EQ(e.method, "sweep");
+  EXPECT_EQ(e.method, SpringMethod::kSweep);
   EXPECT_GE(e.sweep_frequencies_hz.size(), 5u);
   EXPECT_NEAR(e.stiffness(0, 0), 1.5, 0.05 * 1.5);
   EXPECT_NEAR(e.damping(0, 0), 0.02, 0.05 * 0.02);

@@ -310,7 +310,7 @@ TEST(LibraryFaults, BiasJumpIsFoundByTheChangeDetector) {
   ASSERT_GE(r.change_detection.changes.size(), 1u) << Warnings(r);
   const DetectedChange& c = r.change_detection.changes.back();
   std::printf("  change at %.4f s (alarm %.4f s): %s, mass %.4f -> %.4f kg; offsets after: %s\n", c.t, c.t_alarm,
-              c.change.c_str(), c.mass_before, c.mass_after,
+              std::string(ToString(c.change)).c_str(), c.mass_before, c.mass_after,
               r.bias ? (std::to_string((*r.bias - step).head<3>().norm()) + " N from the true step").c_str() : "-");
   EXPECT_LT(std::abs(c.t - 5.0), 0.3);
   EXPECT_LT(std::abs(c.mass_before - truth.mass), 0.01 * truth.mass);  // what was estimated before
@@ -557,11 +557,12 @@ TEST(LibraryFaults, PayloadReleasedMidMotion) {
   ExpectFinite(r, "detecting");
   ASSERT_EQ(r.change_detection.changes.size(), 1u) << Warnings(r);
   const DetectedChange& c = r.change_detection.changes[0];
-  std::printf("  change at %.4f s (alarm %.4f s): %s, mass %.4f -> %.4f kg (true %.4f -> 0); estimate after: "
-              "%.5f kg, %zu samples\n",
-              c.t, c.t_alarm, c.change.c_str(), c.mass_before, c.mass_after, truth.mass, r.consistent_phi.mass(),
-              r.samples_used);
-  EXPECT_EQ(c.change, "release");
+  std::printf(
+      "  change at %.4f s (alarm %.4f s): %s, mass %.4f -> %.4f kg (true %.4f -> 0); estimate after: "
+      "%.5f kg, %zu samples\n",
+      c.t, c.t_alarm, std::string(ToString(c.change)).c_str(), c.mass_before, c.mass_after, truth.mass,
+      r.consistent_phi.mass(), r.samples_used);
+  EXPECT_EQ(c.change, PayloadChange::kRelease);
   EXPECT_LT(std::abs(c.t - 5.0), 0.3);
   EXPECT_LT(std::abs(c.mass_before - truth.mass), 0.005 * truth.mass);
   ASSERT_TRUE(c.com_before.has_value());
@@ -580,7 +581,7 @@ TEST(LibraryFaults, PayloadReleasedMidMotion) {
   Print("session, --detect-changes", live, truth);
   ExpectFinite(live, "session");
   ASSERT_EQ(live.change_detection.changes.size(), 1u);
-  EXPECT_EQ(live.change_detection.changes[0].change, "release");
+  EXPECT_EQ(live.change_detection.changes[0].change, PayloadChange::kRelease);
   EXPECT_EQ(live.consistent_phi.vector(), blend.consistent_phi.vector());
   EXPECT_TRUE(HasWarning(live, "1 payload change(s) detected (the last: release at t = 5 s) but this estimate uses "
                                "every sample from t = 0 s on"))

@@ -404,7 +404,7 @@ TEST(ExportStd, CovarianceIsCarriedIntoTheTargetFrame) {
 TEST(ExportLoad, ReadsTheResultJsonThatEstimateWrites) {
   const ExportPayload p = TestPayload();
   EstimationResult r;
-  r.method = "batch";
+  r.method = EstimationMethod::kBatch;
   r.phi = p.Parameters();
   r.consistent_phi = r.phi;
   r.covariance = RandomCovariance(3);

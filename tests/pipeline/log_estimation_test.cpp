@@ -441,7 +441,7 @@ TEST(LogEstimation, EveryMethodReportsAConsistentEstimateWithStd) {
         EXPECT_TRUE(r.projection.converged);
         EXPECT_TRUE(r.uncertainty.available) << ToString(method);
         EXPECT_EQ(r.uncertainty.bias.has_value(), bias);
-        EXPECT_EQ(r.method, ToString(method));
+        EXPECT_EQ(r.method, method);
         if (!r.projection.projected) {
           EXPECT_EQ(r.consistent_phi, r.phi);
         }
@@ -826,9 +826,9 @@ TEST(LogEstimationChangeDetection, GraspIsListedAndTheEstimateIsOfThePayloadAfte
     EXPECT_EQ(r.change_detection.changes_detected, 1u);
     const DetectedChange& c = r.change_detection.changes[0];
     std::printf("  %s: change at %.4f s (alarm %.4f s), %s, mass %.4f -> %.4f kg, COM after %.2f mm off\n",
-                label.c_str(), c.t, c.t_alarm, c.change.c_str(), c.mass_before, c.mass_after,
+                label.c_str(), c.t, c.t_alarm, std::string(ToString(c.change)).c_str(), c.mass_before, c.mass_after,
                 c.com_after ? 1e3 * (*c.com_after - Pliers().p_SoCm_S).norm() : -1.0);
-    EXPECT_EQ(c.change, "grasp");
+    EXPECT_EQ(c.change, PayloadChange::kGrasp);
     EXPECT_LT(std::abs(c.t - kSpliceT), 0.3);
     EXPECT_GE(c.t_alarm, kSpliceT - 1e-9);
     EXPECT_LT(c.t_alarm - kSpliceT, 0.3);
@@ -856,7 +856,7 @@ TEST(LogEstimationChangeDetection, SixteenParametersWithTheSensorOffsets) {
   const EstimationResult r = EstimateFromLog(GraspLog(), o);
   ASSERT_EQ(r.change_detection.changes.size(), 1u);
   EXPECT_LT(std::abs(r.change_detection.changes[0].t - kSpliceT), 0.3);
-  EXPECT_EQ(r.change_detection.changes[0].change, "grasp");
+  EXPECT_EQ(r.change_detection.changes[0].change, PayloadChange::kGrasp);
   ExpectPliers(r, "16 parameters after the grasp");
   ASSERT_TRUE(r.bias.has_value());
   EXPECT_LT(r.bias->cwiseAbs().maxCoeff(), 0.02);  // nadeau-low has no offset
@@ -951,7 +951,7 @@ TEST(LogEstimation, AutoCutoffSitsAtTheWrenchBandAndBeatsTheFixedFiveHertzAlongS
     const EstimationResult a = EstimateFromLog(log, o);
     EXPECT_TRUE(a.filtered);
     ASSERT_TRUE(a.auto_cutoff.has_value());
-    EXPECT_EQ(a.auto_cutoff->set_by, "band") << tool;
+    EXPECT_EQ(a.auto_cutoff->set_by, CutoffSetBy::kBand) << tool;
     EXPECT_EQ(a.auto_cutoff->segments, 3) << tool;  // 8 s segments, half-overlapping, in 20 s
     EXPECT_NEAR(a.auto_cutoff->resolution_hz, 1000.0 / 8192, 1e-12);
     EXPECT_DOUBLE_EQ(a.auto_cutoff->band_hz, choice.band_hz);
@@ -1148,7 +1148,8 @@ TEST(LogEstimation, AutoCutoffOnANoiseFreeLogFiltersLittleAndChangesNothing) {
   const EstimationResult r = EstimateFromLog(log, o);
   ASSERT_TRUE(r.auto_cutoff.has_value());
   EXPECT_GT(r.filter_cutoff_hz, 1.0);  // above the motion's own sines (0.1-1 Hz)
-  std::printf("  auto cutoff on the noise-free log: %.2f Hz (%s)\n", r.filter_cutoff_hz, r.auto_cutoff->set_by.c_str());
+  std::printf("  auto cutoff on the noise-free log: %.2f Hz (%s)\n", r.filter_cutoff_hz,
+              std::string(ToString(r.auto_cutoff->set_by)).c_str());
   EXPECT_LT((r.phi.vector() - test::ParametersOf(payload).vector()).cwiseAbs().maxCoeff(), 1e-6);
 }
 

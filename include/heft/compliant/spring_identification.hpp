@@ -81,9 +81,28 @@ struct SpringOptions {
   bool estimate_pivot = false;
 };
 
+/// The identification methods (file comment).
+enum class SpringMethod { kSine, kSweep, kTime };
+
+/// "sine", "sweep" or "time": the method's name on the command line and in the result JSON.
+constexpr const char* ToString(SpringMethod method) noexcept {
+  switch (method) {
+    case SpringMethod::kSine:
+      return "sine";
+    case SpringMethod::kSweep:
+      return "sweep";
+    case SpringMethod::kTime:
+      return "time";
+  }
+  return "unknown";
+}
+
+/// SpringMethod from its name. @throws std::invalid_argument for another name.
+SpringMethod ParseSpringMethod(const std::string& name);
+
 /// The identified item and spring.
 struct SpringEstimate {
-  std::string method;                 ///< "sine", "sweep" or "time"
+  SpringMethod method = SpringMethod::kSine;
   bool isotropic = true;              ///< K = k·1, Λ = λ·1
   Mat3 stiffness = Mat3::Zero();      ///< N·m/rad
   Mat3 damping = Mat3::Zero();        ///< N·m·s/rad
@@ -142,6 +161,10 @@ SpringEstimate IdentifySpringTime(const std::vector<SpringSample>& samples, cons
 /// constant frequency (steps at least 2 % apart); `settle_s` (< 0: half of each step) is left out at
 /// the start of every step; at least 3 steps in steady state are needed. @throws as IdentifySpringSine.
 SpringEstimate IdentifySpringSweep(const std::vector<SpringSample>& samples, const SpringOptions& options);
+
+/// IdentifySpringSine, IdentifySpringSweep or IdentifySpringTime, as `method` says.
+SpringEstimate IdentifySpring(SpringMethod method, const std::vector<SpringSample>& samples,
+                              const SpringOptions& options);
 
 /// Reads a sensor-frame log (heft/io/csv_log.hpp) into samples; `wrench_sign` −1 flips the wrench.
 /// Without `dw*` columns the angular acceleration is the central difference of the gyro.

@@ -105,33 +105,11 @@
 
 #include "heft/core/status.hpp"
 #include "heft/core/types.hpp"
+#include "heft/estimation/payload_change.hpp"
 #include "heft/estimation/recursive_least_squares.hpp"
 #include "heft/estimation/sample_check.hpp"
 
 namespace heft {
-
-/// What a detected change did to the payload.
-enum class PayloadChange {
-  kPending,  ///< detected, the restarted estimate has not converged yet
-  kGrasp,    ///< from empty to carrying something
-  kRelease,  ///< from carrying something to empty
-  kShift,    ///< the same mass, moved or turned (centre of mass or inertia changed)
-  kSwap,     ///< another mass, neither empty
-  kOther,    ///< empty before and after (a contact, a jump of the sensor offset, …)
-};
-
-/// "pending", "grasp", "release", "shift", "swap", "other": the JSON word for `change`.
-constexpr std::string_view ToString(PayloadChange change) noexcept {
-  switch (change) {
-    case PayloadChange::kPending: return "pending";
-    case PayloadChange::kGrasp: return "grasp";
-    case PayloadChange::kRelease: return "release";
-    case PayloadChange::kShift: return "shift";
-    case PayloadChange::kSwap: return "swap";
-    case PayloadChange::kOther: return "other";
-  }
-  return "unknown";
-}
 
 /// How the detector knows the covariance of the residual r = F − Y·θ̂ (file comment, "Noise model").
 enum class ResidualNoiseModel {

@@ -7,6 +7,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "heft/core/types.hpp"
@@ -14,9 +15,33 @@
 #include "heft/estimation/excitation.hpp"
 #include "heft/estimation/identifiability.hpp"
 #include "heft/estimation/parameter_uncertainty.hpp"
+#include "heft/estimation/payload_change.hpp"
 #include "heft/inertia/inertial_parameters.hpp"
 
 namespace heft {
+
+/// What set the automatic cutoff (AutoCutoffChoice::set_by).
+enum class CutoffSetBy {
+  kBand,     ///< cutoff = the wrench's band
+  kEdge,     ///< raised so that the filter's edges lose at most 10 % of the log
+  kNyquist,  ///< lowered to a fifth of the rate
+  kNoBand,   ///< no channel rose above its floor (the edge limit then sets the cutoff)
+};
+
+/// "band", "edge", "nyquist", "no band": the JSON word for `set_by`.
+constexpr std::string_view ToString(CutoffSetBy set_by) noexcept {
+  switch (set_by) {
+    case CutoffSetBy::kBand:
+      return "band";
+    case CutoffSetBy::kEdge:
+      return "edge";
+    case CutoffSetBy::kNyquist:
+      return "nyquist";
+    case CutoffSetBy::kNoBand:
+      return "no band";
+  }
+  return "unknown";
+}
 
 /// What `--cutoff auto` measured and chose (AutoCutoffFromLog in pipeline/log_estimation.hpp).
 struct AutoCutoffChoice {
@@ -25,10 +50,7 @@ struct AutoCutoffChoice {
   int channel = -1;           ///< the wrench channel (0..5: fx..tz) that set the band; −1: none
   double resolution_hz = 0.0; ///< the spectrum's bin spacing
   int segments = 0;           ///< Welch segments averaged
-  /// "band": cutoff = band; "edge": raised so that the filter's edges lose at most 10 % of the log;
-  /// "nyquist": lowered to a fifth of the rate; "no band": no channel rose above its floor (the
-  /// edge limit then sets the cutoff).
-  std::string set_by;
+  CutoffSetBy set_by = CutoffSetBy::kNoBand;  ///< what set the cutoff
   /// Chosen because no cutoff was given (LogEstimationOptions::auto_cutoff_by_default), not asked for.
   bool by_default = false;
 };
@@ -69,8 +91,8 @@ struct DetectedChange {
   double t = 0.0;             ///< estimated change time (s): the maximum-likelihood change point
   double t_run_start = 0.0;   ///< first sample of the CUSUM run that raised the alarm (s)
   double t_alarm = 0.0;       ///< the sample at which the statistic crossed the threshold (s)
-  double t_classified = 0.0;  ///< when the restarted estimate converged (s; meaningless while "pending")
-  std::string change;         ///< "grasp", "release", "shift", "swap", "other" or "pending"
+  double t_classified = 0.0;  ///< when the restarted estimate converged (s; meaningless while pending)
+  PayloadChange change = PayloadChange::kPending;          ///< what the change did (ToString: its JSON word)
   double mass_before = 0.0, mass_after = 0.0;              ///< kg
   double sigma_mass_before = 0.0, sigma_mass_after = 0.0;  ///< kg, 1 std
   /// Centre of mass before and after (m, sensor frame); unset when that mass is not positive (or
@@ -111,8 +133,27 @@ struct StaticPoseReport {
   std::string noise;         ///< where the noise behind the std came from (StaticPoseSolution::Describe)
 };
 
+/// batch: weighted least squares; rls: recursive least squares; rtls: recursive total least squares
+/// (errors in the regressor too); kf: Kalman filter on random-walk parameters.
+enum class EstimationMethod { kBatch, kRls, kRtls, kKf };
+
+/// "batch", "rls", "rtls" or "kf": the method's name on the command line and in the result JSON.
+constexpr const char* ToString(EstimationMethod method) noexcept {
+  switch (method) {
+    case EstimationMethod::kBatch:
+      return "batch";
+    case EstimationMethod::kRls:
+      return "rls";
+    case EstimationMethod::kRtls:
+      return "rtls";
+    case EstimationMethod::kKf:
+      return "kf";
+  }
+  return "unknown";
+}
+
 struct EstimationResult {
-  std::string method;                 ///< "batch", "rls", "rtls" or "kf"
+  EstimationMethod method = EstimationMethod::kBatch;
   InertialParameters phi;             ///< the estimator's own (unconstrained) estimate, about So, sensor frame
   /// The estimate heft reports (JSON, summary): phi when it is physically consistent, else its
   /// projection onto the consistent set. Always consistent.

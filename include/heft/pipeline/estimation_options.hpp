@@ -20,13 +20,9 @@
 
 namespace heft {
 
-/// batch: weighted least squares; rls: recursive least squares; rtls: recursive total least squares
-/// (errors in the regressor too); kf: Kalman filter on random-walk parameters.
-enum class EstimationMethod { kBatch, kRls, kRtls, kKf };
-
-/// "batch", "rls", "rtls" or "kf". @throws std::invalid_argument otherwise.
+/// EstimationMethod (estimation_result.hpp) from "batch", "rls", "rtls" or "kf" (its ToString).
+/// @throws std::invalid_argument otherwise.
 EstimationMethod ParseEstimationMethod(const std::string& name);
-const char* ToString(EstimationMethod method) noexcept;
 
 struct LogEstimationOptions {
   EstimationMethod method = EstimationMethod::kBatch;

@@ -1,0 +1,39 @@
+#pragma once
+/// @file
+/// What a detected payload change did (ChangeDetector's classification, EstimationResult's
+/// changes), and its word in the result JSON.
+
+#include <string_view>
+
+namespace heft {
+
+/// What a detected change did to the payload.
+enum class PayloadChange {
+  kPending,  ///< detected, the restarted estimate has not converged yet
+  kGrasp,    ///< from empty to carrying something
+  kRelease,  ///< from carrying something to empty
+  kShift,    ///< the same mass, moved or turned (centre of mass or inertia changed)
+  kSwap,     ///< another mass, neither empty
+  kOther,    ///< empty before and after (a contact, a jump of the sensor offset, …)
+};
+
+/// "pending", "grasp", "release", "shift", "swap", "other": the JSON word for `change`.
+constexpr std::string_view ToString(PayloadChange change) noexcept {
+  switch (change) {
+    case PayloadChange::kPending:
+      return "pending";
+    case PayloadChange::kGrasp:
+      return "grasp";
+    case PayloadChange::kRelease:
+      return "release";
+    case PayloadChange::kShift:
+      return "shift";
+    case PayloadChange::kSwap:
+      return "swap";
+    case PayloadChange::kOther:
+      return "other";
+  }
+  return "unknown";
+}
+
+}  // namespace heft
