@@ -44,14 +44,17 @@ void AddRowProducts(const RegressorMatrix<N>& Y, const Vec6& F, ParamMatrix<N> (
 /// `dst.noalias() += a * b` (test RowProducts.AddProductInOrderEqualsEigensProductBitForBit, for the
 /// sizes the estimators use), without the packing GEMM does first, which for a 6-deep product of a
 /// few rows costs more than the products. (Eigen's lazyProduct is not a substitute: where a packet
-/// straddles two columns of an odd-sized result it sums those entries in another order.)
-/// Allocation-free.
+/// straddles two columns of an odd-sized result it sums those entries in another order.) The
+/// terms with b_kj = 0 (the regressor's zeros) are skipped: a and b must be finite. Allocation-free.
 template <int R, int K, int C>
 void AddProductInOrder(const Eigen::Matrix<double, R, K>& a, const Eigen::Matrix<double, K, C>& b,
                        Eigen::Matrix<double, R, C>& dst) noexcept {
   for (int j = 0; j < C; ++j) {
     Eigen::Matrix<double, R, 1> s = Eigen::Matrix<double, R, 1>::Zero();
-    for (int k = 0; k < K; ++k) s += a.col(k) * b(k, j);
+    for (int k = 0; k < K; ++k) {
+      // A zero b_kj adds ±0 to every entry, which leaves a sum that starts at +0 as it was.
+      if (b(k, j) != 0.0) s += a.col(k) * b(k, j);
+    }
     dst.col(j) += s;
   }
 }
