@@ -71,50 +71,27 @@ Pose ParseGrasp(const std::string& text) {
   return X;
 }
 
-/// The rest pose: --q0, else the middle of each joint's range where it is finite, else 0.
-JointVector RestPose(const SimulateArgs& args, const RobotModel& robot) {
-  const int n = static_cast<int>(robot.links.size());
-  JointVector q0 = JointVector::Zero(n);
+/// The trajectory the arguments name (MakeTrajectory), from --q0 if given.
+std::unique_ptr<Trajectory> MakeTrajectory(const SimulateArgs& args, const RobotModel& robot) {
+  TrajectorySpec spec;
+  spec.kind = args.trajectory;
   if (!args.q0.empty()) {
+    const int n = robot.dof();
     const std::vector<double> v = ParseList(args.q0, "--q0");
     if (static_cast<int>(v.size()) != n) {
       throw std::invalid_argument("--q0: expected " + std::to_string(n) + " values, got " + std::to_string(v.size()));
     }
-    for (int j = 0; j < n; ++j) q0[j] = v[static_cast<std::size_t>(j)];
-    return q0;
+    spec.q0 = Eigen::Map<const Eigen::VectorXd>(v.data(), n);
   }
-  for (int j = 0; j < n; ++j) {
-    const JointLimits& l = robot.links[static_cast<std::size_t>(j)].limits;
-    if (std::isfinite(l.q_min) && std::isfinite(l.q_max)) q0[j] = 0.5 * (l.q_min + l.q_max);
-  }
-  return q0;
-}
-
-std::unique_ptr<Trajectory> MakeTrajectory(const SimulateArgs& args, const RobotModel& robot) {
-  const int n = static_cast<int>(robot.links.size());
-  const JointVector q0 = RestPose(args, robot);
-  if (args.trajectory == "fourier") {
-    FourierSpec spec;
-    spec.dof = n;
-    spec.harmonics = args.harmonics;
-    spec.period = args.period;
-    spec.periods = args.duration > 0 ? std::max(1, static_cast<int>(std::ceil(args.duration / args.period - 1e-9))) : 2;
-    auto t = std::make_unique<FourierTrajectory>(FourierTrajectory::Random(spec, q0, args.seed));
-    ScaleToLimits(*t, robot, 0.9);
-    return t;
-  }
-  if (args.trajectory == "sine") {
-    if (args.sine_joint < 1 || args.sine_joint > n) {
-      throw std::invalid_argument("--sine-joint: expected 1 to " + std::to_string(n));
-    }
-    const double duration = args.duration > 0 ? args.duration : 20.0;
-    return std::make_unique<SineTrajectory>(q0, args.sine_joint - 1, args.sine_amplitude, args.sine_frequency, duration,
-                                            std::min(2.0, 0.25 * duration));
-  }
-  if (args.trajectory == "stop-and-go") {
-    return std::make_unique<StopAndGoTrajectory>(StopAndGoTrajectory::Random(robot, args.waypoints, args.seed));
-  }
-  return std::make_unique<FileTrajectory>(args.trajectory, n);
+  spec.duration = args.duration;
+  spec.harmonics = args.harmonics;
+  spec.period = args.period;
+  spec.seed = args.seed;
+  spec.waypoints = args.waypoints;
+  spec.sine_joint = args.sine_joint;
+  spec.sine_amplitude = args.sine_amplitude;
+  spec.sine_frequency = args.sine_frequency;
+  return heft::MakeTrajectory(spec, robot);
 }
 
 std::string Join(const std::vector<std::string>& names) {

@@ -277,40 +277,22 @@ Pose GraspPose(const std::optional<Array>& grasp) {
   return X;
 }
 
-/// As `heft simulate`: the rest pose is the middle of each finite joint range (else 0) unless given.
+/// As `heft simulate` (MakeTrajectory); sine_joint 0 is the last joint.
 std::unique_ptr<Trajectory> MakeTrajectory(const std::string& kind, const RobotModel& robot, std::optional<Array> q0_arg,
                                            double duration, int harmonics, double period, std::uint64_t seed,
                                            int waypoints, int sine_joint, double sine_amplitude, double sine_frequency) {
-  const int n = robot.dof();
-  JointVector q0 = JointVector::Zero(n);
-  if (q0_arg) {
-    q0 = ToJointVector(*q0_arg, n, "q0");
-  } else {
-    for (int j = 0; j < n; ++j) {
-      const JointLimits& l = robot.links[static_cast<std::size_t>(j)].limits;
-      if (std::isfinite(l.q_min) && std::isfinite(l.q_max)) q0[j] = 0.5 * (l.q_min + l.q_max);
-    }
-  }
-  if (kind == "fourier") {
-    FourierSpec spec;
-    spec.dof = n;
-    spec.harmonics = harmonics;
-    spec.period = period;
-    spec.periods = duration > 0 ? std::max(1, static_cast<int>(std::ceil(duration / period - 1e-9))) : 2;
-    auto t = std::make_unique<FourierTrajectory>(FourierTrajectory::Random(spec, q0, seed));
-    ScaleToLimits(*t, robot, 0.9);
-    return t;
-  }
-  if (kind == "sine") {
-    const int joint = sine_joint == 0 ? n : sine_joint;
-    if (joint < 1 || joint > n) throw std::invalid_argument("sine_joint: expected 1 to " + std::to_string(n));
-    const double d = duration > 0 ? duration : 20.0;
-    return std::make_unique<SineTrajectory>(q0, joint - 1, sine_amplitude, sine_frequency, d, std::min(2.0, 0.25 * d));
-  }
-  if (kind == "stop-and-go") {
-    return std::make_unique<StopAndGoTrajectory>(StopAndGoTrajectory::Random(robot, waypoints, seed));
-  }
-  return std::make_unique<FileTrajectory>(kind, n);
+  TrajectorySpec spec;
+  spec.kind = kind;
+  if (q0_arg) spec.q0 = ToJointVector(*q0_arg, robot.dof(), "q0");
+  spec.duration = duration;
+  spec.harmonics = harmonics;
+  spec.period = period;
+  spec.seed = seed;
+  spec.waypoints = waypoints;
+  spec.sine_joint = sine_joint == 0 ? robot.dof() : sine_joint;
+  spec.sine_amplitude = sine_amplitude;
+  spec.sine_frequency = sine_frequency;
+  return heft::MakeTrajectory(spec, robot);
 }
 
 }  // namespace

@@ -665,4 +665,46 @@ void WriteTrajectoryCsv(const std::string& path, const Trajectory& trajectory, d
   f.Commit();
 }
 
+JointVector MidRangePose(const RobotModel& robot) {
+  const int n = robot.dof();
+  JointVector q0 = JointVector::Zero(n);
+  for (int j = 0; j < n; ++j) {
+    const JointLimits& l = robot.links[static_cast<std::size_t>(j)].limits;
+    if (std::isfinite(l.q_min) && std::isfinite(l.q_max)) q0[j] = 0.5 * (l.q_min + l.q_max);
+  }
+  return q0;
+}
+
+std::unique_ptr<Trajectory> MakeTrajectory(const TrajectorySpec& spec, const RobotModel& robot) {
+  const int n = robot.dof();
+  if (spec.q0.size() != 0 && spec.q0.size() != n) {
+    throw std::invalid_argument("the trajectory's rest pose q0: expected " + std::to_string(n) + " values, got " +
+                                std::to_string(spec.q0.size()));
+  }
+  const JointVector q0 = spec.q0.size() == n ? spec.q0 : MidRangePose(robot);
+  if (spec.kind == "fourier") {
+    FourierSpec f;
+    f.dof = n;
+    f.harmonics = spec.harmonics;
+    f.period = spec.period;
+    f.periods = spec.duration > 0 ? std::max(1, static_cast<int>(std::ceil(spec.duration / spec.period - 1e-9))) : 2;
+    auto t = std::make_unique<FourierTrajectory>(FourierTrajectory::Random(f, q0, spec.seed));
+    ScaleToLimits(*t, robot, 0.9);
+    return t;
+  }
+  if (spec.kind == "sine") {
+    if (spec.sine_joint < 1 || spec.sine_joint > n) {
+      throw std::invalid_argument("the sine trajectory's joint (--sine-joint): expected 1 to " + std::to_string(n) +
+                                  ", got " + std::to_string(spec.sine_joint));
+    }
+    const double duration = spec.duration > 0 ? spec.duration : 20.0;
+    return std::make_unique<SineTrajectory>(q0, spec.sine_joint - 1, spec.sine_amplitude, spec.sine_frequency, duration,
+                                            std::min(2.0, 0.25 * duration));
+  }
+  if (spec.kind == "stop-and-go") {
+    return std::make_unique<StopAndGoTrajectory>(StopAndGoTrajectory::Random(robot, spec.waypoints, spec.seed));
+  }
+  return std::make_unique<FileTrajectory>(spec.kind, n);
+}
+
 }  // namespace heft

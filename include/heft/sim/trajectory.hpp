@@ -210,4 +210,30 @@ class FileTrajectory final : public Trajectory {
 /// if the file cannot be written.
 void WriteTrajectoryCsv(const std::string& path, const Trajectory& trajectory, double rate_hz);
 
+/// The middle of each joint's range where both limits are finite, else 0: the rest pose `heft
+/// simulate` and Python's simulate start from unless given one.
+JointVector MidRangePose(const RobotModel& robot);
+
+/// A trajectory as `heft simulate --trajectory` and Python's simulate name it: the kind and its
+/// settings (the front ends' defaults are theirs; these only make a spec that builds).
+struct TrajectorySpec {
+  std::string kind = "fourier";  ///< "fourier", "sine", "stop-and-go", or the path of a CSV (FileTrajectory)
+  JointVector q0;                ///< rest pose (fourier, sine); empty: MidRangePose
+  double duration = 0.0;         ///< s; ≤ 0: fourier two periods, sine 20 s (stop-and-go and a file: their own)
+  int harmonics = 5;             ///< fourier
+  double period = 10.0;          ///< fourier: the period (s); enough periods to cover `duration`
+  std::uint64_t seed = 1;        ///< fourier coefficients, stop-and-go waypoints
+  int waypoints = 6;             ///< stop-and-go
+  int sine_joint = 1;            ///< sine: the joint, 1..dof
+  double sine_amplitude = 0.3;   ///< sine: rad
+  double sine_frequency = 1.0;   ///< sine: Hz
+};
+
+/// The trajectory `spec` describes for `robot`: a random Fourier series scaled to 90 % of the limits
+/// (FourierTrajectory::Random, ScaleToLimits), a sine of one joint with a ramp of min(2 s, a quarter
+/// of the duration), random stop-and-go waypoints, or the file.
+/// @throws std::invalid_argument for a sine joint outside 1..dof or a q0 of another size; what the
+/// trajectory's constructor throws (LogFormatError for a bad file).
+std::unique_ptr<Trajectory> MakeTrajectory(const TrajectorySpec& spec, const RobotModel& robot);
+
 }  // namespace heft
