@@ -112,6 +112,7 @@ heft_layer(io DEPENDS core LIBRARIES nlohmann_json::nlohmann_json urdfdom::urdfd
   src/io/line_reader.cpp
   src/io/result_json.cpp
   src/io/output_file.cpp
+  src/io/trace_writer.cpp
   src/io/payload_json.cpp
   src/io/export.cpp
   src/io/model_export.cpp

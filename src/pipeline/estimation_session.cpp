@@ -31,6 +31,7 @@
 #include "heft/io/csv_log.hpp"
 #include "heft/io/output_file.hpp"
 #include "heft/io/state_archive.hpp"
+#include "heft/io/trace_writer.hpp"
 #include "heft/pipeline/joint_conditioner.hpp"
 #include "heft/pipeline/sample_conditioner.hpp"
 #include "heft/robot/robot.hpp"
@@ -59,56 +60,6 @@ namespace {
 
 constexpr int kBlocksPerFilterLength = 5;  // block length of the sandwich covariance, in filter lengths
 
-
-/// Writes the estimate over time as CSV.
-class TraceWriter {
- public:
-  /// Columns: t, the N parameters, mass, cx, cy, cz, std_<parameter> for each, std_mass, std_cx,
-  /// std_cy, std_cz, res_fx … res_tz (RMS a-priori residual since the previous row), condition_number.
-  TraceWriter(const std::string& path, int n) : out_(std::make_unique<OutputFile>(path)) {
-    const std::vector<std::string>& names = ParameterNames(n);
-    out_->Write("t");
-    for (int i = 0; i < n; ++i) out_->Printf(",%s", names[static_cast<std::size_t>(i)].c_str());
-    out_->Write(",mass,cx,cy,cz");
-    for (int i = 0; i < n; ++i) out_->Printf(",std_%s", names[static_cast<std::size_t>(i)].c_str());
-    out_->Write(",std_mass,std_cx,std_cy,std_cz,res_fx,res_fy,res_fz,res_tx,res_ty,res_tz,condition_number\n");
-  }
-  /// One row. `covariance` of θ may be empty (then the std columns are empty).
-  template <int N>
-  void Write(double t, const ParamVector<N>& theta, const ParamMatrix<N>* covariance, const Vec6& residual_rms,
-             double condition_number) {
-    OutputFile& f = *out_;
-    f.Printf("%.9f", t);
-    for (int i = 0; i < N; ++i) f.Printf(",%.10g", theta[i]);
-    const double m = theta[kMass];
-    for (int i = 0; i < 4; ++i) {
-      const double v = i == 0 ? m : (m > 0 ? theta[i] / m : std::nan(""));
-      f.Printf(",%.10g", v);
-    }
-    if (covariance != nullptr && covariance->allFinite()) {
-      for (int i = 0; i < N; ++i) f.Printf(",%.6g", std::sqrt(std::max(0.0, (*covariance)(i, i))));
-      const PayloadUncertainty u = PropagateUncertainty(theta, *covariance);
-      if (u.available) {
-        f.Printf(",%.6g,%.6g,%.6g,%.6g", u.mass, u.com.x(), u.com.y(), u.com.z());
-      } else {
-        f.Write(",,,,");
-      }
-    } else {
-      for (int i = 0; i < N + 4; ++i) f.Write(",");
-    }
-    for (int c = 0; c < 6; ++c) f.Printf(",%.6g", residual_rms[c]);
-    if (std::isfinite(condition_number)) {
-      f.Printf(",%.6g\n", condition_number);
-    } else {
-      f.Write(",\n");
-    }
-  }
-  /// Writes the rest and puts the trace in place (OutputFile::Commit). @throws OutputError.
-  void Close() { out_->Commit(); }
-
- private:
-  std::unique_ptr<OutputFile> out_;  // without Close(), its temporary is removed
-};
 
 /// How Finish obtained the reported covariance, which decides what it still needs: a block sandwich
 /// measures the residuals' correlation behind the low-pass; the others treat the samples as
