@@ -6,16 +6,16 @@ add_executable(heft_bench bench_main.cpp bench_regressor.cpp bench_estimators.cp
 target_include_directories(heft_bench PRIVATE ${orocos_kdl_INCLUDE_DIRS})
 target_link_libraries(heft_bench PRIVATE heft benchmark::benchmark ${orocos_kdl_LIBRARIES})
 
-# The accuracy benchmark of issue 5 (docs/accuracy.md; scripts/accuracy.sh regenerates the tables).
+# The accuracy benchmark (docs/accuracy.md; scripts/accuracy.sh regenerates the tables).
 add_executable(heft_accuracy accuracy_benchmark.cpp)
 target_link_libraries(heft_accuracy PRIVATE heft)
 
-# Nadeau et al.'s protocol (issue 20; docs/accuracy.md, "The Nadeau et al. protocol").
+# Nadeau et al.'s protocol (docs/accuracy.md, "The Nadeau et al. protocol").
 add_executable(heft_protocol protocol_benchmark.cpp)
 target_link_libraries(heft_protocol PRIVATE heft)
 target_compile_definitions(heft_protocol PRIVATE HEFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
-# heft live through a pipe and with a simulated Net F/T, beside heft estimate (issue 24; docs/live.md).
+# heft live through a pipe and with a simulated Net F/T, beside heft estimate (docs/live.md).
 find_package(Threads REQUIRED)
 add_executable(heft_live_bench live_benchmark.cpp)
 target_link_libraries(heft_live_bench PRIVATE heft Threads::Threads)

@@ -1,4 +1,4 @@
-// heft_accuracy: the accuracy benchmark of issue 5. Every workshop tool (data/workshop_tools.json,
+// heft_accuracy: the accuracy benchmark. Every workshop tool (data/workshop_tools.json,
 // held 15 cm out along the sensor z) on a UR5e, simulated by heft's simulator at 1 kHz under the
 // three noise levels of Nadeau et al. 2023, along an optimised Fourier excitation (designed once,
 // used for every tool) and along cobot stop-and-go motion (random waypoints, one set per tool),
@@ -46,7 +46,7 @@ namespace {
 using namespace heft;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kPrefixSeconds = 2.0;        // must-hold 3: the estimate after the first 2 s
+constexpr double kPrefixSeconds = 2.0;        // the estimate after the first 2 s
 constexpr double kConvergeMass = 0.01;        // time to converge: mass within 1 %,
 constexpr double kConvergeComM = 1e-3;        // COM within 1 mm,
 constexpr double kConvergeInertia = 0.05;     // inertia about the COM within 5 % (Frobenius)
@@ -448,7 +448,7 @@ int main(int argc, char** argv) try {
   if (!design.limits.Holds()) throw std::runtime_error("the excitation design exceeds a joint limit");
   std::fprintf(stderr, "excitation: condition number %.3f (baseline %.3f), %d evaluations\n",
                design.metrics.condition_number, design.baseline_metrics.condition_number, design.evaluations);
-  // fourier-2s: an excitation designed for the 2 s of must-hold 3 (Kubus et al. 2008 optimised
+  // fourier-2s: an excitation designed for the first 2 s (Kubus et al. 2008 optimised
   // theirs for convergence within ~1.5 s): a 2 s period (6 harmonics, up to 3 Hz, below the 5 Hz
   // cutoff rule), repeated to fill the duration, the log-determinant criterion, about the upright
   // pose, with acceleration limits (UR publishes none) assumed as in tests/sim/workshop_tools_test.cpp:
@@ -772,7 +772,7 @@ int main(int argc, char** argv) try {
       }
     }
     md << "\n";
-    // Must-hold 4: the share of the 95 % intervals holding the truth, per motion × noise group (all
+    // The share of the 95 % intervals holding the truth, per motion × noise group (all
     // tools × 10 quantities of each), for every configuration; heft estimate's default first.
     md << "4. 95 % intervals holding the truth (after the full run; per motion × noise group, tools × 10 "
           "quantities each; target 90–98 %):\n";

@@ -96,7 +96,7 @@ BENCHMARK(BM_CsvParse)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-// The file path end to end against its references (issue 24): `heft estimate`'s default path (the
+// The file path end to end against its references: `heft estimate`'s default path (the
 // automatic cutoff; EstimateFromLog with auto_cutoff_by_default, what the CLI calls) and
 // `--cutoff none` on a 600 000-row sensor-frame log from heft's simulator (a UR5e carrying the hammer
 // along a random Fourier excitation, nadeau-moderate noise, 1 kHz, as `heft simulate --robot ur5e

@@ -78,7 +78,7 @@ void BM_ReferenceRlsStep(benchmark::State& state) {
 BENCHMARK(BM_ReferenceRlsStep<10>);
 BENCHMARK(BM_ReferenceRlsStep<16>);
 
-// The ratios issue 24 asks for, against the reference step of the same N (N = 10 with bounds).
+// The ratios the recursive updates are held to, against the reference step of the same N (N = 10 with bounds).
 [[maybe_unused]] const bool kRatios = heft::bench::CompareToReference("BM_RlsUpdate<10>", "BM_ReferenceRlsStep<10>", 0.5) &&
                      heft::bench::CompareToReference("BM_KalmanUpdate<10>", "BM_ReferenceRlsStep<10>", 1.0) &&
                      heft::bench::CompareToReference("BM_RtlsUpdate<10>", "BM_ReferenceRlsStep<10>", 2.0) &&

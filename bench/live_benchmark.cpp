@@ -1,14 +1,14 @@
 /// @file
 /// `heft live` throughput through a pipe and Net F/T CPU, each beside its reference in the same run
-/// (issue 24, must-hold 3; docs/live.md, "Throughput and CPU").
+/// (docs/live.md, "Throughput and CPU").
 ///
 ///   heft_live_bench HEFT [--rows N] [--log FILE] [--repeat R] [--netft-seconds S] [--netft-rate HZ ...]
 ///
 /// 1. A sensor-frame log (`heft simulate`, 10 kHz, N rows; or --log FILE) is held in memory. For each
 ///    mode (--method rls, rls --detect-changes, rtls --bias, the default batch method) it runs R times
-///    `heft estimate LOG --cutoff none MODE` (the same rows from the file, the same estimate) and `heft live MODE` with the log written
-///    into its standard input through a pipe by this process, and prints the median rows/s (wall
-///    time from the start of the child to its exit) and CPU per row (the child's getrusage).
+///    `heft estimate LOG --cutoff none MODE` (the same rows from the file, the same estimate) and `heft live MODE` with
+///    the log written into its standard input through a pipe by this process, and prints the median rows/s (wall time
+///    from the start of the child to its exit) and CPU per row (the child's getrusage).
 /// 2. A simulated ATI Net F/T (RDT over UDP on 127.0.0.1, one record per datagram at each --netft-rate,
 ///    7000 Hz by default) streams for S seconds to `heft live --netft 127.0.0.1 --robot ur5e`, whose
 ///    standard input gets joint states at 500 Hz; it prints the child's CPU as a share of one core

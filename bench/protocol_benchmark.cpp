@@ -1,5 +1,5 @@
 // heft_protocol: Nadeau, Giamou & Kelly's simulation protocol ("The Sum of Its Parts", ICRA 2023),
-// as issue 20 describes it, on the 20 workshop tools (data/workshop_tools.json, with each tool's
+// as their code runs it, on the 20 workshop tools (data/workshop_tools.json, with each tool's
 // bounding box), for heft without a prior, heft with the tool's bounding box as --bounds, and
 // unconstrained least squares (their OLS).
 //

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# heft's fuzz targets (issue 9, must-hold 1; docs/hardening.md): builds the libFuzzer targets of
+# heft's fuzz targets (docs/hardening.md): builds the libFuzzer targets of
 # fuzz/ with clang++-14 (ASan + UBSan) into ./build-fuzz (make: only what changed is rebuilt), then
 #   --smoke          replays fuzz/regressions/<target>/ and fuzzes each target for ${HEFT_FUZZ_SMOKE_S:-10} s
 #                    from fuzz/corpus/<target>/ (what CI runs through CTest: heft_fuzz_smoke);

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The sanitizer job (issue 9, must-hold 2): builds the whole library, CLI and test suite with g++ under
+# The sanitizer job: builds the whole library, CLI and test suite with g++ under
 # AddressSanitizer + UndefinedBehaviorSanitizer + libstdc++ assertions into ./build-asan and runs
 # every test with CTest. Any sanitizer report aborts the test that hit it (-fno-sanitize-recover=all),
 # so a green run means no finding. Too slow for the 30-minute CI on 2 cores (the build alone is longer

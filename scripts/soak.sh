@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Soak test of `heft live` (issue 9, must-hold 5): a long stream with payload changes through a pipe,
+# Soak test of `heft live`: a long stream with payload changes through a pipe,
 # memory and per-sample cost recorded from heft live's JSON lines, a report with their slopes and a
 # pass/fail. docs/hardening.md ("Soak") explains it and gives measured numbers.
 #

@@ -162,7 +162,7 @@ add_test(NAME heft_layer_links_planted
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layers/planted_link_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(heft_layer_links heft_layer_links_planted PROPERTIES TIMEOUT 600 LABELS layers)
 
-# Issue 8: the installed package used as a user would (tests/package/package_test.sh: cmake --install
+# The installed package used as a user would (tests/package/package_test.sh: cmake --install
 # into a temporary prefix, then a consumer and examples/ through find_package and through pkg-config).
 add_test(NAME heft_package_consumer
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/package_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
@@ -181,7 +181,7 @@ endif()
 # The long GoogleTest cases' COST (CTest starts the costliest first under -j): set in a file CTest
 # includes after the discovered tests (tests/test_costs.cmake says why).
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${CMAKE_CURRENT_SOURCE_DIR}/test_costs.cmake)
-# Issue 9: the soak mode of heft live, short (scripts/soak.sh; hours by hand: docs/hardening.md "Soak").
+# the soak mode of heft live, short (scripts/soak.sh; hours by hand: docs/hardening.md "Soak").
 if(HEFT_BUILD_CLI)
   add_test(NAME heft_soak_short
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/soak.sh --minutes 1.5 --heft $<TARGET_FILE:heft_cli>
@@ -205,7 +205,7 @@ if(HEFT_BUILD_CLI)
             ${CMAKE_CURRENT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
   set_tests_properties(heft_rosbag1_oracle PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 LABELS oracle)
 endif()
-# Issue 9: the libFuzzer targets (fuzz/, scripts/fuzz.sh; docs/hardening.md): every regression input
+# The libFuzzer targets (fuzz/, scripts/fuzz.sh; docs/hardening.md): every regression input
 # replayed, then ~10 s of fuzzing per target from its corpus. Built with clang++-14 into build-fuzz/
 # beside the sources; skipped (exit 77) where clang-14 or libclang-rt-14-dev is missing.
 add_test(NAME heft_fuzz_smoke COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh --smoke)

@@ -872,9 +872,9 @@ EstimationResult CoreImpl<N, Conditioner>::Finish(EstimationResult result, std::
   // RTLS, KF, RLS with forgetting and batch without enough blocks treat the samples as independent.
   // Behind the zero-phase filter they are not: white noise leaves it with Σh² of its variance but its
   // low-frequency density unchanged, so for motion slow compared with the filter the white-noise
-  // covariance is Σh² times too small (docs/accuracy.md, "Filtered configurations": coverage 10–30 %
-  // before, 86–97 % after; batch at --cutoff auto's 1 Hz along stop-and-go: 8.5–11.5 % before).
-  // The block sandwich measures the correlation instead.
+  // covariance is Σh² times too small, and is divided by it (docs/accuracy.md, "Filtered
+  // configurations", measures the intervals' coverage with and without). The block sandwich
+  // measures the correlation instead.
   if (covariance_kind != CovarianceKind::kBlockSandwich && conditioner_.filter_length() > 1) {
     covariance /= MovingAverageCascadeNoiseGain(conditioner_.filter_length());
     covariance_source += ", / sum(h^2) of the low-pass for its correlated residuals";

@@ -50,7 +50,7 @@ TEST(CliExcite, DefaultUr5eRunWritesAFileWithinTheLimitsAndHalvesTheConditionNum
   const double base = j["baseline"]["metrics"]["condition_number"].get<double>();
   const double ratio = j["condition_number_ratio"].get<double>();
   std::printf("[ cli excite ] condition number %.4g -> %.4g, ratio %.3f\n", base, cond, ratio);
-  EXPECT_LE(ratio, 0.5);  // issue 4, must-hold 5
+  EXPECT_LE(ratio, 0.5);
   EXPECT_TRUE(j["optimized"]["limit_usage"]["holds"].get<bool>());
   EXPECT_EQ(j["optimized"]["limit_usage"]["velocity"].size(), 6u);
   // The figure is that of the file's motion (spline between 100 Hz samples): recomputed independently.

@@ -1,4 +1,4 @@
-// Issue 9, "Faults in the data" (must-hold 3), through the command line: heft estimate and heft live
+// "Faults in the data", through the command line: heft estimate and heft live
 // on logs with a frozen sensor, all-zero readings, repeated and backward timestamps, a payload
 // released mid-motion, and heft live --netft with joint states that arrive late and out of order.
 // The library side, with the numbers, is tests/faults/library_faults_test.cpp; docs/hardening.md.

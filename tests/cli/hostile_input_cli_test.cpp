@@ -128,7 +128,7 @@ void ExpectFastAndSmall(const Measured& m, const std::string& what, const std::s
 
 }  // namespace
 
-// Must-hold 2: heft estimate, live, join and compensate on /dev/zero and on a 2 GB file of one line
+// heft estimate, live, join and compensate on /dev/zero and on a 2 GB file of one line
 // (sparse), and a robot YAML of 300 000 links, each fail within 10 s under 300 MB, naming the file.
 TEST(HostileInputCli, EndlessLinesAndHugeFilesFailFastInBoundedMemory) {
   const std::string log = SimulatedLog();

@@ -1,6 +1,6 @@
 // heft live, run as a driver would run it: a process fed through a pipe (or UDP, or a fake Net F/T),
-// its JSON lines read back. Issue 7, must-holds 2 (keeps up with 7 kHz for 60 s, flat memory, same
-// estimate as heft estimate) and 3 (killed and resumed from its checkpoint = uninterrupted).
+// its JSON lines read back: it keeps up with 7 kHz for 60 s with flat memory and the same estimate
+// as heft estimate, and killed and resumed from its checkpoint it ends as the uninterrupted run.
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netinet/in.h>
@@ -144,7 +144,7 @@ TEST(LiveCli, EveryLineCountsTheRowsUpToItsOwnSample) {
   EXPECT_EQ(final_line["rows_skipped"].get<std::size_t>(), bad);
 }
 
-// Must-hold 2: a 7 kHz stream for 60 s through a pipe, paced in real time.
+// A 7 kHz stream for 60 s through a pipe, paced in real time.
 TEST(LiveCli, KeepsUpWithA7kHzStreamFor60sWithFlatMemory) {
 #if defined(__SANITIZE_ADDRESS__)
   // Under scripts/sanitize.sh heft runs 5-10x slower and ASan's quarantine holds freed memory back
@@ -208,7 +208,7 @@ TEST(LiveCli, KeepsUpWithA7kHzStreamFor60sWithFlatMemory) {
   ExpectSameEstimate(Json::parse(ReadFile(est)), Json::parse(ReadFile(fin)));
 }
 
-// Must-hold 3: killed (SIGKILL) mid-stream, restarted with --resume and the stream replayed from its
+// Killed (SIGKILL) mid-stream, restarted with --resume and the stream replayed from its
 // start, the final estimate equals the uninterrupted run's.
 TEST(LiveCli, KilledAndResumedFromItsCheckpointGivesTheUninterruptedEstimate) {
   const std::string log = WriteLog("live_kill.csv", 12.0, 1000.0, 5);
@@ -799,7 +799,7 @@ TEST(LiveCli, NetFtWithNoBoxAnsweringSaysSoWhileWaitingAndAtTheEnd) {
   EXPECT_NE(e.find("RDT output is enabled"), std::string::npos) << e;  // what to check
 }
 
-// Must-hold 5 through heft live: the box numbers packets (4 records each), reboots after 1500
+// Through heft live: the box numbers packets (4 records each), reboots after 1500
 // records (0.6 s without data, then numbering from 1; the arm meanwhile moves to another pose), jumps
 // 10^6 ahead after 3000, and two junk datagrams come in between. No record is lost, each event is
 // counted in the final line, and no wrench is paired with the joint states of the other pose (that

@@ -1,4 +1,4 @@
-// heft live's durability as a process (issue 9, must-hold 4): SIGKILL at random moments while it
+// heft live's durability as a process: SIGKILL at random moments while it
 // checkpoints constantly never leaves an unreadable checkpoint, and each checkpoint so left resumes to
 // the uninterrupted run's estimate; a damaged checkpoint is refused with a clear message and left as
 // it was; the checkpoint and the --final result are replaced by rename, never rewritten in place.
@@ -92,7 +92,7 @@ std::string Joined(const std::vector<std::string>& v) {
   return s;
 }
 
-// Must-hold 4. The stream is fed at 10x real time (1 kHz stream, 50-line bursts every 5 ms) with
+// The stream is fed at 10x real time (1 kHz stream, 50-line bursts every 5 ms) with
 // --checkpoint-every 0.05 s of stream time: a checkpoint is due every 5 ms of wall time and the
 // checkpoint thread writes one (1.7 MB, fsync, rename) whenever it is free. The even trials kill at a
 // uniformly random moment in 0.3 … 1.5 s (seeded); on this machine the thread is writing in about one

@@ -152,7 +152,7 @@ bool IsRegularFile(const std::string& p) {
   return ::lstat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode);
 }
 
-// Issue 19, item 2: `-o` naming the input (also through a hard link or a symlink) is refused with exit
+// `-o` naming the input (also through a hard link or a symlink) is refused with exit
 // 1 before anything is written; the input stays byte for byte.
 TEST(OutputCli, TheInputIsRefusedAsTheOutput) {
   const std::string dir = Dir();
@@ -201,7 +201,7 @@ std::string OwnFullDevice(const std::string& dir) {
   return ::mknod(dev.c_str(), S_IFCHR | 0666, makedev(1, 7)) == 0 ? dev : "";
 }
 
-// Issue 19, item 6 and must-hold 3: a full disk (ENOSPC: /dev/full) on standard output or -o makes
+// A full disk (ENOSPC: /dev/full) on standard output or -o makes
 // every command exit 1 (heft live and heft export exited 0).
 TEST(OutputCli, NoCommandExitsZeroOnAFullDisk) {
   if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
@@ -246,7 +246,7 @@ TEST(OutputCli, NoCommandExitsZeroOnAFullDisk) {
   }
 }
 
-// Issue 19, item 6 and must-hold 3: under a file-size limit (RLIMIT_FSIZE; SIGXFSZ ignored, as a
+// Under a file-size limit (RLIMIT_FSIZE; SIGXFSZ ignored, as a
 // parent may leave it, or not) every writer exits 1 naming EFBIG; heft live's lines end with a whole line
 // (it left a half line and exited 0), and an atomic writer leaves no file. With SIGXFSZ at its
 // default heft ignores it itself: the same.
@@ -290,7 +290,7 @@ TEST(OutputCli, NoCommandExitsZeroUnderAFileSizeLimit) {
   }
 }
 
-// Must-hold 3: a closed pipe on standard output (EPIPE; SIGPIPE ignored by the parent or not) makes
+// A closed pipe on standard output (EPIPE; SIGPIPE ignored by the parent or not) makes
 // every command exit 1 with the reason, never exit 0 (heft live and heft export did) and never die
 // by the signal mid-line.
 TEST(OutputCli, NoCommandExitsZeroIntoAClosedPipe) {
@@ -316,7 +316,7 @@ TEST(OutputCli, NoCommandExitsZeroIntoAClosedPipe) {
   }
 }
 
-// Must-hold 3: heft live ends its run when its output is lost (a full device as -o, a stream that
+// heft live ends its run when its output is lost (a full device as -o, a stream that
 // never ends): it exits 1 by itself, with the reason, after its final checkpoint; it ran on,
 // discarding every line, for as long as the stream lasted.
 TEST(OutputCli, LiveEndsItsRunWhenItsOutputIsLost) {
@@ -344,7 +344,7 @@ TEST(OutputCli, LiveEndsItsRunWhenItsOutputIsLost) {
   std::printf("heft live with its output lost ended by itself after %.2f s of feeding\n", seconds);
 }
 
-// Issue 19, item 8: a symlink as the output is followed by every writer: the file it names gets the
+// A symlink as the output is followed by every writer: the file it names gets the
 // output, the link stays a link (the atomic writers replaced the link, compensate wrote through it).
 TEST(OutputCli, EveryWriterFollowsASymlinkAndKeepsIt) {
   const std::string dir = Dir();
@@ -375,7 +375,7 @@ TEST(OutputCli, EveryWriterFollowsASymlinkAndKeepsIt) {
   }
 }
 
-// Issue 19, item 8: a device node or a FIFO as the output is written in place and stays what it was
+// A device node or a FIFO as the output is written in place and stays what it was
 // (as root, -o /dev/null was replaced by a regular file). The null device is the test's own.
 TEST(OutputCli, DeviceNodesAndFifosAreWrittenInPlace) {
   const std::string dir = Dir();
@@ -417,7 +417,7 @@ TEST(OutputCli, DeviceNodesAndFifosAreWrittenInPlace) {
   }
 }
 
-// Issue 19, item 7: runs writing one output at the same time each use their own temporary: all
+// Runs writing one output at the same time each use their own temporary: all
 // succeed, and a reader watching the file only ever sees a whole one (a shared NAME.tmp made 228 of
 // 600 such runs fail "cannot replace").
 TEST(OutputCli, ConcurrentRunsWritingOneOutputAllSucceed) {
@@ -471,7 +471,7 @@ TEST(OutputCli, ConcurrentRunsWritingOneOutputAllSucceed) {
   }
 }
 
-// Issue 19, item 9: `heft live --resume -o LINES` appends: the lines of the interrupted run stay (they
+// `heft live --resume -o LINES` appends: the lines of the interrupted run stay (they
 // were truncated away), a partial last line it left is cut, and the resumed run ends with the
 // estimate of an uninterrupted run.
 TEST(OutputCli, LiveResumeAppendsToItsLinesAndCutsAPartialLastLine) {
@@ -505,7 +505,7 @@ TEST(OutputCli, LiveResumeAppendsToItsLinesAndCutsAPartialLastLine) {
   EXPECT_NE(ReadFile(out).substr(0, before.size()), before);
 }
 
-// Must-hold 4: `heft live --checkpoint C --resume -o OUT` killed at 20 random moments, each run
+// `heft live --checkpoint C --resume -o OUT` killed at 20 random moments, each run
 // resumed from the previous one's checkpoint with the stream replayed from its start, and a last run
 // to the end: OUT keeps every whole line each killed run had written, in order, holds only whole
 // JSON lines, and the last run ends with the uninterrupted run's estimate.

@@ -231,7 +231,7 @@ TEST(RealData, OnePoseHeldDoesNotDetermineTheMass) {
   EXPECT_FALSE(Has(j, "saturation")) << RemedyOf(j, "saturation");
 }
 
-// What heft must say (issue 18's diagnostics); the DISABLED_ ones it does not say yet.
+// What heft must say (the diagnostics); the DISABLED_ ones it does not say yet.
 
 TEST(RealData, AWrongWrenchSignIsNamed) {
   const std::pair<const char*, const char*> runs[] = {{"static_24_poses.csv", "--bias --cutoff none"},

@@ -187,10 +187,10 @@ TEST(CliSpring, TimeMethodFindsTheItemWhenTheUr5eWristTurns) { ExpectUr5eSineJoi
 
 TEST(CliSpring, JointSpaceLogThroughTheRobotGivesTheSensorFrameResult) { ExpectUr5eSineJointIdentified(1, "joint"); }
 
-/// Must-hold 3: the pivot estimated with the rest, within 2 mm, when the base turns.
+/// The pivot estimated with the rest, within 2 mm, when the base turns.
 TEST(CliSpring, PivotEstimatedWithTheRestWhenTheUr5eBaseTurns) { ExpectUr5eSineJointIdentified(1, "sensor", true); }
 
-/// Must-hold 4: `heft estimate` on a log of a swinging item (the UR5e's base turning, the item 10 cm
+/// `heft estimate` on a log of a swinging item (the UR5e's base turning, the item 10 cm
 /// beside its pivot, Q ≈ 7, Nadeau et al.'s low noise) raises `swinging` naming heft spring; on the
 /// same motion with the tool alone it does not.
 TEST(CliSpring, EstimateRaisesSwingingOnASwingingItemAndNotOnARigidOne) {

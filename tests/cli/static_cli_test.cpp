@@ -41,7 +41,7 @@ std::string WriteSevenPoseLog(const std::string& name) {
   return path;
 }
 
-// The real 7-row static log of issue 18 was refused ("no sample could be used: 7 lost to the
+// The real 7-row static log was refused ("no sample could be used: 7 lost to the
 // filter's start-up"); now it is detected as static and gives mass, COM and offsets, the inertia
 // "not determined", in the summary and in the JSON (determined: false), and export warns.
 TEST(StaticCli, SevenPoseLogIsDetectedAndTheInertiaIsNotDetermined) {

@@ -1,5 +1,5 @@
 // Seed formulas A.19 and A.20 (appendix A.3.5, the planar spring-damper estimation), corrected, checked
-// against a simulation of the full nonlinear planar model (issue 6, must-hold 3).
+// against a simulation of the full nonlinear planar model.
 //
 // Derivation (heft's conventions: the wrench is what the sensor exerts on the payload; z up, gravity
 // (0, 0, −g) in the world). Seed A.3.5 set-up: the sensor (and the tool, rigid on it) only translates,

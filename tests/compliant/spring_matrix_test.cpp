@@ -1,4 +1,4 @@
-// Must-hold 1 of the compliant-item work (docs/compliant_payload.md, "Over the motions a robot
+// The compliant item over every motion (docs/compliant_payload.md, "Over the motions a robot
 // makes"): heft's simulated compliant logs of a UR5e and a Panda — each joint alone under a sine at
 // 0.5–1.5·ω0, a random Fourier excitation of all joints, stop-and-go — with the item hanging below,
 // beside and above its pivot, small and large swings, from sensor-frame and from joint-space logs.
@@ -215,7 +215,7 @@ TEST(SpringMatrix, EveryRobotMotionIsIdentifiedOrRefusedWithAReason) {
   EXPECT_GE(answered, (4 * counted) / 5);
 }
 
-/// Must-hold 4 over the same motions: `heft estimate`'s rigid fit of every log whose item swings by
+/// Over the same motions: `heft estimate`'s rigid fit of every log whose item swings by
 /// more than 0.05 rad, at Nadeau et al.'s low noise, raises a warning whose remedy names `heft spring`
 /// (`swinging`, or `model_misfit` / `projection_large`, which name it among their causes). The
 /// swing is the noise-free log's; the estimate is of the same motion with the sensor's noise.

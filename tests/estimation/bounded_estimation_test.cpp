@@ -332,7 +332,7 @@ TEST(BoundedEstimation, RiemannianDistanceIsAffineInvariantAndZeroOnItself) {
   EXPECT_TRUE(std::isnan(PseudoInertiaDistance(P, -P)));
 }
 
-/// The solve is fast: median of many solves well under the 5 ms budget (issue 20 must-hold 5).
+/// The solve is fast: median of many solves well under the 5 ms budget.
 TEST(BoundedEstimation, SolveTakesWellUnderFiveMilliseconds) {
   const RigidPayload p = BoxPayload(0.3, Vec3(0.08, 0.0, 0.01), Vec3(0.12, 0.015, 0.02));
   const BoundingVolume box = BoundingVolume::Box(Vec3(-0.05, -0.016, -0.011), Vec3(0.21, 0.016, 0.031));
@@ -532,7 +532,7 @@ struct Coverage {
   }
 };
 
-/// Must-hold 4 of issue 20: with --bounds, over 200 logs of each of two payloads (2 s at 1 kHz,
+/// With --bounds, over 200 logs of each of two payloads (2 s at 1 kHz,
 /// wrench noise 0.05 N, 0.0025 N·m; the regressor exact, as in LogEstimation's coverage test, so
 /// that no errors-in-variables bias enters), the 95 % intervals of the runs where no constraint is
 /// active (the reported estimate the estimator's own) hold the truth in 90–98 % of them for every

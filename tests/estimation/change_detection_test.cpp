@@ -1,4 +1,4 @@
-// Issue 5, "Change detection" (must-hold 5): a grasp, a release and a 2 cm shift of the object are
+// Change detection: a grasp, a release and a 2 cm shift of the object are
 // detected within 0.3 s in simulation, with no false alarm in 10 minutes of one payload.
 //
 // The runs: heft's simulator moves a UR5e along a sum-of-sines trajectory under computed-torque

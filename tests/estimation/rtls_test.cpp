@@ -299,7 +299,7 @@ Vector10d RtlsCoverage(const Noise& truth_noise, double assumed_scale, int runs,
 }
 
 TEST(RecursiveTotalLeastSquares, MonteCarloCoverageOf95PercentIntervals) {
-  // Must-hold 4 for RTLS: 200 noise realisations of 3 s at 1 kHz, noise on the wrench AND on s, ω,
+  // For RTLS: 200 noise realisations of 3 s at 1 kHz, noise on the wrench AND on s, ω,
   // α, at two levels (the README's oracle level, and twice it); the estimator is told the sigmas
   // right, half and twice as large (a common scale error the residual rescaling must remove; the
   // ratios stay right). Every quantity's 95 % interval must hold the truth in 90–98 % of the runs.

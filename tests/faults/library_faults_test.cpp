@@ -1,4 +1,4 @@
-// Issue 9, "Faults in the data" (must-hold 3), through the library: a realistic log of a UR5e-sized
+// "Faults in the data", through the library: a realistic log of a UR5e-sized
 // payload (the workshop hammer, 10 s at 1 kHz, Nadeau et al.'s low noise) with one fault injected
 // per test: a frozen sensor, a dropout, one saturated channel, all-zero readings, a bias jump,
 // repeated / backward / leaping timestamps, late and out-of-order joint states (StreamSynchronizer

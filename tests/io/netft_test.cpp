@@ -580,7 +580,7 @@ TEST(NetFtClient, PerPacketNumberingReturnsAndStampsEveryRecord) {
   }
 }
 
-// Must-hold 5: a replay with a reboot (a 0.3 s pause, numbering from 1), a jump of 10^6 and
+// A replay with a reboot (a 0.3 s pause, numbering from 1), a jump of 10^6 and
 // per-packet numbering loses no record; each event is counted; the stamps stay on the device's time.
 TEST(NetFtClient, ReplayWithARebootAJumpAndPacketNumberingLosesNoRecord) {
   const std::size_t n = 3000;

@@ -132,7 +132,7 @@ TEST(OutputFile, TheInputIsRefusedAsTheOutputAlsoThroughAHardLinkOrASymlink) {
   EXPECT_EQ(ErrorOfOutputFile([&] { RefuseInputAsOutput(dir + "/new.csv", {log}); }), "");
 }
 
-// Issue 19, item 7: writers of one target at the same time each have their own temporary, so every
+// Writers of one target at the same time each have their own temporary, so every
 // one succeeds and a reader only ever sees one writer's whole file (with a shared NAME.tmp, 228 of
 // 600 concurrent runs failed "cannot replace" and readers saw empty or mixed files).
 TEST(OutputFile, ConcurrentWritersOfOneTargetAllSucceedAndReadersSeeWholeFiles) {
@@ -173,7 +173,7 @@ TEST(OutputFile, ConcurrentWritersOfOneTargetAllSucceedAndReadersSeeWholeFiles) 
   EXPECT_TRUE(Others(dir, {"same.json"}).empty());
 }
 
-// Issue 19, item 8: a symlink is followed (its target replaced, the link kept), also a chain and a
+// A symlink is followed (its target replaced, the link kept), also a chain and a
 // dangling link (its target created).
 TEST(OutputFile, ASymlinkIsFollowedAndStaysALink) {
   const std::string dir = Dir();
@@ -200,7 +200,7 @@ TEST(OutputFile, ASymlinkIsFollowedAndStaysALink) {
       std::string::npos);
 }
 
-// Issue 19, item 8: a FIFO is written in place and stays a FIFO (the atomic writers replaced it by a
+// A FIFO is written in place and stays a FIFO (the atomic writers replaced it by a
 // regular file).
 TEST(OutputFile, AFifoIsWrittenInPlaceAndStaysAFifo) {
   const std::string dir = Dir(), fifo = dir + "/pipe";
@@ -217,7 +217,7 @@ TEST(OutputFile, AFifoIsWrittenInPlaceAndStaysAFifo) {
   EXPECT_TRUE(Others(dir, {"pipe"}).empty());
 }
 
-// Issue 19, item 8: a character device is written in place (as root, `-o /dev/null` became a regular
+// A character device is written in place (as root, `-o /dev/null` became a regular
 // file). A null device of the test's own (mknod needs root), not the system's.
 TEST(OutputFile, ACharacterDeviceIsWrittenInPlaceAndStaysADevice) {
   const std::string dir = Dir(), dev = dir + "/null";
@@ -258,7 +258,7 @@ TEST(OutputFile, DescriptorPathsAreTheProcesssOwnDescriptors) {
   EXPECT_TRUE(Others(dir, {"fd.txt"}).empty());
 }
 
-// Issue 19, item 6: every write error is reported (here ENOSPC from /dev/full, at Commit).
+// Every write error is reported (here ENOSPC from /dev/full, at Commit).
 TEST(OutputFile, AWriteErrorIsReportedByCommit) {
   if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
   OutputFile out("/dev/full");
@@ -273,7 +273,7 @@ TEST(OutputFile, AWriteErrorIsReportedByCommit) {
       std::string::npos);
 }
 
-// Issue 19, item 9: appending cuts the partial line a killed run left, and only that.
+// Appending cuts the partial line a killed run left, and only that.
 TEST(OutputFile, AppendCutsATrailingPartialLineAndKeepsEveryWholeOne) {
   const std::string dir = Dir(), path = dir + "/lines.jsonl";
   const std::string whole = "{\"t\":1}\n{\"t\":2}\n";
@@ -307,7 +307,7 @@ TEST(OutputFile, AppendCutsATrailingPartialLineAndKeepsEveryWholeOne) {
   fresh.Commit();
 }
 
-// Issue 19, item 6: under a file-size limit (RLIMIT_FSIZE, SIGXFSZ ignored as heft's CLI does) a
+// Under a file-size limit (RLIMIT_FSIZE, SIGXFSZ ignored as heft's CLI does) a
 // stream keeps whole lines only and reports EFBIG; a replaced file is left as it was.
 TEST(OutputFile, UnderAFileSizeLimitAStreamKeepsWholeLinesAndTheErrorIsReported) {
   const std::string dir = Dir(), lines = dir + "/lines.jsonl", result = dir + "/result.json";

@@ -697,7 +697,7 @@ TEST(Checkpoint, MissingForeignOtherVersionAndOtherOptionsAreRefusedByReason) {
   EXPECT_NE(message.find("not a heft checkpoint"), std::string::npos) << message;
 }
 
-/// `--resume` from a huge file (issue 19, item 3): a 2 GB file is refused from its size before a
+/// `--resume` from a huge file: a 2 GB file is refused from its size before a
 /// byte is read, and an endless stream (/dev/zero) after the 64 MiB a checkpoint may take, not after
 /// the memory is full.
 TEST(Checkpoint, AHugeFileOrAnEndlessStreamIsRefusedWithoutReadingItAll) {

@@ -1,13 +1,13 @@
-// Must-hold 1 of the compliant-grasp issue against MuJoCo 2.2: a tool welded to a site sensor and an
+// The compliant grasp against MuJoCo 2.2: a tool welded to a site sensor and an
 // item on a ball joint with `stiffness` and `damping` (support/mujoco_payload_sim.hpp,
 // SimulateMujocoSpring: the carrier's joints prescribed, the item integrated with MuJoCo's own
 // equations of motion), logged through MuJoCo's force, torque, accelerometer and gyro site sensors
 // and mj_objectAcceleration, with Nadeau et al.'s low noise (0.05 N, 0.0025 N·m, 0.025 m/s²,
 // 0.25 rad/s²; gyro 0.005 rad/s). The sine method must recover k and λ within 5 % and ω0 within 1 %;
 // the time-domain method the item's mass within 2 % and k, λ within 5 % on a multi-sine motion;
-// the sweep method (not required by the issue) the same as the sine method, from a stepped sine. True ω0 and Q below are
-// computed from the MJCF's parameters by the planar small-swing formulas (docs/compliant_payload.md,
-// A.17 corrected), not by heft.
+// the sweep method (not required by the issue) the same as the sine method, from a stepped sine. True ω0 and Q below
+// are computed from the MJCF's parameters by the planar small-swing formulas (docs/compliant_payload.md, A.17
+// corrected), not by heft.
 #include <gtest/gtest.h>
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The installed package, used as a user would (issue 8, must-hold 3): installs the build tree into a
+# The installed package, used as a user would: installs the build tree into a
 # temporary prefix, then builds and runs
 #   1. tests/package/consumer through find_package(heft) (CMAKE_PREFIX_PATH=prefix),
 #   2. examples/ (heft_control_loop) the same way,

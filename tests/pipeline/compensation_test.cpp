@@ -130,7 +130,7 @@ void PrintRatio(const char* what, const Vec6& rms, const Vec6& sigma) {
               r[4], r[5]);
 }
 
-// Must-hold 1 on a sensor-frame log: the payload estimated by heft from a contact-free log (other
+// On a sensor-frame log: the payload estimated by heft from a contact-free log (other
 // motion, other noise), then a second log with a known contact wrench compensated with that estimate.
 TEST(Compensation, SensorFrameContactIsRecoveredAtTheSensorNoiseLevel) {
   std::mt19937_64 rng(2024);

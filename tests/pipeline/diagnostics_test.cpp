@@ -148,7 +148,7 @@ bool AnyWarningOrError(const EstimationResult& r) { return AnyAtLeast(r.diagnost
 
 // --- no false alarm -------------------------------------------------------------------------------
 
-// Must hold 1: on 240 clean simulated logs no warning or error fires. 8 s logs at 1 kHz keep the
+// On 240 clean simulated logs no warning or error fires. 8 s logs at 1 kHz keep the
 // sweep within CI's time (each log is simulated and estimated once; about a minute on one core).
 TEST(Diagnostics, NoneFiresOnTwoHundredFortyCleanSimulatedLogs) {
   const auto start = std::chrono::steady_clock::now();
@@ -185,7 +185,7 @@ CsvDiagnostics Negated(const std::string& path) {
   return csv;
 }
 
-// Must hold 2: a sensor-frame and a joint-space log with the wrench negated: an error naming
+// A sensor-frame and a joint-space log with the wrench negated: an error naming
 // --wrench-sign -1; with --wrench-sign -1 the same log raises none and gives the payload.
 TEST(Diagnostics, WrenchSignFiresOnNegatedSensorFrameAndJointSpaceLogs) {
   const RigidPayload truth = MountedPayload(FindWorkshopTool("hammer"), Grasp());
@@ -313,7 +313,7 @@ TEST(Diagnostics, WrenchSignFiresWhenGravityAndMotionDisagreeInSign) {
 
 // --- offset_missing -------------------------------------------------------------------------------
 
-// Must hold 3: offsets of 2 N / 0.1 N·m estimated without --bias: the message names --bias; with
+// Offsets of 2 N / 0.1 N·m estimated without --bias: the message names --bias; with
 // --bias nothing fires and the offsets come back.
 TEST(Diagnostics, OffsetMissingFiresWithoutBiasAndNotWithIt) {
   for (const LogFrame frame : {LogFrame::kSensor, LogFrame::kJoint}) {
@@ -387,7 +387,7 @@ CsvDiagnostics QuantisedAtRest() {
   return csv;
 }
 
-// Must hold 5: a 0.1 N-quantised sensor at rest raises no `stuck` (nor the former warning); the
+// A 0.1 N-quantised sensor at rest raises no `stuck` (nor the former warning); the
 // same sensor frozen for 2 s (its last reading repeated) does.
 TEST(Diagnostics, QuantisedSensorAtRestIsNotStuckAndAFrozenOneIs) {
   CsvDiagnostics rest = QuantisedAtRest();

@@ -409,7 +409,7 @@ RigidPayload ThinRod(std::mt19937_64& rng) {
   return p;
 }
 
-/// Must-hold 1 of issue 5 at the pipeline: whatever the estimator returns, the reported estimate is
+/// At the pipeline: whatever the estimator returns, the reported estimate is
 /// physically consistent, for every method, with and without offsets, and has standard deviations.
 TEST(LogEstimation, EveryMethodReportsAConsistentEstimateWithStd) {
   std::mt19937_64 rng(71);
@@ -508,10 +508,10 @@ class IntervalCoverage {
   int runs_ = 0;
 };
 
-/// Must-hold 4 of issue 5 (for wrench noise): 200 logs of one payload (2 s at 1 kHz, the README's
-/// wrench noise 0.05 N, 0.0025 N·m, logged a, g, ω, α exact), each with its own noise seed. Each reported 95 % interval (value ±
-/// 1.96 std) of mass, the COM coordinates and the six inertia elements about the COM must contain
-/// the truth in 90–98 % of the runs.
+/// For wrench noise: 200 logs of one payload (2 s at 1 kHz, the README's
+/// wrench noise 0.05 N, 0.0025 N·m, logged a, g, ω, α exact), each with its own noise seed. Each reported 95 % interval
+/// (value ± 1.96 std) of mass, the COM coordinates and the six inertia elements about the COM must contain the truth in
+/// 90–98 % of the runs.
 TEST(LogEstimation, MonteCarloCoverageOf95PercentIntervals) {
   std::mt19937_64 rng(81);
   const RigidPayload payload = test::GripperClassPayload(rng);
@@ -593,7 +593,7 @@ TEST(LogEstimation, MonteCarloCoverageBehindTheLowPassWithoutTheBlockSandwich) {
   }
 }
 
-// Change detection through the log pipeline (issue 5, must-hold 5). The logs: heft's simulator moves
+// Change detection through the log pipeline. The logs: heft's simulator moves
 // a UR5e along one sum-of-sines trajectory, empty and with the pliers 15 cm out along the sensor's z
 // (exact controller models, so the motion is continuous where the two runs are spliced), Nadeau et
 // al.'s low noise, logged in joint space with q, q̇, q̈.

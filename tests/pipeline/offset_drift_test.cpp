@@ -1,6 +1,6 @@
-// Drifting sensor offsets and misfit (issue 18): the offset_drift diagnostic (fires on a drift,
-// not on clean logs), --bias-drift (must-hold 6: a 2 N drift of fz), and the std under misfit
-// (must-hold 7: the two halves of one log agree within their combined 95 % intervals), without
+// Drifting sensor offsets and misfit: the offset_drift diagnostic (fires on a drift,
+// not on clean logs), --bias-drift (a 2 N drift of fz), and the std under misfit
+// (the two halves of one log agree within their combined 95 % intervals), without
 // making clean logs' intervals useless (their coverage of the truth).
 #include "heft/estimation/offset_drift.hpp"
 
@@ -156,7 +156,7 @@ TEST(ResidualTrend, ASlowOscillationIsNotATrend) {
 
 // --- The diagnostic and the drift model on whole estimates --------------------------------------
 
-/// Must-hold 6: fz's offset drifts linearly, 2 N over half the log (4 N over the whole).
+/// fz's offset drifts linearly, 2 N over half the log (4 N over the whole).
 TEST(OffsetDrift, ALinearDriftOfFzIsNamedAndTheDriftModelRemovesIt) {
   std::mt19937_64 rng(181);
   const RigidPayload payload = test::GripperClassPayload(rng);
@@ -380,7 +380,7 @@ struct SplitHalfCount {
   double Share(int i) const { return 100.0 * agree[i] / runs; }
 };
 
-/// Must-hold 7: 200 imperfect logs (50 each of a linear drift, a warm-up, a random-walk offset and
+/// 200 imperfect logs (50 each of a linear drift, a warm-up, a random-walk offset and
 /// a cable's pull), 20 s at 250 Hz, each estimated with --bias (constant offsets: the drift not
 /// modelled) on its first and its second half.
 TEST(SplitHalves, TwoHundredImperfectLogsAgreeWithinTheirIntervals) {

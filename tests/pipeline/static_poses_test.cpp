@@ -172,7 +172,7 @@ std::string Name(const Case& c) {
          (c.rows_per_pose == 1 ? "1row" : "1s") + (c.noisy ? "_noisy" : "_zeros");
 }
 
-// Issue 18, must hold 4: four to six static poses, one row each or one second each, offsets, dq and
+// Four to six static poses, one row each or one second each, offsets, dq and
 // ddq (w and dw) exact zeros or at noise level: mass within 0.5 %, COM within 1 mm, offsets
 // recovered, inertia reported as not determined; detected as static without any option.
 TEST(StaticPoses, FourToSixPosesGiveMassComAndOffsetsAndLeaveTheInertiaUndetermined) {
@@ -605,7 +605,7 @@ TEST(StaticPoses, OffsetDriftNamesAWarmingFz) {
   }
 }
 
-// Must hold 2 on static poses: the wrench negated (the load on the sensor), with and without
+// On static poses: the wrench negated (the load on the sensor), with and without
 // --bias, one row or one second per pose, both frames: the wrench_sign error names --wrench-sign -1
 // (and no offset_missing beside it: the offset fit's mass is negative too); with --wrench-sign -1
 // nothing but the inertia's info.

@@ -147,9 +147,9 @@ double HangingSwingDrift(const char* robot_name, double offset, double rate, dou
 }
 
 TEST(ArmSimulator, PassiveSwingAboutTheHangingPoseConservesEnergyToOnePartPerMillionAt1kHz) {
-  // Issue 4, item 3, on a swing a robot can live through: every joint 1 rad from the hanging pose
+  // Energy on a swing a robot can live through: every joint 1 rad from the hanging pose
   // (peak kinetic energy ~25 J on the UR5e, ~40 J on the Panda). The violent free fall above, from
-  // an upright pose, drifts 2e-5 of its peak kinetic energy at 1 kHz: item 3 does not hold there.
+  // an upright pose, drifts 2e-5 of its peak kinetic energy at 1 kHz: one part per million does not hold there.
   for (const char* name : {"ur5e", "panda"}) {
     double swing = 0.0;
     const double relative = HangingSwingDrift(name, 1.0, 1000.0, &swing);

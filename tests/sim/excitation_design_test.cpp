@@ -1,5 +1,5 @@
 // Excitation design: the figures of merit against a direct SVD of the stacked regressor, the
-// optimised UR5e trajectory against its random start (issue 4, must-hold 5), limits, determinism.
+// optimised UR5e trajectory against its random start, limits, determinism.
 #include "heft/sim/excitation_design.hpp"
 
 #include <gtest/gtest.h>

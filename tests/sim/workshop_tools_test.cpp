@@ -1,4 +1,4 @@
-// Issue 4, item 4: simulate, then estimate, every workshop tool at the low noise level of Nadeau et
+// Simulate, then estimate, every workshop tool at the low noise level of Nadeau et
 // al. 2023 (0.05 N, 0.0025 N·m) against the foundation's bounds (mass 0.5 %, COM 1 mm, inertia about
 // the COM 2 % Frobenius). The tools are held by a gripper whose grasp frame is 15 cm out along the
 // sensor's z axis (a Robotiq 2F-85's fingertips sit about that far from the flange). A UR5e moves

@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Which payload quantities the data have already determined, and a stop criterion in words
-/// (issue 5, "identifiability online"): "mass known to 0.012 %, COM to 0.04 mm, inertia to 0.8 %:
+/// Which payload quantities the data have already determined, and a stop criterion in words:
+/// "mass known to 0.012 %, COM to 0.04 mm, inertia to 0.8 %:
 /// all determined", or "...; not yet excited: cz, Ixx, Ixy (poorly excited: mcz; Ixx - Iyy)".
 ///
 /// Two sources, combined:
