@@ -32,27 +32,25 @@ struct SimulateArgs {
   std::string payload;
   std::string compliant;
   std::string grasp;
-  std::string trajectory = "fourier";
-  double duration = 0.0;
+  /// --trajectory and its settings (--duration, --harmonics, --period, --seed, --waypoints,
+  /// --sine-*); --sine-joint 0 is the last joint.
+  TrajectorySpec trajectory = [] {
+    TrajectorySpec t;
+    t.sine_joint = 0;
+    return t;
+  }();
   double rate = 1000.0;
   std::string sensor = "ideal";
   std::string sensor_bias;
   std::string sensor_drift;
   std::string encoder = "ideal";
   std::string imu;
-  std::uint64_t seed = 1;
   std::string frame = "joint";
   bool no_dq = false;
   bool no_ddq = false;
   std::string output;
   std::string truth;
   std::string q0;
-  int harmonics = 5;
-  double period = 10.0;
-  int sine_joint = 0;
-  double sine_amplitude = 0.3;
-  double sine_frequency = 1.0;
-  int waypoints = 6;
   double controller_error = 0.0;
   bool quiet = false;
 };
@@ -73,8 +71,7 @@ Pose ParseGrasp(const std::string& text) {
 
 /// The trajectory the arguments name (MakeTrajectory), from --q0 if given.
 std::unique_ptr<Trajectory> MakeTrajectory(const SimulateArgs& args, const RobotModel& robot) {
-  TrajectorySpec spec;
-  spec.kind = args.trajectory;
+  TrajectorySpec spec = args.trajectory;
   if (!args.q0.empty()) {
     const int n = robot.dof();
     const std::vector<double> v = ParseList(args.q0, "--q0");
@@ -83,14 +80,6 @@ std::unique_ptr<Trajectory> MakeTrajectory(const SimulateArgs& args, const Robot
     }
     spec.q0 = Eigen::Map<const Eigen::VectorXd>(v.data(), n);
   }
-  spec.duration = args.duration;
-  spec.harmonics = args.harmonics;
-  spec.period = args.period;
-  spec.seed = args.seed;
-  spec.waypoints = args.waypoints;
-  spec.sine_joint = args.sine_joint;
-  spec.sine_amplitude = args.sine_amplitude;
-  spec.sine_frequency = args.sine_frequency;
   return heft::MakeTrajectory(spec, robot);
 }
 
@@ -134,11 +123,11 @@ Runner AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--grasp", args->grasp,
                   "Pose of the payload's frame (a tool's grasp frame) in the sensor frame: x,y,z[,roll,pitch,yaw] "
                   "(m, rad); default: identity");
-  cmd->add_option("--trajectory", args->trajectory,
+  cmd->add_option("--trajectory", args->trajectory.kind,
                   "fourier (random, resting at both ends, scaled to 90 % of the limits), sine, stop-and-go, or a "
                   "CSV file of t,q1..qN")
       ->capture_default_str();
-  cmd->add_option("--duration", args->duration,
+  cmd->add_option("--duration", args->trajectory.duration,
                   "Simulated time (s); default: the trajectory's (fourier: 2 periods, sine: 20 s)")
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--rate", args->rate, "Simulation rate (Hz), 1 to 10000")->capture_default_str();
@@ -150,7 +139,7 @@ Runner AddSimulateCommand(CLI::App& app) {
   cmd->add_option("--encoder", args->encoder, "Encoder preset for logged q: " + Join(EncoderPresetNames()))
       ->capture_default_str();
   cmd->add_option("--imu", args->imu, "Sensor-frame logs: IMU preset for specific force and gyro: " + Join(ImuPresetNames()));
-  cmd->add_option("--seed", args->seed, "Seed of every random draw")->capture_default_str();
+  cmd->add_option("--seed", args->trajectory.seed, "Seed of every random draw")->capture_default_str();
   cmd->add_option("--frame", args->frame, "joint (joint-space log) or sensor (sensor-frame log)")
       ->check(CLI::IsMember({"joint", "sensor"}))
       ->capture_default_str();
@@ -161,12 +150,13 @@ Runner AddSimulateCommand(CLI::App& app) {
       ->required();
   cmd->add_option("--truth", args->truth, "Write the truth (payload JSON with the sensor's bias) here");
   cmd->add_option("--q0", args->q0, "Rest pose q1,..,qN (default: the middle of each finite joint range, else 0)");
-  cmd->add_option("--harmonics", args->harmonics, "fourier: harmonics per joint")->capture_default_str();
-  cmd->add_option("--period", args->period, "fourier: period (s)")->capture_default_str();
-  cmd->add_option("--sine-joint", args->sine_joint, "sine: the joint that moves (1..N; default: the last)");
-  cmd->add_option("--sine-amplitude", args->sine_amplitude, "sine: amplitude (rad or m)")->capture_default_str();
-  cmd->add_option("--sine-frequency", args->sine_frequency, "sine: frequency (Hz)")->capture_default_str();
-  cmd->add_option("--waypoints", args->waypoints, "stop-and-go: random waypoints")->capture_default_str();
+  cmd->add_option("--harmonics", args->trajectory.harmonics, "fourier: harmonics per joint")->capture_default_str();
+  cmd->add_option("--period", args->trajectory.period, "fourier: period (s)")->capture_default_str();
+  cmd->add_option("--sine-joint", args->trajectory.sine_joint, "sine: the joint that moves (1..N; default: the last)");
+  cmd->add_option("--sine-amplitude", args->trajectory.sine_amplitude, "sine: amplitude (rad or m)")
+      ->capture_default_str();
+  cmd->add_option("--sine-frequency", args->trajectory.sine_frequency, "sine: frequency (Hz)")->capture_default_str();
+  cmd->add_option("--waypoints", args->trajectory.waypoints, "stop-and-go: random waypoints")->capture_default_str();
   cmd->add_option("--controller-error", args->controller_error,
                   "Relative error of the controller's payload model in mass and inertia (0: exact)")
       ->capture_default_str();
@@ -174,16 +164,17 @@ Runner AddSimulateCommand(CLI::App& app) {
 
   return [args]() -> int {
     try {
-      const std::vector<std::string> inputs = {args->robot.robot, args->payload, args->compliant, args->trajectory};
+      const std::vector<std::string> inputs = {args->robot.robot, args->payload, args->compliant,
+                                               args->trajectory.kind};
       RefuseInputAsOutput(args->output, inputs);
       if (!args->truth.empty()) RefuseInputAsOutput(args->truth, inputs);
       const RobotModel robot = LoadRobot(args->robot);
       const int n = static_cast<int>(robot.links.size());
-      if (args->sine_joint == 0) args->sine_joint = n;
+      if (args->trajectory.sine_joint == 0) args->trajectory.sine_joint = n;
       const RigidPayload payload = ResolvePayload(args->payload, ParseGrasp(args->grasp));
       const std::unique_ptr<Trajectory> trajectory = MakeTrajectory(*args, robot);
       SimulationOptions o;
-      o.duration_s = args->duration > 0 ? args->duration : trajectory->duration();
+      o.duration_s = args->trajectory.duration > 0 ? args->trajectory.duration : trajectory->duration();
       o.rate_hz = args->rate;
       o.sensor = FtSensorPreset(args->sensor);
       if (!args->sensor_bias.empty()) {
@@ -201,7 +192,7 @@ Runner AddSimulateCommand(CLI::App& app) {
         if (args->frame != "sensor") throw std::invalid_argument("--imu applies to --frame sensor logs");
         o.imu = ImuPreset(args->imu);
       }
-      o.seed = args->seed;
+      o.seed = args->trajectory.seed;
       o.frame = args->frame == "sensor" ? LogFrame::kSensor : LogFrame::kJoint;
       o.write_dq = !args->no_dq;
       o.write_ddq = !args->no_ddq;
@@ -224,8 +215,8 @@ Runner AddSimulateCommand(CLI::App& app) {
       if (!args->quiet) {
         FILE* const info = args->output == "-" || args->truth == "-" ? stderr : stdout;  // '-': data on stdout
         std::fprintf(info, "heft simulate: %s carrying %s (%.4g kg), %s trajectory, %.4g s at %.4g Hz, sensor %s\n",
-                     robot.name.c_str(), args->payload.c_str(), payload.mass, args->trajectory.c_str(), o.duration_s,
-                     o.rate_hz, args->sensor.c_str());
+                     robot.name.c_str(), args->payload.c_str(), payload.mass, args->trajectory.kind.c_str(),
+                     o.duration_s, o.rate_hz, args->sensor.c_str());
         std::fprintf(info, "  %zu rows written to %s (%s log)\n", report.rows, args->output.c_str(), args->frame.c_str());
         std::fprintf(info, "  max tracking error %.3g rad, torque limit hits %zu, saturated readings %zu\n",
                      report.max_tracking_error, report.torque_limit_hits, report.saturated_readings);

@@ -45,6 +45,7 @@
 #include <string>
 #include <vector>
 
+#include "heft/core/enum_word.hpp"
 #include "heft/core/types.hpp"
 #include "heft/io/column_map.hpp"
 #include "heft/model/rigid_payload.hpp"
@@ -86,15 +87,7 @@ enum class SpringMethod { kSine, kSweep, kTime };
 
 /// "sine", "sweep" or "time": the method's name on the command line and in the result JSON.
 constexpr const char* ToString(SpringMethod method) noexcept {
-  switch (method) {
-    case SpringMethod::kSine:
-      return "sine";
-    case SpringMethod::kSweep:
-      return "sweep";
-    case SpringMethod::kTime:
-      return "time";
-  }
-  return "unknown";
+  return EnumWord(method, std::array{"sine", "sweep", "time"});
 }
 
 /// SpringMethod from its name. @throws std::invalid_argument for another name.

@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "heft/core/enum_word.hpp"
 #include "heft/core/types.hpp"
 #include "heft/estimation/diagnostics.hpp"
 #include "heft/estimation/excitation.hpp"
@@ -30,17 +31,7 @@ enum class CutoffSetBy {
 
 /// "band", "edge", "nyquist", "no band": the JSON word for `set_by`.
 constexpr std::string_view ToString(CutoffSetBy set_by) noexcept {
-  switch (set_by) {
-    case CutoffSetBy::kBand:
-      return "band";
-    case CutoffSetBy::kEdge:
-      return "edge";
-    case CutoffSetBy::kNyquist:
-      return "nyquist";
-    case CutoffSetBy::kNoBand:
-      return "no band";
-  }
-  return "unknown";
+  return EnumWord(set_by, std::array{"band", "edge", "nyquist", "no band"});
 }
 
 /// What `--cutoff auto` measured and chose (AutoCutoffFromLog in pipeline/log_estimation.hpp).
@@ -139,17 +130,7 @@ enum class EstimationMethod { kBatch, kRls, kRtls, kKf };
 
 /// "batch", "rls", "rtls" or "kf": the method's name on the command line and in the result JSON.
 constexpr const char* ToString(EstimationMethod method) noexcept {
-  switch (method) {
-    case EstimationMethod::kBatch:
-      return "batch";
-    case EstimationMethod::kRls:
-      return "rls";
-    case EstimationMethod::kRtls:
-      return "rtls";
-    case EstimationMethod::kKf:
-      return "kf";
-  }
-  return "unknown";
+  return EnumWord(method, std::array{"batch", "rls", "rtls", "kf"});
 }
 
 struct EstimationResult {

@@ -5,6 +5,8 @@
 
 #include <string_view>
 
+#include "heft/core/enum_word.hpp"
+
 namespace heft {
 
 /// What a detected change did to the payload.
@@ -19,21 +21,7 @@ enum class PayloadChange {
 
 /// "pending", "grasp", "release", "shift", "swap", "other": the JSON word for `change`.
 constexpr std::string_view ToString(PayloadChange change) noexcept {
-  switch (change) {
-    case PayloadChange::kPending:
-      return "pending";
-    case PayloadChange::kGrasp:
-      return "grasp";
-    case PayloadChange::kRelease:
-      return "release";
-    case PayloadChange::kShift:
-      return "shift";
-    case PayloadChange::kSwap:
-      return "swap";
-    case PayloadChange::kOther:
-      return "other";
-  }
-  return "unknown";
+  return EnumWord(change, std::array{"pending", "grasp", "release", "shift", "swap", "other"});
 }
 
 }  // namespace heft
