@@ -317,7 +317,8 @@ ChangeDetectorStep ChangeDetector<N>::Update(double t, const RegressorMatrix<N>&
   const Vec6 scale_term = r.cwiseAbs2().cwiseQuotient(model.diagonal() + noise_floor_.diagonal());
   double z = 0.0, g_new = 0.0;
   if (phase_ == DetectorPhase::kMonitoring) {
-    const Eigen::LLT<Mat6> llt(R + noise_floor_ + p_scale_ * YPYt);
+    detail::LltFactor<6> llt;  // Eigen::LLT's factor without its L1 norm (information_solve.hpp)
+    llt.compute(R + noise_floor_ + p_scale_ * YPYt);
     if (llt.info() != Eigen::Success) return reject(UpdateStatus::kNumericalFailure);
     Vec6 w = r;
     llt.matrixL().solveInPlace(w);

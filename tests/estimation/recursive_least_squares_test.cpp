@@ -605,6 +605,7 @@ void CompareLltFactor(std::mt19937& rng) {
 
 TEST(InformationSolve, LltFactorEqualsEigensLltBitForBit) {
   std::mt19937 rng(23);
+  CompareLltFactor<6>(rng);  // the change detector's residual covariance
   CompareLltFactor<10>(rng);
   CompareLltFactor<16>(rng);
   CompareLltFactor<22>(rng);
