@@ -6,6 +6,7 @@
 
 #include "heft/estimation/excitation.hpp"
 #include "heft/estimation/parameter_uncertainty.hpp"
+#include "heft/inertia/inertial_parameters.hpp"
 
 namespace heft {
 
