@@ -14,14 +14,6 @@ option(HEFT_BUILD_TESTS "Build heft's tests" ON)
 option(HEFT_BUILD_BENCHMARKS "Build heft's benchmarks" ON)
 option(HEFT_BUILD_CLI "Build the heft command-line tool" ON)
 option(HEFT_BUILD_PYTHON "Build the heft Python module (pybind11, numpy)" ON)
-# g++ collects its garbage (ggc) far less often with a 2 GiB heap before the first collection: the
-# objects are the same to the byte, the largest units compile about 6 % faster and take about
-# 0.5 GB more memory each (measured on the pipeline's and the unit tests' largest units).
-# scripts/build.sh turns it on where the machine has 8 GiB or more.
-option(HEFT_GCC_LARGE_GC_HEAP "g++: --param ggc-min-heapsize=2 GiB (faster, larger compiles)" OFF)
-if(HEFT_GCC_LARGE_GC_HEAP AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  add_compile_options(--param=ggc-min-expand=400 --param=ggc-min-heapsize=2097152)
-endif()
 
 include(GNUInstallDirs)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

@@ -25,10 +25,5 @@ else
 fi
 generator=()
 if [[ ! -f build/CMakeCache.txt ]] && command -v ninja >/dev/null; then generator=(-G Ninja); fi
-# g++'s larger garbage-collection heap (CMakeLists.txt, HEFT_GCC_LARGE_GC_HEAP) where memory allows it.
-mem_kib=$(awk '/^MemTotal:/ {print $2}' /proc/meminfo 2>/dev/null || echo 0)
-large_heap=OFF
-if [[ "${mem_kib:-0}" -ge $((8 * 1024 * 1024)) ]]; then large_heap=ON; fi
-cmake -S . -B build "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" \
-  -DHEFT_GCC_LARGE_GC_HEAP="$large_heap" "${parts[@]}" "$@" > /dev/null
+cmake -S . -B build "${generator[@]}" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_FLAGS_RELEASE="-O2 -DNDEBUG" "${parts[@]}" "$@" > /dev/null
 cmake --build build -j"$(nproc)" "${targets[@]}"
