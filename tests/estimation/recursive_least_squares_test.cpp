@@ -581,10 +581,21 @@ void CompareLltFactor(std::mt19937& rng) {
   for (int it = 0; it < 500; ++it) {
     ParamMatrix<N> B;
     for (int i = 0; i < N * N; ++i) B.data()[i] = n(rng) * std::pow(10.0, n(rng));
+    // Every fourth matrix has the structure of a regressor's information: exact zeros (rows of B
+    // zero beyond a random column, entries zeroed at random) and zeros in b, where Eigen's
+    // triangular solves skip a division and the update after it.
+    const bool structured = it % 4 == 1;
+    if (structured) {
+      for (int i = 0; i < N; ++i)
+        for (int j = 0; j < N; ++j)
+          if (j > i + static_cast<int>(rng() % N) || rng() % 5 == 0) B(i, j) = 0.0;
+      B.diagonal().array() += 1.0;
+    }
     ParamMatrix<N> A = B * B.transpose();
     if (it % 10 == 0) A(N / 2, N / 2) = -1.0;  // not positive definite
+    if (it % 50 == 7) A(N - 1, N - 1) = 0.0;   // the last pivot, where the column update is a dot
     ParamVector<N> b;
-    for (int i = 0; i < N; ++i) b[i] = n(rng);
+    for (int i = 0; i < N; ++i) b[i] = structured && rng() % 3 == 0 ? 0.0 : n(rng);
     const Eigen::LLT<ParamMatrix<N>> eigen(A);
     detail::LltFactor<N> ours;
     ours.compute(A);
@@ -607,8 +618,11 @@ TEST(InformationSolve, LltFactorEqualsEigensLltBitForBit) {
   std::mt19937 rng(23);
   CompareLltFactor<6>(rng);  // the change detector's residual covariance
   CompareLltFactor<10>(rng);
+  CompareLltFactor<11>(rng);  // the total least squares' augmented matrix
   CompareLltFactor<16>(rng);
+  CompareLltFactor<17>(rng);
   CompareLltFactor<22>(rng);
+  CompareLltFactor<33>(rng);  // 32 rows and more: Eigen's blocked factorisation
 }
 
 }  // namespace
