@@ -183,6 +183,7 @@ heft_layer(pipeline DEPENDS core io robot compliant LIBRARIES nlohmann_json::nlo
   src/pipeline/compensation.cpp
   src/pipeline/synchronizer.cpp
   src/pipeline/estimation_session.cpp
+  src/pipeline/live_estimator.cpp
   src/pipeline/log_health.cpp
   src/pipeline/bag_log.cpp
   src/pipeline/bag_input.cpp

@@ -32,6 +32,7 @@
 #include "heft/io/state_archive.hpp"
 #include "heft/pipeline/compensation.hpp"
 #include "heft/pipeline/estimation_session.hpp"
+#include "heft/pipeline/live_estimator.hpp"
 #include "heft/pipeline/synchronizer.hpp"
 #include "live_io.hpp"
 
@@ -190,11 +191,10 @@ class LiveRun {
   std::atomic<std::size_t> joints_dropped_{0};  // --netft: joint states the reader thread's full queue dropped
   bool warned_output_drop_ = false, warned_input_drop_ = false;
 
-  std::unique_ptr<EstimationSession> session_;
+  std::unique_ptr<LiveEstimator> live_;
   std::unique_ptr<OutputFile> out_file_;  // outlives out_, whose thread writes to it
   std::unique_ptr<AsyncLineWriter> out_;
   std::unique_ptr<CheckpointWriter> checkpoints_;
-  std::unique_ptr<PayloadCompensator> compensator_;
   std::unique_ptr<UdpLineFeeder> udp_;
   std::unique_ptr<LogInput> bag_input_;  // --bag: the bag joined into a temporary log, read as a stream
   std::unique_ptr<NetFtClient> netft_;
@@ -206,17 +206,11 @@ class LiveRun {
   std::exception_ptr input_error_;       // what the reader threw (strict mode, a line too long)
   std::exception_ptr consumer_error_;    // what processing threw
   bool output_stop_ = false;             // Process stopped the run: the output was lost
-  LiveCounts saved_;              // counts restored from a checkpoint
-  double resume_after_t_ = -1e300;
-  std::size_t rows_replayed_ = 0; // rows at or before the checkpoint's last sample, skipped
-  double next_report_t_ = -1e300, next_checkpoint_t_ = -1e300;
-  double wall0_ = 0.0, stream_t0_ = 0.0;
-  bool have_t0_ = false;
+  LiveCounts saved_;                     // counts restored from a checkpoint
   double cpu_mark_ = 0.0;
   std::size_t samples_mark_ = 0;
   double cpu_per_sample_us_ = 0.0;
   LatencyHistogram push_latency_;
-  double last_t_ = 0.0;
   int input_fd_ = STDIN_FILENO;
   std::size_t joint_lines_bad_ = 0;
   std::size_t reports_ = 0;
@@ -232,7 +226,7 @@ StreamCounts LiveRun::Counts() const {
   c.rows_skipped = saved_.rows_skipped;
   c.row_errors = saved_.row_errors;
   if (reader_) {
-    c.rows_read += reader_mark_.rows_read - rows_replayed_;
+    c.rows_read += reader_mark_.rows_read - live_->rows_replayed();
     c.rows_skipped += reader_mark_.rows_skipped;
     const std::size_t errors = std::min(reader_mark_.errors, reader_errors_.size());
     for (std::size_t i = 0; i < errors; ++i) {
@@ -249,12 +243,13 @@ Json LiveRun::LiveJson() const {
   const StreamCounts c = Counts();
   j["rows_read"] = c.rows_read;
   j["rows_skipped"] = c.rows_skipped;
-  j["rows_replayed"] = rows_replayed_;
-  j["samples_pushed"] = session_ ? session_->samples_pushed() : 0;
-  const double wall = SteadySeconds() - wall0_;
+  j["rows_replayed"] = live_ ? live_->rows_replayed() : 0;
+  j["samples_pushed"] = live_ ? live_->session().samples_pushed() : 0;
   // Wall time minus stream time since the first sample: flat for a stream heft keeps up with,
   // growing if it falls behind a real-time source.
-  j["lag_s"] = have_t0_ ? wall - (last_t_ - stream_t0_) : 0.0;
+  j["lag_s"] = live_ && live_->started()
+                   ? (SteadySeconds() - live_->first_wall_s()) - (live_->last_t() - live_->first_t())
+                   : 0.0;
   j["input_backlog_bytes"] = PendingInputBytes(input_fd_);
   j["cpu_per_sample_us"] = cpu_per_sample_us_;
   j["rss_kib"] = ResidentKib();
@@ -304,7 +299,7 @@ Json LiveRun::LiveJson() const {
 
 void LiveRun::Report(const char* type, double t) {
   const double cpu = ProcessCpuSeconds();
-  const std::size_t pushed = session_->samples_pushed();
+  const std::size_t pushed = live_->session().samples_pushed();
   if (pushed > samples_mark_) cpu_per_sample_us_ = 1e6 * (cpu - cpu_mark_) / static_cast<double>(pushed - samples_mark_);
   cpu_mark_ = cpu;
   samples_mark_ = pushed;
@@ -318,26 +313,9 @@ void LiveRun::Report(const char* type, double t) {
   try {
     EstimationResult r = Result();
     if (std::string(type) == "final") fail_on_fired_ = FailOnFires(args_.estimation, r.diagnostics);
-    std::vector<DetectedChange>& changes = r.change_detection.changes;
-    if (std::string(type) != "final" && changes.size() > kChangesPerLine) {
-      changes_omitted = changes.size() - kChangesPerLine;
-      changes.erase(changes.begin(), changes.begin() + static_cast<std::ptrdiff_t>(changes_omitted));
-    }
+    if (std::string(type) != "final") changes_omitted = KeepLatestChanges(r, kChangesPerLine);
     j = Json::parse(ResultToJson(r, -1));
-    if (args_.compensate) {
-      CompensationPayload p;
-      p.phi = r.consistent_phi;
-      p.covariance = r.covariance;
-      p.estimate_wrench_sign = options_.wrench_sign;
-      p.has_wrench_sign = true;
-      if (r.bias) p.bias = r.bias;
-      // --bias-drift: the offset now, not at the estimate's t_ref.
-      if (r.bias && r.bias_drift) *p.bias += r.bias_drift->rate * (session_->last_time() - r.bias_drift->t_ref);
-      CompensatorOptions co;
-      co.wrench_sign = options_.wrench_sign;
-      co.subtract_bias = r.bias.has_value();
-      compensator_ = std::make_unique<PayloadCompensator>(p, co);
-    }
+    live_->CompensateWith(r);
   } catch (const std::exception& e) {
     ++report_failures_;
     last_report_error_ = e.what();
@@ -375,7 +353,7 @@ void LiveRun::Checkpoint(bool wait) {
   counts.rows_skipped = c.rows_skipped;
   counts.row_errors = c.row_errors;
   w.Value(counts);
-  session_->SaveState(w);
+  live_->session().SaveState(w);
   if (wait) {
     checkpoints_->WriteNow(w.Take());
   } else {
@@ -384,20 +362,26 @@ void LiveRun::Checkpoint(bool wait) {
 }
 
 void LiveRun::Open(const StreamLayout& layout, const std::string& source) {
-  session_ = std::make_unique<EstimationSession>(options_, layout, source);
+  LiveSchedule schedule;
+  schedule.report_every_s = args_.report_every;
+  schedule.checkpoints = !args_.checkpoint.empty();
+  schedule.checkpoint_every_s = args_.checkpoint_every;
+  schedule.compensate = args_.compensate;
+  live_ = std::make_unique<LiveEstimator>(options_, layout, source, schedule);
   if (args_.checkpoint.empty()) return;
-  const std::string fingerprint = std::string(kLiveStateTag) + " " + session_->Fingerprint();
+  EstimationSession& session = live_->session();
+  const std::string fingerprint = std::string(kLiveStateTag) + " " + session.Fingerprint();
   if (args_.resume) {
     try {
       const std::vector<std::uint8_t> payload = ReadCheckpointFile(args_.checkpoint, fingerprint);
       StateReader r(payload, args_.checkpoint);
       r.Tag(kLiveStateTag);
       r.Value(saved_);
-      session_->LoadState(r);
+      session.LoadState(r);
       r.ExpectEnd();
-      if (session_->samples_pushed() > 0) resume_after_t_ = session_->last_time();
+      live_->Resumed();
       std::fprintf(stderr, "heft live: resumed from %s: %zu samples, up to t = %.9g s\n", args_.checkpoint.c_str(),
-                   session_->samples_pushed(), session_->samples_pushed() > 0 ? resume_after_t_ : 0.0);
+                   session.samples_pushed(), session.samples_pushed() > 0 ? session.last_time() : 0.0);
     } catch (const CheckpointError& e) {
       if (e.failure() != CheckpointFailure::kMissing) throw;
       std::fprintf(stderr, "heft live: no checkpoint at %s yet: starting afresh\n", args_.checkpoint.c_str());
@@ -412,42 +396,16 @@ void LiveRun::Process(const LogSample& s) {
     output_stop_ = true;
   }
   if (!warned_output_drop_ || !warned_input_drop_) WarnOfDrops();
-  if (s.t <= resume_after_t_) {
-    ++rows_replayed_;  // already in the checkpoint's state
-    return;
+  CompensatedSample contact;
+  const LiveStep step = live_->Push(s, contact);
+  if (step.replayed) return;
+  push_latency_.Add(step.push_seconds);
+  if (step.contact) {
+    const std::size_t n = FormatContactLine(contact, line_, sizeof line_);
+    if (n > 0) (void)out_->Push(std::string_view(line_, n));
   }
-  if (!have_t0_) {
-    have_t0_ = true;
-    stream_t0_ = s.t;
-    wall0_ = SteadySeconds();
-    next_report_t_ = s.t + args_.report_every;
-    next_checkpoint_t_ = s.t + args_.checkpoint_every;
-  }
-  last_t_ = s.t;
-  const double push_start = SteadySeconds();
-  session_->Push(s);
-  push_latency_.Add(SteadySeconds() - push_start);
-  if (compensator_) {
-    if (const ConditionedSample* c = session_->LastConditioned()) {
-      CompensatedSample out;
-      compensator_->Compensate(*c, out);
-      const int n = std::snprintf(line_, sizeof line_,
-                                  "{\"type\":\"contact\",\"t\":%.9f,\"wrench\":[%.9g,%.9g,%.9g,%.9g,%.9g,%.9g],"
-                                  "\"std\":[%.4g,%.4g,%.4g,%.4g,%.4g,%.4g]}",
-                                  out.t, out.contact[0], out.contact[1], out.contact[2], out.contact[3],
-                                  out.contact[4], out.contact[5], out.std[0], out.std[1], out.std[2], out.std[3],
-                                  out.std[4], out.std[5]);
-      if (n > 0 && static_cast<std::size_t>(n) < sizeof line_) (void)out_->Push(std::string_view(line_, static_cast<std::size_t>(n)));
-    }
-  }
-  if (args_.report_every > 0 && s.t >= next_report_t_) {
-    Report("estimate", s.t);
-    next_report_t_ = s.t + args_.report_every;
-  }
-  if (checkpoints_ && s.t >= next_checkpoint_t_) {
-    Checkpoint(false);
-    next_checkpoint_t_ = s.t + args_.checkpoint_every;
-  }
+  if (step.report_due) Report("estimate", s.t);
+  if (step.checkpoint_due) Checkpoint(false);
 }
 
 std::uint64_t LiveRun::InputSamplesDropped() const {
@@ -462,7 +420,7 @@ bool LiveRun::InputDropped() const {
 }
 
 EstimationResult LiveRun::Result() const {
-  EstimationResult r = session_->Result(Counts());
+  EstimationResult r = live_->session().Result(Counts());
   if (!InputDropped()) return r;
   const std::size_t joints = joints_dropped_.load();
   std::string what;
@@ -583,8 +541,9 @@ int LiveRun::CloseOutput(int code) {
 }
 
 int LiveRun::Finish() {
-  if ((!session_ || session_->samples_pushed() == 0) && g_stop) return StoppedBeforeAnySample();
-  if (!session_ || session_->samples_pushed() == 0) {
+  const bool none = !live_ || live_->session().samples_pushed() == 0;
+  if (none && g_stop) return StoppedBeforeAnySample();
+  if (none) {
     if (netft_ && netft_->statistics().received == 0) {
       std::fprintf(stderr, "heft live: the input ended before any sample: no record came from the Net F/T at %s:%d\n",
                    args_.netft.c_str(), args_.netft_port);
@@ -593,7 +552,7 @@ int LiveRun::Finish() {
     }
     return CloseOutput(kExitFailure);
   }
-  Report("final", last_t_);
+  Report("final", live_->last_t());
   if (checkpoints_) Checkpoint(true);
   int code = kExitOk;
   if (!args_.final_result.empty()) {

@@ -61,6 +61,7 @@ add_executable(heft_unit_tests
   io/state_archive_test.cpp
   io/output_file_test.cpp
   pipeline/estimation_session_test.cpp
+  pipeline/live_estimator_test.cpp
   pipeline/offset_drift_test.cpp
   pipeline/static_poses_test.cpp
   pipeline/diagnostics_test.cpp
