@@ -23,6 +23,7 @@ message(STATUS "heft Python module: pybind11 ${pybind11_VERSION}, ${Python3_EXEC
 pybind11_add_module(heft_python MODULE
   src/bind_core.cpp
   src/bind_estimators.cpp
+  src/bind_live.cpp
   src/bind_options.cpp
   src/bind_robot_sim.cpp)
 set_target_properties(heft_python PROPERTIES

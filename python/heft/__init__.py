@@ -31,7 +31,7 @@ from . import _heft
 
 __version__ = _heft.__version__  # the C++ library's version (heft/version.hpp)
 
-__all__ = [name for name in dir(_heft) if not name.startswith("_")] + ["estimate", "read_log", "simulate", "spring"]
+__all__ = [name for name in dir(_heft) if not name.startswith("_")] + ["Live", "estimate", "read_log", "simulate", "spring"]
 
 _ARRAY_KEYS = ("t", "wrench", "specific_force", "a", "g", "w", "dw", "q", "dq", "ddq")
 
@@ -175,6 +175,50 @@ def estimate(log=None, *, options=None, **keywords):
             raise TypeError("estimate: unknown array(s) %s (expected some of %s)" % (", ".join(unknown), ", ".join(_ARRAY_KEYS)))
         text = _heft._estimate_arrays(*(_array(given.get(k), k) for k in _ARRAY_KEYS), opts, robot_model)
     return _json.loads(text)
+
+
+class Live:
+    """``heft live``'s estimation fed one sample at a time, e.g. from a ROS 2 callback.
+
+    The options are :func:`estimate`'s keywords (or ``options``, an EstimationOptions), with ``heft
+    live``'s rules: no automatic cutoff (unfiltered unless ``cutoff`` is a frequency in Hz), and
+    ``detect_changes`` restarts the estimate at each change. The stream's columns are fixed here:
+    sensor-frame samples (``has_dw``: whether each carries ``dw``), or with ``joint_space=True`` and
+    ``robot`` joint positions (``has_dq``, ``has_ddq``). ``report_every`` (s of stream time, 0: never)
+    sets when :meth:`push` says a report is due; ``compensate``: after each :meth:`result`, every
+    sample's contact wrench (the payload's own wrench removed, as ``heft live --compensate``).
+    """
+
+    def __init__(self, options=None, *, report_every=0.0, compensate=False, joint_space=False, has_dw=True,
+                 has_dq=False, has_ddq=False, **keywords):
+        keywords = dict(keywords)
+        robot_model = None
+        robot = keywords.get("robot")
+        if robot is not None and not isinstance(robot, (str, _os.PathLike)):
+            robot_model = _robot_model(keywords.pop("robot"))
+        opts = _estimate_options(options, keywords, "Live()")
+        self._live = _heft._Live(opts, robot_model, float(report_every), bool(compensate), bool(joint_space),
+                                 bool(has_dw), bool(has_dq), bool(has_ddq))
+
+    def push(self, t, wrench, *, specific_force=None, a=None, g=None, w=None, dw=None, q=None, dq=None, ddq=None):
+        """One sample (SI units, the log format's columns: docs/log_format.md). Returns a dict:
+        ``report_due`` (the schedule's time for :meth:`result` came), ``replayed`` (always False
+        here), ``skipped`` (its time is not after the previous sample's: skipped and counted, as
+        ``heft live``'s reader does), ``contact`` (with compensation and an estimate: the contact
+        wrench, 6 values, else None), ``contact_std`` and ``contact_t`` with it. A sample the
+        estimator rejects is counted, not raised; a malformed one (a wrong shape, a missing column, a
+        non-finite t) is a ValueError."""
+        return self._live.push(float(t), wrench, specific_force, a, g, w, dw, q, dq, ddq)
+
+    def result(self):
+        """The estimate so far, as :func:`estimate`'s dict (the result JSON). With compensation, the
+        contact wrenches of the samples after it use this estimate."""
+        return _json.loads(self._live.result())
+
+    @property
+    def samples(self):
+        """Samples the session took (pushed and not rejected as malformed)."""
+        return self._live.samples
 
 
 def spring(log, tool, pivot=None, method=None, robot=None, *, cutoff_hz=None, wrench_sign=1.0, strict=False,

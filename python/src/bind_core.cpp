@@ -213,5 +213,6 @@ PYBIND11_MODULE(_heft, m) {
   heft::python::InitInertia(m);
   heft::python::InitEstimators(m);
   heft::python::InitEstimationOptions(m);
+  heft::python::InitLive(m);
   heft::python::InitRobotSimIo(m);
 }

@@ -25,6 +25,7 @@ void InitInertia(py::module_& m);      // bind_core.cpp: parameters, converters,
 void InitEstimators(py::module_& m);   // bind_estimators.cpp
 void InitRobotSimIo(py::module_& m);   // bind_robot_sim.cpp: robot models, simulator, logs, estimate
 void InitEstimationOptions(py::module_& m);  // bind_options.cpp: heft.EstimationOptions
+void InitLive(py::module_& m);               // bind_live.cpp: heft.Live
 
 /// ResolveEstimationSettings, a malformed column map as ValueError (bind_options.cpp).
 LogEstimationOptions ResolveForPython(const EstimationSettings& settings, std::optional<RobotModel> robot);
