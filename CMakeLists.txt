@@ -109,6 +109,7 @@ heft_layer(io DEPENDS core LIBRARIES nlohmann_json::nlohmann_json urdfdom::urdfd
   ${HEFT_ZSTD_LINK_LIBRARIES} ${HEFT_LZ4_LINK_LIBRARIES} ${BZIP2_LIBRARIES} SOURCES
   src/io/csv_log.cpp
   src/io/column_map.cpp
+  src/io/csv_columns.cpp
   src/io/line_reader.cpp
   src/io/result_json.cpp
   src/io/output_file.cpp

@@ -17,7 +17,7 @@ TARGETS := fuzz_csv_log fuzz_live_lines fuzz_robot_yaml fuzz_robot_urdf fuzz_pay
 # The library sources the targets reach: exactly the archive members some target's link pulls in
 # (checked with -Wl,-Map on all targets; a missing one shows as an undefined symbol at link time, an
 # unneeded one only costs build time).
-LIB_SRCS := io/csv_log.cpp io/shape_file.cpp pipeline/payload_prior.cpp io/mcap_reader.cpp io/ros_messages.cpp io/rosbag1_reader.cpp pipeline/bag_log.cpp io/column_map.cpp io/line_reader.cpp io/output_file.cpp io/trace_writer.cpp io/netft.cpp io/state_archive.cpp io/export.cpp io/model_export.cpp io/payload_json.cpp \
+LIB_SRCS := io/csv_log.cpp io/shape_file.cpp pipeline/payload_prior.cpp io/mcap_reader.cpp io/ros_messages.cpp io/rosbag1_reader.cpp pipeline/bag_log.cpp io/column_map.cpp io/csv_columns.cpp io/line_reader.cpp io/output_file.cpp io/trace_writer.cpp io/netft.cpp io/state_archive.cpp io/export.cpp io/model_export.cpp io/payload_json.cpp \
   robot/robot.cpp robot/robot_dynamics.cpp \
   robot/robot_model.cpp robot/robot_presets.cpp robot/robot_urdf.cpp robot/robot_yaml.cpp \
   pipeline/estimation_session.cpp pipeline/estimation_options.cpp pipeline/sample_conditioner.cpp \

@@ -9,7 +9,7 @@
 #include <string>
 
 #include "heft/io/csv_log.hpp"
-#include "heft/pipeline/synchronizer.hpp"
+#include "heft/io/csv_columns.hpp"
 #include "support/test_tmp.hpp"
 
 namespace heft {

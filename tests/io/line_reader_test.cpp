@@ -25,7 +25,7 @@
 #include "heft/model/rigid_payload.hpp"
 #include "heft/sim/synthetic_log.hpp"
 #include "heft/pipeline/log_estimation.hpp"
-#include "heft/pipeline/synchronizer.hpp"
+#include "heft/io/csv_columns.hpp"
 #include "heft/robot/robot_loader.hpp"
 #include "heft/sim/payload_source.hpp"
 #include "heft/sim/trajectory.hpp"
