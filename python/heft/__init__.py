@@ -202,8 +202,8 @@ class Live:
 
     def push(self, t, wrench, *, specific_force=None, a=None, g=None, w=None, dw=None, q=None, dq=None, ddq=None):
         """One sample (SI units, the log format's columns: docs/log_format.md). Returns a dict:
-        ``report_due`` (the schedule's time for :meth:`result` came), ``replayed`` (always False
-        here), ``skipped`` (its time is not after the previous sample's: skipped and counted, as
+        ``report_due`` (the schedule's time for :meth:`result` came), ``replayed`` (after
+        :meth:`load`: at or before the checkpoint's last sample, skipped), ``skipped`` (its time is not after the previous sample's: skipped and counted, as
         ``heft live``'s reader does), ``contact`` (with compensation and an estimate: the contact
         wrench, 6 values, else None), ``contact_std`` and ``contact_t`` with it. A sample the
         estimator rejects is counted, not raised; a malformed one (a wrong shape, a missing column, a
@@ -215,10 +215,27 @@ class Live:
         contact wrenches of the samples after it use this estimate."""
         return _json.loads(self._live.result())
 
+    def save(self, path):
+        """Writes the whole state to a checkpoint file (atomically, with a CRC), as ``heft live
+        --checkpoint`` does."""
+        self._live.save(_os.fspath(path))
+
+    def load(self, path):
+        """Restores a state :meth:`save` wrote from a Live with the same options and columns (else a
+        RuntimeError naming the mismatch), into this one, which must not have taken a sample yet.
+        Samples up to the saved last one are then skipped as ``replayed``: a stream replayed from its
+        start ends where the uninterrupted one ends, bit for bit."""
+        self._live.load(_os.fspath(path))
+
     @property
     def samples(self):
-        """Samples the session took (pushed and not rejected as malformed)."""
+        """Samples pushed into the session (after any replay skip)."""
         return self._live.samples
+
+    @property
+    def replayed(self):
+        """Samples skipped after :meth:`load` as already in the checkpoint."""
+        return self._live.replayed
 
 
 def spring(log, tool, pivot=None, method=None, robot=None, *, cutoff_hz=None, wrench_sign=1.0, strict=False,

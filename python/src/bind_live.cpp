@@ -1,6 +1,7 @@
 // heft.Live: heft live's estimation loop (heft/pipeline/live_estimator.hpp) fed one sample at a time
 // from Python, e.g. from a ROS 2 callback.
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <stdexcept>
@@ -9,6 +10,7 @@
 
 #include "common.hpp"
 #include "heft/io/result_json.hpp"
+#include "heft/io/state_archive.hpp"
 #include "heft/pipeline/live_estimator.hpp"
 #include "heft/robot/robot_model.hpp"
 
@@ -82,6 +84,13 @@ class PyLive {
       s.dq = dq ? ToJointVector(*dq, n, "dq") : JointVector::Zero(n);
       s.ddq = ddq ? ToJointVector(*ddq, n, "ddq") : JointVector::Zero(n);
     }
+    if (t <= resume_t_) {
+      // At or before the loaded checkpoint's last sample: already in its state (a stream replayed
+      // from its start), skipped and counted as heft live --resume does.
+      CompensatedSample unused;
+      (void)live_->Push(s, unused);
+      return StepWithoutEstimate(true, false);
+    }
     ++rows_;
     if (rows_ > 1 && !(t > last_t_)) {
       // As heft live's reader: a row whose time is not after the previous row's is skipped, counted
@@ -91,12 +100,7 @@ class PyLive {
         row_errors_.push_back("push " + std::to_string(rows_) + ": time " + std::to_string(t) +
                               " s is not after the previous sample's " + std::to_string(last_t_) + " s: skipped");
       }
-      py::dict out;
-      out["replayed"] = false;
-      out["skipped"] = true;
-      out["report_due"] = false;
-      out["contact"] = py::none();
-      return out;
+      return StepWithoutEstimate(false, true);
     }
     last_t_ = t;
     CompensatedSample contact;
@@ -130,14 +134,62 @@ class PyLive {
   }
 
   std::size_t samples() const noexcept { return live_->session().samples_pushed(); }
+  std::size_t replayed() const noexcept { return live_->rows_replayed(); }
+
+  /// The whole state into a checkpoint file (heft/io/state_archive.hpp: written atomically, with a
+  /// CRC), as `heft live --checkpoint` writes one.
+  void Save(const std::string& path) {
+    StateWriter w;
+    w.Tag("heft.Live");
+    VisitCounts(w);
+    live_->session().SaveState(w);
+    WriteCheckpointFile(path, Fingerprint(), w.bytes());
+  }
+
+  /// Restores a state Save wrote from a Live with the same options and columns (else a RuntimeError
+  /// naming the mismatch); only into one that has taken no sample. Samples up to the saved last
+  /// one are skipped from then on.
+  void Load(const std::string& path) {
+    if (rows_ > 0 || live_->rows_replayed() > 0 || live_->session().samples_pushed() > 0) {
+      throw std::invalid_argument("Live.load: only into a Live that has taken no sample");
+    }
+    const std::vector<std::uint8_t> payload = ReadCheckpointFile(path, Fingerprint());
+    StateReader r(payload, path);
+    r.Tag("heft.Live");
+    VisitCounts(r);
+    live_->session().LoadState(r);
+    r.ExpectEnd();
+    live_->Resumed();
+    if (rows_ > 0) resume_t_ = last_t_;
+  }
 
  private:
   StreamLayout layout_;
   std::unique_ptr<LiveEstimator> live_;
+  /// The step of a sample that reached no estimator (replayed, or skipped for its time).
+  static py::dict StepWithoutEstimate(bool replayed, bool skipped) {
+    py::dict out;
+    out["replayed"] = replayed;
+    out["skipped"] = skipped;
+    out["report_due"] = false;
+    out["contact"] = py::none();
+    return out;
+  }
+  std::string Fingerprint() const { return "heft.Live " + live_->session().Fingerprint(); }
+  /// The counts a checkpoint carries besides the session (StateWriter / StateReader).
+  template <class Archive>
+  void VisitCounts(Archive& ar) {
+    ar.Value(rows_);
+    ar.Value(skipped_for_time_);
+    ar.Value(row_errors_);
+    ar.Value(last_t_);
+  }
+
   std::size_t rows_ = 0;              // push calls with a finite t
   std::size_t skipped_for_time_ = 0;  // of those, skipped for a time not after the previous one
   std::vector<std::string> row_errors_;
   double last_t_ = 0.0;  // of the last sample taken
+  double resume_t_ = -std::numeric_limits<double>::infinity();  // a loaded checkpoint's last sample
 };
 
 }  // namespace
@@ -151,7 +203,10 @@ void InitLive(py::module_& m) {
            py::arg("a") = py::none(), py::arg("g") = py::none(), py::arg("w") = py::none(), py::arg("dw") = py::none(),
            py::arg("q") = py::none(), py::arg("dq") = py::none(), py::arg("ddq") = py::none())
       .def("result", &PyLive::Result)
-      .def_property_readonly("samples", &PyLive::samples);
+      .def("save", &PyLive::Save, py::arg("path"))
+      .def("load", &PyLive::Load, py::arg("path"))
+      .def_property_readonly("samples", &PyLive::samples)
+      .def_property_readonly("replayed", &PyLive::replayed);
 }
 
 }  // namespace heft::python

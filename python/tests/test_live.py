@@ -104,3 +104,25 @@ def test_a_sample_not_after_the_previous_is_skipped_counted_and_changes_nothing(
     assert a["phi"] == b["phi"] and a["covariance"] == b["covariance"] and a["samples_used"] == b["samples_used"]
     assert b["rows_skipped"] == 2 and b["rows_read"] == a["rows_read"] + 2
     assert len(b["row_errors"]) == 2 and "not after the previous" in b["row_errors"][0]
+
+
+def test_a_run_saved_and_loaded_ends_bit_for_bit_where_the_whole_run_ends(logs, tmp_path):
+    d = heft.read_log(logs["sensor"]["path"])
+    whole = heft.Live(method="rls", bias=True)
+    stream(whole, d)
+    k = len(d["t"]) // 2
+    first = heft.Live(method="rls", bias=True)
+    for i in range(k):
+        first.push(d["t"][i], d["wrench"][i], specific_force=d["specific_force"][i], w=d["w"][i], dw=d["dw"][i])
+    path = tmp_path / "live.ckpt"
+    first.save(path)
+    resumed = heft.Live(method="rls", bias=True)
+    resumed.load(path)
+    steps = stream(resumed, d)  # the stream again from its start
+    assert [s["replayed"] for s in steps] == [True] * k + [False] * (len(d["t"]) - k)
+    assert resumed.replayed == k and resumed.samples == whole.samples
+    assert resumed.result() == whole.result()
+    with pytest.raises(RuntimeError, match="live.ckpt"):
+        heft.Live(method="kf").load(path)  # other options: another fingerprint
+    with pytest.raises(ValueError, match="no sample"):
+        resumed.load(path)
