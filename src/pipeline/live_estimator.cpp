@@ -17,7 +17,9 @@ double LiveSteadySeconds() noexcept {
 
 LiveEstimator::LiveEstimator(const LogEstimationOptions& options, const StreamLayout& layout, const std::string& source,
                              const LiveSchedule& schedule)
-    : options_(options), schedule_(schedule), session_(std::make_unique<EstimationSession>(options, layout, source)) {}
+    : wrench_sign_(options.wrench_sign),
+      schedule_(schedule),
+      session_(std::make_unique<EstimationSession>(options, layout, source)) {}
 
 void LiveEstimator::Resumed() noexcept {
   if (session_->samples_pushed() > 0) resume_after_t_ = session_->last_time();
@@ -64,7 +66,7 @@ void LiveEstimator::CompensateWith(const EstimationResult& report) {
   CompensationPayload p;
   p.phi = report.consistent_phi;
   p.covariance = report.covariance;
-  p.estimate_wrench_sign = options_.wrench_sign;
+  p.estimate_wrench_sign = wrench_sign_;
   p.has_wrench_sign = true;
   if (report.bias) p.bias = report.bias;
   // --bias-drift: the offset now, not at the estimate's t_ref.
@@ -72,7 +74,7 @@ void LiveEstimator::CompensateWith(const EstimationResult& report) {
     *p.bias += report.bias_drift->rate * (session_->last_time() - report.bias_drift->t_ref);
   }
   CompensatorOptions co;
-  co.wrench_sign = options_.wrench_sign;
+  co.wrench_sign = wrench_sign_;
   co.subtract_bias = report.bias.has_value();
   compensator_ = std::make_unique<PayloadCompensator>(p, co);
 }

@@ -74,7 +74,7 @@ class LiveEstimator {
   double first_wall_s() const noexcept { return first_wall_s_; }
 
  private:
-  LogEstimationOptions options_;
+  double wrench_sign_ = 1.0;  // the stream's (LogEstimationOptions::wrench_sign), for compensation
   LiveSchedule schedule_;
   std::unique_ptr<EstimationSession> session_;
   std::unique_ptr<PayloadCompensator> compensator_;
