@@ -77,15 +77,6 @@ Figures FiguresOf(const Info& A, int samples, double floor) {
 
 ExcitationMetrics ToMetrics(const Figures& f) { return {std::exp(f.log_cond), f.log_det}; }
 
-JointVector DefaultCenter(const RobotModel& model) {
-  JointVector c = JointVector::Zero(model.dof());
-  for (int j = 0; j < model.dof(); ++j) {
-    const JointLimits& l = model.links[static_cast<std::size_t>(j)].limits;
-    if (std::isfinite(l.q_min) && std::isfinite(l.q_max)) c[j] = 0.5 * (l.q_min + l.q_max);
-  }
-  return c;
-}
-
 constexpr double kConstraintSlack = 0.01;
 
 /// The optimisation problem NLopt sees.
@@ -297,7 +288,7 @@ ExcitationDesign DesignExcitation(const Robot& robot, const ExcitationOptions& o
                                   "its motion (give an acceleration limit for such joints)");
     }
   }
-  JointVector center = options.q_center.size() == 0 ? DefaultCenter(limits) : options.q_center;
+  JointVector center = options.q_center.size() == 0 ? MidRangePose(limits) : options.q_center;
   if (center.size() != n) {
     throw std::invalid_argument("DesignExcitation: q_center has " + std::to_string(center.size()) +
                                 " entries, the robot has " + std::to_string(n) + " joints");
